@@ -1,0 +1,1 @@
+"""MuJoCo iCub simulator bridge."""
