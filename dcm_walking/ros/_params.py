@@ -1,0 +1,274 @@
+"""ROS 2 command-line arguments and parameter files, with rclpy's typing and a stricter policy.
+
+Backend-independent (pure Python): the DDS backend uses it for everything, the rclpy backend
+uses it only to add the project's strictness checks on top of rclpy.
+
+Accepted ``--ros-args`` (until ``--`` or the end of argv; several ``--ros-args`` blocks allowed):
+  --params-file FILE       YAML ``node: {ros__parameters: {...}}``; node keys may be ``name``,
+                           ``/name``, ``/ns/name``, ``/**``, ``**`` or fnmatch-style patterns
+  -p / --param NAME:=VAL   VAL parsed as a YAML scalar/list, like rcl (``-p node:NAME:=VAL``
+                           targets one node)
+  -r / --remap __node:=N   node name (``node:__node:=N`` targets one node); ``__ns:=/ns``
+  --log-level LEVEL        accepted (``-r`` topic remaps other than __node/__ns are refused)
+"""
+from __future__ import annotations
+
+import fnmatch
+import os
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+__all__ = ['ParameterError', 'ParameterType', 'RosArgs', 'parse_ros_args', 'load_params_file',
+           'type_of_value', 'check_value', 'strip_ros_args', 'yaml_value']
+
+
+class ParameterError(Exception):
+    """A parameter problem that must stop the node. str(e) is one line naming file, node, key."""
+
+
+class ParameterType:
+    """Static parameter types (names as rclpy.Parameter.Type)."""
+    BOOL = 'bool'
+    INTEGER = 'int'
+    DOUBLE = 'float'
+    STRING = 'str'
+    BOOL_ARRAY = 'bool[]'
+    INTEGER_ARRAY = 'int[]'
+    DOUBLE_ARRAY = 'float[]'
+    STRING_ARRAY = 'str[]'
+    ALL = (BOOL, INTEGER, DOUBLE, STRING, BOOL_ARRAY, INTEGER_ARRAY, DOUBLE_ARRAY, STRING_ARRAY)
+
+
+_SCALAR = {bool: ParameterType.BOOL, int: ParameterType.INTEGER, float: ParameterType.DOUBLE,
+           str: ParameterType.STRING}
+
+
+def _scalar_type(v):
+    return _SCALAR.get(type(v))
+
+
+def type_of_value(v) -> str | None:
+    """The ParameterType of a Python value, or None when it has none (empty list, dict, None...)."""
+    t = _scalar_type(v)
+    if t is not None:
+        return t
+    if isinstance(v, (list, tuple)) and v:
+        ts = {_scalar_type(x) for x in v}
+        if len(ts) == 1 and None not in ts:
+            return ts.pop() + '[]'
+    return None
+
+
+def check_value(v, ptype: str) -> Any:
+    """Return v (lists as lists) if it has exactly type `ptype`, else raise TypeError with why.
+
+    As rclpy: no int->float promotion, bool is not an int, an empty list fits any array type."""
+    if ptype.endswith('[]'):
+        if isinstance(v, (list, tuple)):
+            v = list(v)
+            if not v:
+                return v
+            t = type_of_value(v)
+            if t == ptype:
+                return v
+            kinds = sorted({type(x).__name__ for x in v})
+            raise TypeError(f'expected {ptype}, got a list of {"/".join(kinds)}')
+        raise TypeError(f'expected {ptype}, got {type(v).__name__} {v!r}')
+    t = _scalar_type(v)
+    if t == ptype:
+        return v
+    raise TypeError(f'expected {ptype}, got {type(v).__name__} {v!r}')
+
+
+# ------------------------------------------------------------------------- YAML like rcl
+class _Loader(yaml.SafeLoader):
+    """SafeLoader whose float rule also takes '1e3' (rcl parses it as a double; YAML 1.1 not)."""
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                    |\.[0-9_]+(?:[eE][-+][0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$''', re.X),
+    list('-+0123456789.'))
+
+
+def yaml_value(text: str):
+    """Parse a -p value as rcl does (YAML scalar or flow list)."""
+    if text == '':
+        return ''
+    return yaml.load(text, Loader=_Loader)
+
+
+def _flatten(d: dict, prefix: str, out: dict, where: str):
+    for k, v in d.items():
+        if not isinstance(k, str):
+            raise ParameterError(f'{where}: parameter key {k!r} is not a string')
+        name = prefix + k
+        if isinstance(v, dict):
+            _flatten(v, name + '.', out, where)
+        else:
+            out[name] = v
+
+
+@dataclass
+class ParamsFile:
+    path: str
+    sections: dict  # node pattern -> {flat name: value}
+
+
+def load_params_file(path: str) -> ParamsFile:
+    if not os.path.isfile(path):
+        raise ParameterError(f'params file {path}: no such file')
+    try:
+        with open(path) as f:
+            doc = yaml.load(f, Loader=_Loader)
+    except yaml.YAMLError as e:
+        msg = ' '.join(str(e).split())
+        raise ParameterError(f'params file {path}: YAML error: {msg}') from None
+    if doc is None:
+        doc = {}
+    if not isinstance(doc, dict):
+        raise ParameterError(f'params file {path}: top level must be a mapping of node names')
+    sections = {}
+    for node, body in doc.items():
+        if not isinstance(body, dict) or set(body) != {'ros__parameters'} \
+                or not isinstance(body['ros__parameters'], (dict, type(None))):
+            raise ParameterError(f'params file {path}: node {node}: expected exactly '
+                                 f'"{node}: {{ros__parameters: {{...}}}}"')
+        flat = {}
+        _flatten(body['ros__parameters'] or {}, '', flat, f'params file {path}: node {node}')
+        sections[str(node)] = flat
+    return ParamsFile(path, sections)
+
+
+def _node_matches(pattern: str, fqn: str) -> bool:
+    """rcl's node-name matching: '/**' and '**' match all; else exact or fnmatch on the FQN."""
+    if pattern in ('/**', '**'):
+        return True
+    p = pattern if pattern.startswith('/') else '/' + pattern
+    if p == fqn:
+        return True
+    if '*' in p:
+        p2 = p.replace('/**', '/*')
+        return fnmatch.fnmatchcase(fqn, p2)
+    return False
+
+
+@dataclass
+class RosArgs:
+    params_files: list = field(default_factory=list)      # [path]
+    overrides: list = field(default_factory=list)          # [(node or None, name, value)]
+    node_name: list = field(default_factory=list)          # [(node or None, new name)]
+    namespace: str | None = None
+    log_level: str | None = None
+    loaded: dict = field(default_factory=dict)             # path -> ParamsFile
+
+    def resolved_name(self, name: str) -> str:
+        out = name
+        for target, new in self.node_name:
+            if target is None or target == name:
+                out = new
+        return out
+
+    def values_for(self, node_name: str, namespace: str = '/'):
+        """{param: (value, source)} for the node; later files and -p override earlier ones,
+        and within one file a node's own section overrides the wildcard ones."""
+        ns = namespace if namespace.startswith('/') else '/' + namespace
+        fqn = (ns.rstrip('/') + '/' + node_name)
+        out = {}
+        for path in self.params_files:
+            pf = self.loaded.get(path) or load_params_file(path)
+            self.loaded[path] = pf
+            wild = [k for k in pf.sections if '*' in k and _node_matches(k, fqn)]
+            exact = [k for k in pf.sections if '*' not in k and _node_matches(k, fqn)]
+            for k in wild + exact:
+                for name, v in pf.sections[k].items():
+                    out[name] = (v, f'params file {path}: node {k}')
+        for target, name, v in self.overrides:
+            if target is None or target == node_name:
+                out[name] = (v, f'-p {name}:= (command line), node {node_name}')
+        return out
+
+
+_ARG_RE = re.compile(r'^(?:([A-Za-z_][\w/]*):)?([^:=]+):=(.*)$', re.S)
+
+
+def parse_ros_args(argv) -> RosArgs:
+    """Parse every ``--ros-args ... [--]`` block of argv (argv[0] included or not)."""
+    ra = RosArgs()
+    argv = list(argv or [])
+    i, in_ros = 0, False
+    while i < len(argv):
+        a = argv[i]
+        if a == '--ros-args':
+            in_ros = True
+            i += 1
+            continue
+        if not in_ros:
+            i += 1
+            continue
+        if a == '--':
+            in_ros = False
+            i += 1
+            continue
+
+        def nxt():
+            if i + 1 >= len(argv):
+                raise ParameterError(f'command line: {a} needs an argument')
+            return argv[i + 1]
+        if a == '--params-file':
+            path = nxt()
+            ra.params_files.append(path)
+            ra.loaded[path] = load_params_file(path)
+            i += 2
+        elif a in ('-p', '--param'):
+            m = _ARG_RE.match(nxt())
+            if not m:
+                raise ParameterError(f'command line: bad parameter rule {nxt()!r} (want name:=value)')
+            target, name, text = m.groups()
+            try:
+                v = yaml_value(text)
+            except yaml.YAMLError:
+                raise ParameterError(f'command line: -p {name}: cannot parse value {text!r}') from None
+            ra.overrides.append((target, name, v))
+            i += 2
+        elif a in ('-r', '--remap'):
+            m = _ARG_RE.match(nxt())
+            if not m:
+                raise ParameterError(f'command line: bad remap rule {nxt()!r}')
+            target, name, text = m.groups()
+            if name == '__node' or name == '__name':
+                ra.node_name.append((target, text))
+            elif name == '__ns':
+                ra.namespace = text
+            else:
+                raise ParameterError(f'command line: topic remapping {nxt()!r} is not supported '
+                                     '(topic names come from msgs_spec/contract.yaml)')
+            i += 2
+        elif a == '--log-level':
+            ra.log_level = nxt()
+            i += 2
+        elif a in ('--enclave', '-e'):
+            i += 2
+        else:
+            raise ParameterError(f'command line: unsupported ROS argument {a!r}')
+    return ra
+
+
+def strip_ros_args(argv) -> list:
+    """argv without the --ros-args blocks (as rclpy.utilities.remove_ros_args)."""
+    out, in_ros = [], False
+    for a in argv:
+        if a == '--ros-args':
+            in_ros = True
+        elif in_ros and a == '--':
+            in_ros = False
+        elif not in_ros:
+            out.append(a)
+    return out

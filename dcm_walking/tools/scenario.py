@@ -1,0 +1,129 @@
+"""Scenario files: a timeline of velocity goals and pushes applied at exact sim times.
+
+Format (YAML)::
+
+    name: straight            # free text
+    duration: 20.0            # s of sim time the run lasts
+    events:                   # any order; sorted by t
+      - {t: 1.0,  cmd_vel: {vx: 0.3, vy: 0.0, wz: 0.0}}   # m/s, m/s, rad/s; vy, wz optional (0)
+      - {t: 6.0,  push: {body: root_link, force: [0, 50, 0], torque: [0, 0, 0], duration: 0.2}}
+      - {t: 15.0, cmd_vel: {vx: 0.0}}                       # zero goal = stop and stand
+
+Goals go out as geometry_msgs/TwistStamped on /walking/cmd_vel with header.stamp = t; pushes as
+two geometry_msgs/WrenchStamped on /sim/push (the wrench at t, a zero wrench at t + duration).
+All events are sent at the start of the run, so in lockstep mode they take effect at exactly their
+stamp regardless of wall-clock timing.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import yaml
+
+
+class ScenarioError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class GoalEvent:
+    t: float
+    vx: float
+    vy: float
+    wz: float
+
+
+@dataclass(frozen=True)
+class PushEvent:
+    t: float
+    body: str
+    force: tuple
+    torque: tuple
+    duration: float
+
+
+@dataclass
+class Scenario:
+    name: str
+    duration: float
+    goals: list = field(default_factory=list)
+    pushes: list = field(default_factory=list)
+
+
+def _num(v, where):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise ScenarioError('%s: expected a finite number, got %r' % (where, v))
+    return float(v)
+
+
+def _vec3(v, where):
+    if not isinstance(v, (list, tuple)) or len(v) != 3:
+        raise ScenarioError('%s: expected a list of 3 numbers, got %r' % (where, v))
+    return tuple(_num(x, where) for x in v)
+
+
+def parse(doc: dict, source: str = '<scenario>') -> Scenario:
+    if not isinstance(doc, dict):
+        raise ScenarioError('%s: top level must be a mapping' % source)
+    unknown = set(doc) - {'name', 'duration', 'events'}
+    if unknown:
+        raise ScenarioError('%s: unknown key(s) %s' % (source, sorted(unknown)))
+    if 'duration' not in doc:
+        raise ScenarioError('%s: missing key duration' % source)
+    duration = _num(doc['duration'], source + ': duration')
+    if duration <= 0:
+        raise ScenarioError('%s: duration must be > 0' % source)
+    sc = Scenario(name=str(doc.get('name', 'scenario')), duration=duration)
+    for i, ev in enumerate(doc.get('events') or []):
+        where = '%s: events[%d]' % (source, i)
+        if not isinstance(ev, dict) or 't' not in ev:
+            raise ScenarioError('%s: each event needs t and one of cmd_vel, push' % where)
+        t = _num(ev['t'], where + '.t')
+        if t < 0 or t > duration:
+            raise ScenarioError('%s.t = %g outside [0, duration=%g]' % (where, t, duration))
+        kinds = set(ev) - {'t'}
+        if kinds == {'cmd_vel'}:
+            c = ev['cmd_vel'] or {}
+            bad = set(c) - {'vx', 'vy', 'wz'}
+            if bad:
+                raise ScenarioError('%s.cmd_vel: unknown key(s) %s (use vx, vy, wz)' % (where, sorted(bad)))
+            sc.goals.append(GoalEvent(t, _num(c.get('vx', 0.0), where + '.vx'),
+                                      _num(c.get('vy', 0.0), where + '.vy'),
+                                      _num(c.get('wz', 0.0), where + '.wz')))
+        elif kinds == {'push'}:
+            p = ev['push'] or {}
+            bad = set(p) - {'body', 'force', 'torque', 'duration'}
+            if bad or 'body' not in p or 'duration' not in p:
+                raise ScenarioError('%s.push: needs body, duration, force and/or torque' % where)
+            d = _num(p['duration'], where + '.duration')
+            if d <= 0:
+                raise ScenarioError('%s.push.duration must be > 0' % where)
+            sc.pushes.append(PushEvent(t, str(p['body']), _vec3(p.get('force', [0, 0, 0]), where + '.force'),
+                                       _vec3(p.get('torque', [0, 0, 0]), where + '.torque'), d))
+        else:
+            raise ScenarioError('%s: expected exactly one of cmd_vel, push (got %s)' % (where, sorted(kinds)))
+    sc.goals.sort(key=lambda g: g.t)
+    sc.pushes.sort(key=lambda p: p.t)
+    return sc
+
+
+def load(path: str) -> Scenario:
+    try:
+        with open(path) as f:
+            doc = yaml.safe_load(f)
+    except OSError as e:
+        raise ScenarioError('cannot read scenario %s: %s' % (path, e.strerror)) from None
+    except yaml.YAMLError as e:
+        raise ScenarioError('scenario %s is not valid YAML: %s' % (path, e)) from None
+    return parse(doc, path)
+
+
+def straight(speed: float, yaw_rate: float, duration: float, t_start: float, stop_before_end: float) -> Scenario:
+    """The default scenario: stand, walk at (speed, yaw_rate) from t_start, stop, stand again."""
+    sc = Scenario(name='straight', duration=duration)
+    sc.goals.append(GoalEvent(t_start, speed, 0.0, yaw_rate))
+    t_stop = duration - stop_before_end
+    if t_stop > t_start:
+        sc.goals.append(GoalEvent(t_stop, 0.0, 0.0, 0.0))
+    return sc

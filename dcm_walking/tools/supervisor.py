@@ -1,0 +1,108 @@
+"""Process supervisor for the orchestrator: one process per node, logs per node, clean stop.
+
+Rules (issue #2): if any node dies, the rest are stopped within 2 s (SIGINT, then SIGKILL), the
+recorder last so that the bag is finalized, and the orchestrator exits non-zero naming the node
+and its exit code.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list
+    log_path: str
+    proc: subprocess.Popen = None
+    log_file: object = None
+    expected_exit: bool = False
+
+
+@dataclass
+class Supervisor:
+    env: dict
+    log_dir: str
+    children: dict = field(default_factory=dict)
+
+    def start(self, name: str, argv: list) -> Child:
+        os.makedirs(self.log_dir, exist_ok=True)
+        log_path = os.path.join(self.log_dir, name + '.log')
+        log_file = open(log_path, 'wb')
+        # Own session: a Ctrl-C at the terminal reaches only the orchestrator, which then stops
+        # the nodes in order (recorder last).
+        proc = subprocess.Popen(argv, env=self.env, stdout=log_file, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL, start_new_session=True)
+        ch = Child(name=name, argv=argv, log_path=log_path, proc=proc, log_file=log_file)
+        self.children[name] = ch
+        return ch
+
+    def dead(self):
+        """First child that exited while it was expected to run: (name, returncode) or None."""
+        for ch in self.children.values():
+            rc = ch.proc.poll()
+            if rc is not None and not ch.expected_exit:
+                return ch.name, rc
+        return None
+
+    def alive(self, name: str) -> bool:
+        ch = self.children.get(name)
+        return ch is not None and ch.proc.poll() is None
+
+    def stop(self, order=None, timeout_s: float = 1.5) -> dict:
+        """SIGINT every child (those in `order` last, in that order), SIGKILL after timeout_s.
+
+        Returns {name: returncode}.
+        """
+        order = [n for n in (order or []) if n in self.children]
+        first = [n for n in self.children if n not in order]
+        for group in (first, order):
+            for n in group:
+                ch = self.children[n]
+                ch.expected_exit = True
+                if ch.proc.poll() is None:
+                    try:
+                        ch.proc.send_signal(signal.SIGINT)
+                    except ProcessLookupError:
+                        pass
+            deadline = time.monotonic() + timeout_s
+            for n in group:
+                ch = self.children[n]
+                try:
+                    ch.proc.wait(max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    ch.proc.kill()
+                    ch.proc.wait()
+        out = {}
+        for n, ch in self.children.items():
+            out[n] = ch.proc.returncode
+            if ch.log_file and not ch.log_file.closed:
+                ch.log_file.close()
+        return out
+
+    def tail(self, name: str, n_lines: int = 20) -> str:
+        try:
+            with open(self.children[name].log_path, 'rb') as f:
+                lines = f.read().decode('utf-8', 'replace').splitlines()
+            return '\n'.join(lines[-n_lines:])
+        except OSError:
+            return ''
+
+
+def python_node_argv(module: str, params_files: list, overrides: dict, node_name: str = None):
+    """argv to run `python -m module --ros-args --params-file F ... -p k:=v ...`."""
+    argv = [sys.executable, '-m', module, '--ros-args']
+    if node_name:
+        argv += ['-r', '__node:=' + node_name]
+    for f in params_files:
+        argv += ['--params-file', f]
+    for k, v in overrides.items():
+        if isinstance(v, bool):
+            v = 'true' if v else 'false'
+        argv += ['-p', '%s:=%s' % (k, v)]
+    return argv
