@@ -122,10 +122,8 @@ def scan(path: str, *, with_messages: bool = True) -> Iterator[tuple]:
             pos = 8
             res.good_bytes = 8
             while True:
-                if pos + 9 > size:
-                    res.stop_reason = 'truncated' if pos < size or not res.complete else ''
-                    if pos == size and not res.complete:
-                        res.stop_reason = 'truncated'
+                if pos + 9 > size:  # no Footer met: the file was cut short
+                    res.stop_reason = 'truncated'
                     break
                 op, length = _U8Q.unpack_from(mm, pos)
                 if op not in _VALID_OPCODES and op < 0x80:

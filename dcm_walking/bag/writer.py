@@ -19,7 +19,7 @@ Threading / signal model:
   same thread, it is deferred to the end of ``add_topic()``.
 
 What a SIGKILL or power cut loses: the messages not yet in a closed chunk, i.e. at most about
-``flush_period_s`` (+ the flusher poll interval, flush_period_s / 10) of data.
+``flush_period_s`` of data (chunks are closed when their oldest message is 0.9 flush_period_s old).
 """
 from __future__ import annotations
 
@@ -29,7 +29,6 @@ import os
 import threading
 import time
 import weakref
-import zlib  # noqa: F401  (CRCs are computed by mcap; imported to fail early if missing)
 from typing import Any
 
 from mcap.writer import CompressionType, IndexType, Writer as _McapWriter
@@ -95,11 +94,16 @@ class BagWriter:
         background: build/flush chunks in a background thread (default). With False, write()
             flushes inline when a chunk is due (deterministic, for tests / offline rewriting).
         custom_data: extra string->string entries for metadata.yaml custom_data.
+        metadata_period_s: while recording, rewrite the provisional metadata.yaml (counts so far,
+            custom_data 'dcm_walking.bag.state: recording') at most this often, at a chunk flush.
+
+    write() may be called from several threads (e.g. executor callbacks).
     """
 
     def __init__(self, path: str | os.PathLike, *, chunk_size: int = 1024 * 1024,
                  flush_period_s: float = 1.0, compression: str = 'zstd', fsync: bool = True,
-                 background: bool = True, custom_data: dict | None = None):
+                 background: bool = True, custom_data: dict | None = None,
+                 metadata_period_s: float = 5.0):
         self.path = os.path.abspath(os.fspath(path))
         if os.path.exists(self.path):
             if not os.path.isdir(self.path) or os.listdir(self.path):
@@ -136,10 +140,13 @@ class BagWriter:
         self._t_min = None
         self._t_max = None
         self._closed = False
+        self._closing = False
         self._close_deferred = False
         self._error: BaseException | None = None
         self.chunks_written = 0
         self.bytes_written = 0
+        self.metadata_period_s = float(metadata_period_s)
+        self._last_meta_t = time.monotonic()
 
         self._file = open(self.mcap_path, 'wb')
         self._mcap = _ChunkControlledWriter(
@@ -274,9 +281,13 @@ class BagWriter:
             with self._lock:
                 if self._closed:
                     return
+                self._closing = True
+                doc = None
                 try:
-                    self._flush_locked()
-                    doc = self._metadata_doc(final=True)
+                    try:
+                        self._flush_locked()
+                    finally:  # even if the disk is full: the final metadata.yaml still gets written
+                        doc = self._metadata_doc(final=True)
                     self._mcap.add_metadata('rosbag2', {
                         'serialized_metadata': _meta.dump_metadata(
                             doc['rosbag2_bagfile_information'])})
@@ -290,7 +301,8 @@ class BagWriter:
                         self._file.close()
                     except Exception:  # pragma: no cover
                         pass
-                _meta.write_metadata_atomic(self.path, doc, fsync=self._fsync)
+                if doc is not None:
+                    _meta.write_metadata_atomic(self.path, doc, fsync=self._fsync)
         finally:
             self._tls.depth = 0
         th = self._thread
@@ -298,7 +310,7 @@ class BagWriter:
             th.join(timeout=5.0)
 
     def stats(self) -> dict:
-        """Counts so far (flushed + pending)."""
+        """Messages per topic already in closed chunks, messages still pending, chunks written."""
         return {'topics': dict(self._counts), 'pending': len(self._pending),
                 'chunks_written': self.chunks_written, 'closed': self._closed}
 
@@ -364,9 +376,17 @@ class BagWriter:
         self._mcap.flush()  # closes the chunk (CRC'd) + message indexes, flushes the stream
         self._sync()
         self.chunks_written += 1
+        now = time.monotonic()
+        if not self._closing and now - self._last_meta_t >= self.metadata_period_s:
+            self._last_meta_t = now
+            self._write_provisional_metadata()
 
     def _flusher(self):
-        poll = min(0.1, self.flush_period_s / 10.0)
+        # Poll every flush_period/20 and flush once the oldest pending message is
+        # flush_period - 2 polls old: the in-memory tail stays below flush_period_s even with
+        # some scheduling latency.
+        poll = min(0.05, self.flush_period_s / 20.0)
+        age_due = self.flush_period_s - 2.0 * poll
         while not self._stop.is_set():
             self._wake.wait(poll)
             self._wake.clear()
@@ -374,7 +394,7 @@ class BagWriter:
                 break
             t0 = self._oldest_pending_t
             due = (self._pending_bytes_in - self._pending_bytes_out >= self.chunk_size or
-                   (t0 is not None and time.monotonic() - t0 >= self.flush_period_s))
+                   (t0 is not None and time.monotonic() - t0 >= age_due))
             if not due:
                 continue
             try:

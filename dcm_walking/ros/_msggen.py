@@ -46,42 +46,7 @@ _classes: dict = {}
 _by_class: dict = {}
 
 
-@functools.lru_cache(maxsize=1)
-def typestore():
-    from rosbags.typesys import Stores, get_typestore
-    return get_typestore(Stores.ROS2_JAZZY)
-
-
-def dds_type_name(type_name: str) -> str:
-    """'sensor_msgs/msg/JointState' -> 'sensor_msgs::msg::dds_::JointState_'."""
-    pkg, kind, name = type_name.split('/')
-    return f'{pkg}::{kind}::dds_::{name}_'
-
-
-@functools.lru_cache(maxsize=None)
-def type_hash(type_name: str) -> str:
-    """RIHS01 type hash (as ROS 2 Jazzy computes it)."""
-    return typestore().hash_rihs01(type_name)
-
-
-def closure(type_names) -> list:
-    """All message types reachable from `type_names` (including them), sorted."""
-    ts = typestore()
-    seen = set()
-
-    def walk(t):
-        if t in seen:
-            return
-        seen.add(t)
-        for _, (nt, desc) in ts.fielddefs[t][1]:
-            n = int(nt)
-            if n == 2:
-                walk(desc)
-            elif n in (3, 4) and int(desc[0][0]) == 2:
-                walk(desc[0][1])
-    for t in type_names:
-        walk(t)
-    return sorted(seen)
+from ._types import closure, dds_type_name, type_hash, typestore  # noqa: E402,F401
 
 
 # --------------------------------------------------------------------------- fast machines
@@ -151,6 +116,47 @@ class _FlatStruct(M.StructMachine):
         return self._maker(buffer.read_multi(self.code, self.size))
 
 
+class _SeqOfFlat(M.Machine):
+    """sequence<FlatStruct>: elements need no padding between them (size % alignment == 0),
+    so the whole sequence is one struct.pack / unpack."""
+
+    def __init__(self, flat: _FlatStruct, maxlen):
+        self.flat, self.maxlen = flat, maxlen
+        self.alignment = 4
+        self.n_fields = len(flat.code)
+
+    def serialize(self, buffer, value, serialize_kind=M.SerializeKind.DataSample,
+                  key_enabled=M.KeyEnabled.InKeylist):
+        n = len(value)
+        assert self.maxlen is None or n <= self.maxlen
+        buffer.align(4)
+        buffer.write('I', 4, n)
+        if n:
+            f = self.flat
+            buffer.align(f.alignment)
+            g = f._getter
+            flat = [x for v in value for x in g(v)]
+            buffer.write_multi(f.code * n, f.size * n, *flat)
+
+    def deserialize(self, buffer, deserialize_kind=M.DeserializeKind.DataSample,
+                    key_enabled=M.KeyEnabled.InKeylist):
+        buffer.align(4)
+        n = buffer.read('I', 4)
+        if not n:
+            return []
+        f = self.flat
+        buffer.align(f.alignment)
+        t = buffer.read_multi(f.code * n, f.size * n)
+        k, mk = self.n_fields, f._maker
+        return [mk(t[i:i + k]) for i in range(0, n * k, k)]
+
+    def key_scan(self):
+        return M.KeyScanner.infinity()
+
+    def default_initialize(self):
+        return []
+
+
 def _flat_layout(type_name):
     """(codes, alignment, getter_exprs, maker_expr_builder) or None if not flat."""
     ts = typestore()
@@ -167,12 +173,12 @@ def _flat_layout(type_name):
                 idx = len(codes)
                 codes.append(code)
                 getters.append(prefix + fn)
-                parts.append(f'{fn}=t[{idx}]')
+                parts.append(f'{fn!r}: t[{idx}]')
             elif n == 2:
                 sub = walk(desc, prefix + fn + '.')
                 if sub is None:
                     return None
-                parts.append(f'{fn}=C[{desc!r}]({sub})')
+                parts.append(f'{fn!r}: N(C[{desc!r}], {{{sub}}})')
             else:
                 return None
         return ', '.join(parts)
@@ -180,6 +186,13 @@ def _flat_layout(type_name):
     if maker is None or len(aligns) != 1:
         return None
     return ''.join(codes), aligns.pop(), getters, maker
+
+
+def _new(cls, fields):
+    """Make a message without running the dataclass __init__ (all fields are given)."""
+    o = object.__new__(cls)
+    o.__dict__ = fields
+    return o
 
 
 def _speed_up(cls, type_name):
@@ -191,12 +204,17 @@ def _speed_up(cls, type_name):
             mach.members_machines[member] = _SeqOfNumbers(m)
         elif isinstance(m, M.PlainCdrV2ArrayOfPrimitiveMachine) and not isinstance(m, _ArrayOfNumbers):
             mach.members_machines[member] = _ArrayOfNumbers(m)
+        elif type(m) is M.SequenceMachine and isinstance(m.submachine, M.InstanceMachine) \
+                and not m.add_size_header:
+            sub = getattr(m.submachine.type, '__idl__', None)
+            if sub is not None and isinstance(sub.v1_machine, _FlatStruct):
+                mach.members_machines[member] = _SeqOfFlat(sub.v1_machine, m.maxlen)
     lay = _flat_layout(type_name)
     if lay is not None:
         codes, align, getters, maker = lay
         size = struct.calcsize('<' + codes)
         getter = eval('lambda v: (%s,)' % ', '.join(getters))  # noqa: S307 (generated from typestore)
-        make = eval('lambda t: C[%r](%s)' % (type_name, maker), {'C': _classes})  # noqa: S307
+        make = eval('lambda t: N(C[%r], {%s})' % (type_name, maker), {'C': _classes, 'N': _new})  # noqa: S307
         idl.v1_machine = _FlatStruct(mach, codes, align, size, getter, make)
 
 

@@ -22,24 +22,35 @@ from typing import Any
 import yaml
 
 __all__ = ['ParameterError', 'ParameterType', 'RosArgs', 'parse_ros_args', 'load_params_file',
-           'type_of_value', 'check_value', 'strip_ros_args', 'yaml_value']
+           'type_of_value', 'check_value', 'strip_ros_args', 'yaml_value', 'Parameter',
+           'ParameterStore', 'ParameterNotDeclaredError']
 
 
 class ParameterError(Exception):
     """A parameter problem that must stop the node. str(e) is one line naming file, node, key."""
 
 
+class _PT(str):
+    """A parameter type; a str subclass ('float', 'int[]', ...) so messages read well."""
+
+
 class ParameterType:
-    """Static parameter types (names as rclpy.Parameter.Type)."""
-    BOOL = 'bool'
-    INTEGER = 'int'
-    DOUBLE = 'float'
-    STRING = 'str'
-    BOOL_ARRAY = 'bool[]'
-    INTEGER_ARRAY = 'int[]'
-    DOUBLE_ARRAY = 'float[]'
-    STRING_ARRAY = 'str[]'
+    """Static parameter types (as rclpy.Parameter.Type). Pass one as the `default` of
+    declare_parameter to declare a typed parameter with no usable default (e.g. an array that
+    may legitimately be empty)."""
+    BOOL = _PT('bool')
+    INTEGER = _PT('int')
+    DOUBLE = _PT('float')
+    STRING = _PT('str')
+    BOOL_ARRAY = _PT('bool[]')
+    INTEGER_ARRAY = _PT('int[]')
+    DOUBLE_ARRAY = _PT('float[]')
+    STRING_ARRAY = _PT('str[]')
     ALL = (BOOL, INTEGER, DOUBLE, STRING, BOOL_ARRAY, INTEGER_ARRAY, DOUBLE_ARRAY, STRING_ARRAY)
+
+
+class ParameterNotDeclaredError(ParameterError):
+    """get_parameter() of a name that was never declared."""
 
 
 _SCALAR = {bool: ParameterType.BOOL, int: ParameterType.INTEGER, float: ParameterType.DOUBLE,
@@ -272,3 +283,90 @@ def strip_ros_args(argv) -> list:
         elif not in_ros:
             out.append(a)
     return out
+
+
+# ------------------------------------------------------------------------- per-node store
+class Parameter:
+    """rclpy-like parameter: .name, .value, .type_ (a ParameterType)."""
+    __slots__ = ('name', 'value', 'type_', 'description', 'source')
+
+    def __init__(self, name, value=None, type_=None, description='', source=''):
+        self.name, self.value, self.type_ = name, value, type_
+        self.description, self.source = description, source
+
+    def get_parameter_value(self):  # rclpy compatibility (rarely needed)
+        return self.value
+
+    def __repr__(self):
+        return f'Parameter({self.name!r}, {self.value!r}, {self.type_})'
+
+
+# Parameters that may fall back to their default (everything else must be given explicitly).
+DEFAULTABLE = {'use_sim_time'}
+
+
+class ParameterStore:
+    """Statically typed, strict parameters of one node.
+
+    `values` = {name: (value, source)} from RosArgs.values_for plus Node(parameter_overrides)."""
+
+    def __init__(self, node_name: str, values: dict, files=()):
+        self.node_name = node_name
+        self.values = dict(values)
+        self.files = list(files)
+        self.params: dict = {}
+
+    def declare(self, name: str, default, description: str = '') -> Parameter:
+        node = self.node_name
+        if name in self.params:
+            raise ParameterError(f'node {node}: key {name}: declared twice')
+        if isinstance(default, _PT):
+            ptype, default = default, None
+        else:
+            ptype = type_of_value(default)
+            if ptype is None:
+                raise ParameterError(
+                    f'node {node}: key {name}: cannot infer a type from default {default!r} '
+                    '(pass a ParameterType, e.g. ParameterType.DOUBLE_ARRAY)')
+        if name in self.values:
+            value, source = self.values[name]
+            try:
+                value = check_value(value, ptype)
+            except TypeError as e:
+                raise ParameterError(f'{source}: key {name}: {e}') from None
+        elif name in DEFAULTABLE and default is not None:
+            value, source = default, 'default'
+        else:
+            where = ', '.join(self.files) if self.files else 'none given'
+            raise ParameterError(f'node {node}: key {name}: required parameter not set by any params '
+                                 f'file or -p override (params files: {where}); no silent defaults')
+        p = Parameter(name, value, ptype, description, source)
+        self.params[name] = p
+        return p
+
+    def get(self, name: str) -> Parameter:
+        try:
+            return self.params[name]
+        except KeyError:
+            raise ParameterNotDeclaredError(f'node {self.node_name}: key {name}: parameter not declared') from None
+
+    def check_complete(self):
+        extra = [n for n in self.values if n not in self.params]
+        if extra:
+            name = extra[0]
+            more = f' (and {len(extra) - 1} more: {", ".join(extra[1:])})' if len(extra) > 1 else ''
+            raise ParameterError(f'{self.values[name][1]}: key {name}: not declared by node '
+                                 f'{self.node_name}{more}')
+
+
+def dump_declarations(params: dict) -> list:
+    """[{name, type, value, description, source}] of declared parameters, sorted by name."""
+    return [dict(name=p.name, type=str(p.type_), value=p.value, description=p.description,
+                 source=p.source) for _, p in sorted(params.items())]
+
+
+def declarations_markdown(node_name: str, rows: list) -> str:
+    out = [f'### {node_name}', '', '| parameter | type | value | description |', '|---|---|---|---|']
+    for r in rows:
+        out.append(f"| `{r['name']}` | {r['type']} | `{r['value']!r}` | {r['description']} |")
+    return '\n'.join(out) + '\n'

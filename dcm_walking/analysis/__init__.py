@@ -1,0 +1,1 @@
+"""Bag analysis: metrics and plots (ROS-free)."""

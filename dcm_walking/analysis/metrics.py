@@ -1,0 +1,226 @@
+"""Run metrics recomputed from a bag (or a bag cut short): distance, speed, fall, tracking errors.
+
+ROS-free: messages are decoded with rosbags' Jazzy typestore from the raw CDR the recorder wrote.
+The same function fills summary.json (walk.py) and metrics.json (scripts/analyze.py), so the two
+cannot disagree.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dcm_walking import contract
+
+
+def _typestore():
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def _t(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _yaw(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+@dataclass
+class RunData:
+    """Decoded time series of one run (numpy arrays, time in sim seconds)."""
+    truncated: bool = False
+    odom_t: np.ndarray = None
+    odom_p: np.ndarray = None       # (N,3) base position
+    odom_yaw: np.ndarray = None
+    meas_t: np.ndarray = None
+    meas: dict = field(default_factory=dict)   # name -> (N,3) translation
+    meas_yaw: dict = field(default_factory=dict)
+    goals: list = field(default_factory=list)  # (t_apply, vx, vy, wz)
+    footsteps: list = field(default_factory=list)  # (foot, t_impact, x, y, yaw)
+    diagnostics: dict = field(default_factory=dict)  # node -> list of (t, {key: value})
+    counts: dict = field(default_factory=dict)
+    sim_time_end: float = 0.0
+
+
+def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
+    from dcm_walking.bag import inspect, read_messages
+    ts = _typestore()
+    rd = RunData()
+    rd.truncated = bool(inspect(bag_path).truncated)
+    odom_t, odom_p, odom_yaw = [], [], []
+    meas_names = contract.reference_joint_names('/walking/measured')
+    meas_t, meas = [], {n: [] for n in meas_names}
+    meas_yaw = {n: [] for n in meas_names}
+    want = ['/ground_truth/odom', '/walking/measured', '/walking/cmd_vel', '/walking/footsteps',
+            '/diagnostics', '/clock']
+    for topic, typ, log_ns, data in read_messages(bag_path, topics=want):
+        rd.counts[topic] = rd.counts.get(topic, 0) + 1
+        if topic == '/clock':
+            m = ts.deserialize_cdr(data, typ)
+            rd.sim_time_end = max(rd.sim_time_end, _t(m.clock))
+            continue
+        m = ts.deserialize_cdr(data, typ)
+        if topic == '/ground_truth/odom':
+            odom_t.append(_t(m.header.stamp))
+            p = m.pose.pose.position
+            odom_p.append((p.x, p.y, p.z))
+            odom_yaw.append(_yaw(m.pose.pose.orientation))
+        elif topic == '/walking/measured':
+            if not m.points:
+                continue
+            meas_t.append(_t(m.header.stamp))
+            pt = m.points[0]
+            idx = {n: i for i, n in enumerate(m.joint_names)}
+            for n in meas_names:
+                if n in idx:
+                    tr = pt.transforms[idx[n]]
+                    meas[n].append((tr.translation.x, tr.translation.y, tr.translation.z))
+                    meas_yaw[n].append(_yaw(tr.rotation))
+                else:
+                    meas[n].append((np.nan,) * 3)
+                    meas_yaw[n].append(np.nan)
+        elif topic == '/walking/cmd_vel':
+            rd.goals.append((_t(m.header.stamp), m.twist.linear.x, m.twist.linear.y, m.twist.angular.z))
+        elif topic == '/walking/footsteps':
+            rd.footsteps = [(ps.header.frame_id, _t(ps.header.stamp), ps.pose.position.x,
+                             ps.pose.position.y, _yaw(ps.pose.orientation)) for ps in m.poses]
+        elif topic == '/diagnostics':
+            for st in m.status:
+                kv = {k.key: k.value for k in st.values}
+                t = _t(m.header.stamp)
+                if with_diag_series or 'state' in kv:
+                    rd.diagnostics.setdefault(st.name, []).append((t, kv))
+                else:
+                    rd.diagnostics[st.name] = [(t, kv)]
+    rd.odom_t = np.array(odom_t)
+    rd.odom_p = np.array(odom_p).reshape(-1, 3)
+    rd.odom_yaw = np.unwrap(np.array(odom_yaw)) if odom_yaw else np.zeros(0)
+    rd.meas_t = np.array(meas_t)
+    rd.meas = {k: np.array(v).reshape(-1, 3) for k, v in meas.items()}
+    rd.meas_yaw = {k: np.array(v) for k, v in meas_yaw.items()}
+    if rd.odom_t.size:
+        rd.sim_time_end = max(rd.sim_time_end, float(rd.odom_t[-1]))
+    return rd
+
+
+def _last_kv(rd: RunData, node: str) -> dict:
+    series = rd.diagnostics.get(node) or []
+    return series[-1][1] if series else {}
+
+
+def _rms(a: np.ndarray):
+    a = a[np.all(np.isfinite(a), axis=1)] if a.ndim == 2 else a[np.isfinite(a)]
+    if a.size == 0:
+        return None
+    return float(np.sqrt(np.mean(np.sum(a * a, axis=1)))) if a.ndim == 2 else float(np.sqrt(np.mean(a * a)))
+
+
+def walking_window(rd: RunData):
+    """(t_start, t_end): from the first non-zero goal to the zero goal after it (or the run end)."""
+    t0 = t1 = None
+    for t, vx, vy, wz in sorted(rd.goals):
+        moving = abs(vx) > 1e-9 or abs(vy) > 1e-9 or abs(wz) > 1e-9
+        if moving and t0 is None:
+            t0 = t
+        elif not moving and t0 is not None and t1 is None:
+            t1 = t
+    end = rd.sim_time_end
+    if t0 is None:
+        return None, None
+    return t0, (t1 if t1 is not None and t1 < end else end)
+
+
+def compute_metrics(rd: RunData) -> dict:
+    out: dict = {'truncated': rd.truncated, 'sim_time_s': rd.sim_time_end, 'message_counts': rd.counts}
+    # -- distance, speed, yaw ---------------------------------------------------------------------
+    if rd.odom_t.size:
+        p0, yaw0 = rd.odom_p[0], rd.odom_yaw[0]
+        heading = np.array([math.cos(yaw0), math.sin(yaw0)])
+        d = rd.odom_p[:, :2] - p0[:2]
+        fwd = d @ heading
+        out['distance_m'] = float(fwd[-1])
+        out['path_length_m'] = float(np.sum(np.linalg.norm(np.diff(rd.odom_p[:, :2], axis=0), axis=1)))
+        out['yaw_turned_rad'] = float(rd.odom_yaw[-1] - yaw0)
+        t0, t1 = walking_window(rd)
+        if t0 is not None and t1 > t0:
+            i0 = int(np.searchsorted(rd.odom_t, t0))
+            i1 = min(int(np.searchsorted(rd.odom_t, t1)), rd.odom_t.size - 1)
+            if i1 > i0:
+                out['mean_speed_mps'] = float((fwd[i1] - fwd[i0]) / (rd.odom_t[i1] - rd.odom_t[i0]))
+                out['walking_window_s'] = [float(rd.odom_t[i0]), float(rd.odom_t[i1])]
+        out.setdefault('mean_speed_mps', None)
+        out['base_height_min_m'] = float(rd.odom_p[:, 2].min())
+    else:
+        out.update(distance_m=None, mean_speed_mps=None, yaw_turned_rad=None)
+    # -- fall --------------------------------------------------------------------------------------
+    bridge = _last_kv(rd, 'sim_bridge')
+    fall_t = None
+    for t, kv in rd.diagnostics.get('sim_bridge', []):
+        if kv.get('state') == 'fallen':
+            fall_t = float(kv.get('fall_time_s', t))
+            break
+    out['fell'] = fall_t is not None
+    out['fall_time_s'] = fall_t
+    out['missed_ticks'] = int(bridge['missed_ticks']) if 'missed_ticks' in bridge else None
+    # -- steps -------------------------------------------------------------------------------------
+    if rd.footsteps:
+        t_end = fall_t if fall_t is not None else rd.sim_time_end
+        out['steps_taken'] = int(sum(1 for f in rd.footsteps[2:] if f[1] <= t_end))
+    else:
+        out['steps_taken'] = None
+    # -- tracking ----------------------------------------------------------------------------------
+    if rd.meas_t.size:
+        m = rd.meas
+        sel = np.ones(rd.meas_t.size, dtype=bool)
+        if fall_t is not None:
+            sel = rd.meas_t < fall_t
+        err = lambda a, b: (m[a][sel, :2] - m[b][sel, :2])  # noqa: E731
+        out['rms_dcm_m'] = _rms(err('dcm', 'dcm_ref'))
+        out['rms_com_m'] = _rms(err('com', 'com_ref'))
+        zvalid = sel & (m['zmp'][:, 2] > 0.5)
+        zerr = m['zmp'][zvalid, :2] - m['zmp_des'][zvalid, :2]
+        out['rms_zmp_m'] = _rms(zerr)
+        out['max_dcm_err_m'] = float(np.nanmax(np.linalg.norm(err('dcm', 'dcm_ref'), axis=1))) if sel.any() else None
+        feet = {}
+        for foot in ('l_sole', 'r_sole'):
+            e = m[foot][sel] - m[foot + '_ref'][sel]
+            e = e[np.all(np.isfinite(e), axis=1)]
+            if e.size:
+                feet[foot] = {'max_abs_m': [float(x) for x in np.abs(e).max(axis=0)],
+                              'rms_m': [float(x) for x in np.sqrt((e ** 2).mean(axis=0))]}
+        out['foot_position_error'] = feet
+        out['max_foot_position_error_m'] = (max(float(np.max(v['max_abs_m'])) for v in feet.values())
+                                            if feet else None)
+    else:
+        out.update(rms_dcm_m=None, rms_com_m=None, rms_zmp_m=None, foot_position_error={},
+                   max_foot_position_error_m=None)
+    # -- compute times (cumulative stats from each node's last diagnostics) -----------------------
+    out['compute_ms'] = compute_times(rd)
+    return out
+
+
+def compute_times(rd: RunData) -> dict:
+    """{node: {stage: {mean, p99, max}}} from each node's last /diagnostics carrying statistics.
+
+    Wall-clock dependent: kept out of metrics.json (which must be identical for two lockstep runs).
+    """
+    compute = {}
+    for node, series in rd.diagnostics.items():
+        kv = {}
+        for _, item in reversed(series):
+            if any(k.endswith('.mean_ms') for k in item):
+                kv = item
+                break
+        stages = {}
+        for k, v in kv.items():
+            if k.endswith('.mean_ms') or k.endswith('.p99_ms') or k.endswith('.max_ms'):
+                stage, stat = k.rsplit('.', 1)
+                try:
+                    stages.setdefault(stage, {})[stat[:-3]] = float(v)
+                except ValueError:
+                    stages.setdefault(stage, {})[stat[:-3]] = None
+        if stages:
+            compute[node] = stages
+    return compute

@@ -1,0 +1,337 @@
+"""DCM model predictive controller, paper eq. (9)-(12), solved with OSQP.
+
+Prediction model (9), ZMP piecewise constant over a knot of length T (= knot_dt):
+    xi_{j+1} = F xi_j + G r_j,   F = e^{omega T} I_2,  G = (1 - e^{omega T}) I_2.
+Cost (11a-c), with r_{-1} = r_bar (the ZMP commanded at the previous tick):
+    J = sum_{j=0}^{N-1} [ (xi_j - xi_j^ref)' Q (xi_j - xi_j^ref) + (r_j - r_{j-1})' R (r_j - r_{j-1}) ]
+        + (xi_N - xi_N^ref)' Q_N (xi_N - xi_N^ref)
+Constraints (10) and (12): A_cj r_j <= b_cj (support polygon planned at knot j), xi_0 = xi_bar
+(the measured DCM), the dynamics (9) as equalities.
+
+Decision vector, as in the paper: w = [xi_0 .. xi_N, r_0 .. r_{N-1}] (4N + 2 entries).
+The QP is set up once with a fixed sparsity pattern. Each knot has `max_polygon_edges` rows of
+ZMP constraints; rows not used by a polygon get an infinite upper bound (and a copy of a used
+row's coefficients, so no row is structurally zero). Per tick only q, l, u and -- when the
+planned polygons changed -- the constraint coefficients Ax are updated, and OSQP is warm-started.
+If OSQP does not return `solved` within max_iter / time_limit, the tick falls back to the
+instantaneous law (7) and `fallback_count` is incremented.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from dcm_walking.control.dcm_instantaneous import (DcmInstantaneousConfig,
+                                                    DcmInstantaneousController)
+from dcm_walking.control.lipm import as_vec2, dcm_transition, lipm_omega
+from dcm_walking.control.polygon import halfspaces
+
+
+@dataclass(frozen=True)
+class DcmMpcConfig:
+    """Parameters of eq. (9)-(12) and of OSQP.
+
+    Suggested: dt 0.01, com_height 0.53, gravity 9.81, horizon 2.0 (paper), knot_dt 0.01 (paper;
+    0.02-0.05 is much cheaper), q (10, 10), r (0.1, 0.1) per 10 ms knot (scale r with knot_dt^-1
+    to keep the same ZMP-rate penalty), q_terminal (100, 100), max_polygon_edges 8,
+    max_iter 4000, time_limit 0.005, eps_abs 1e-5, eps_rel 1e-5, polishing True,
+    warm_starting True, accept_inaccurate False.
+    """
+    dt: float                        #: control period [s] (the fallback's integration step)
+    com_height: float                #: LIPM height z0 [m]
+    gravity: float                   #: [m/s^2]
+    horizon: float                   #: preview window [s]; N = horizon / knot_dt knots
+    knot_dt: float                   #: knot spacing T of the prediction model (9) [s]
+    q: Tuple[float, float]           #: Q diagonal, DCM tracking (11a) [1/m^2]
+    r: Tuple[float, float]           #: R diagonal, ZMP rate (11b) [1/m^2]
+    q_terminal: Tuple[float, float]  #: Q_N diagonal, terminal DCM (11c) [1/m^2]
+    max_polygon_edges: int           #: ZMP constraint rows per knot (>= edges of any polygon)
+    max_iter: int                    #: OSQP iteration limit
+    time_limit: float                #: OSQP time limit [s]; 0 = none
+    eps_abs: float                   #: OSQP absolute tolerance
+    eps_rel: float                   #: OSQP relative tolerance
+    polishing: bool                  #: OSQP solution polishing
+    warm_starting: bool              #: OSQP warm start from the previous solution
+    accept_inaccurate: bool          #: treat `solved inaccurate` as success
+
+    def __post_init__(self):
+        validate_mpc(self)
+
+    @property
+    def omega(self) -> float:
+        return lipm_omega(self.com_height, self.gravity)
+
+    @property
+    def n_knots(self) -> int:
+        return int(round(self.horizon / self.knot_dt))
+
+
+def validate_mpc(c: DcmMpcConfig) -> None:
+    for name in ('dt', 'horizon', 'knot_dt', 'eps_abs', 'eps_rel'):
+        v = getattr(c, name)
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError('%s must be > 0, got %r' % (name, v))
+    lipm_omega(c.com_height, c.gravity)
+    n = c.horizon / c.knot_dt
+    if abs(n - round(n)) > 1e-6 or round(n) < 1:
+        raise ValueError('horizon (%g) must be a positive integer multiple of knot_dt (%g)'
+                         % (c.horizon, c.knot_dt))
+    for name in ('q', 'r', 'q_terminal'):
+        v = as_vec2(name, getattr(c, name))
+        if np.any(v <= 0):
+            raise ValueError('%s must be > 0 on both axes (positive definite), got %s' % (name, v))
+    if not (isinstance(c.max_polygon_edges, (int, np.integer)) and c.max_polygon_edges >= 3):
+        raise ValueError('max_polygon_edges must be an int >= 3, got %r' % (c.max_polygon_edges,))
+    if not (isinstance(c.max_iter, (int, np.integer)) and c.max_iter >= 1):
+        raise ValueError('max_iter must be an int >= 1, got %r' % (c.max_iter,))
+    if not (np.isfinite(c.time_limit) and c.time_limit >= 0):
+        raise ValueError('time_limit must be >= 0 (0 = none), got %r' % (c.time_limit,))
+    for name in ('polishing', 'warm_starting', 'accept_inaccurate'):
+        if not isinstance(getattr(c, name), (bool, np.bool_)):
+            raise ValueError('%s must be a bool, got %r' % (name, getattr(c, name)))
+
+
+def polygons_to_halfspaces(polygons: Sequence[Optional[np.ndarray]], max_edges: int):
+    """Per-knot (A (N, E, 2), b (N, E)) from a list of N polygons (V, 2) CCW, E = max_edges.
+
+    Unused rows have b = +inf. A knot whose polygon is None is unconstrained (all rows +inf).
+    Raises ValueError if a polygon has more than max_edges edges.
+    """
+    N = len(polygons)
+    A = np.zeros((N, max_edges, 2))
+    b = np.full((N, max_edges), np.inf)
+    A[:, :, 0] = 1.0
+    for j, poly in enumerate(polygons):
+        if poly is None:
+            continue
+        Aj, bj = halfspaces(poly)
+        if len(bj) > max_edges:
+            raise ValueError('support polygon at knot %d has %d edges > max_polygon_edges %d'
+                             % (j, len(bj), max_edges))
+        A[j, :len(bj)] = Aj
+        A[j, len(bj):] = Aj[0]
+        b[j, :len(bj)] = bj
+    return A, b
+
+
+@dataclass
+class DcmMpcOutput:
+    """One tick of the MPC (world frame, planar)."""
+    r_zmp_ref: np.ndarray        #: first knot's ZMP r_0* (or the fallback's eq. (7) output) [m]
+    xi_error: np.ndarray         #: xi_bar - xi_ref_0 [m]
+    status: str                  #: OSQP status string of this tick's solve
+    solved: bool                 #: the QP was accepted (no fallback)
+    fallback_used: bool          #: this tick used eq. (7)
+    fallback_count: int          #: ticks that used eq. (7) since construction
+    iterations: int              #: OSQP iterations
+    solve_time: float            #: OSQP solve time [s] (its own clock)
+    matrix_updated: bool         #: the constraint coefficients changed (KKT refactorization)
+    xi_pred: np.ndarray          #: predicted DCM, (N+1, 2)
+    r_pred: np.ndarray           #: planned ZMP, (N, 2)
+
+
+class DcmMpcController:
+    """Eq. (12) as a sparse OSQP problem set up once.
+
+    Per tick: set_input(xi, xi_ref_knots, xi_dot_ref, A_knots, b_knots); advance(); output().
+    reset(r_prev) sets r_{-1} (e.g. the measured ZMP or the DCM) before the first tick.
+    `fallback` configures the eq. (7) law used when OSQP fails; its integral is cleared on every
+    successful solve so it starts fresh at each fallback episode.
+    """
+
+    def __init__(self, config: DcmMpcConfig, fallback: DcmInstantaneousConfig):
+        validate_mpc(config)
+        self.config = config
+        self.omega = config.omega
+        self.N = N = config.n_knots
+        self.E = E = int(config.max_polygon_edges)
+        self.F, self.G = dcm_transition(self.omega, config.knot_dt)
+        self._Q = as_vec2('q', config.q)
+        self._R = as_vec2('r', config.r)
+        self._QN = as_vec2('q_terminal', config.q_terminal)
+        self.fallback = DcmInstantaneousController(fallback)
+        self.fallback_count = 0
+        self.n_var = 4 * N + 2
+        self.n_eq = 2 * (N + 1)
+        self.n_con = self.n_eq + N * E
+        self._ixi = 0                 # offset of xi_0 in w
+        self._ir = 2 * (N + 1)        # offset of r_0 in w
+        self._build()
+        self._r_prev = None
+        self._inp = None
+        self._out = None
+
+    # -- QP assembly ------------------------------------------------------------------------
+    def hessian_dense(self) -> np.ndarray:
+        """The full (symmetric) P of OSQP's 1/2 w'Pw, for tests."""
+        return self._P_full.toarray()
+
+    def _build(self) -> None:
+        N, E = self.N, self.E
+        Q, R, QN = self._Q, self._R, self._QN
+        ir = self._ir
+        # P = 2 * Hessian of J (OSQP minimizes 1/2 w'Pw + q'w)
+        rows, cols, vals = [], [], []
+        for j in range(N + 1):
+            W = QN if j == N else Q
+            for a in range(2):
+                rows.append(2 * j + a); cols.append(2 * j + a); vals.append(2.0 * W[a])
+        for j in range(N):
+            c = 2.0 if j < N - 1 else 1.0
+            for a in range(2):
+                i = ir + 2 * j + a
+                rows.append(i); cols.append(i); vals.append(2.0 * c * R[a])
+                if j < N - 1:
+                    rows.append(i); cols.append(i + 2); vals.append(-2.0 * R[a])
+        Pu = sp.coo_matrix((vals, (rows, cols)), shape=(self.n_var, self.n_var)).tocsc()
+        Pu.sort_indices()
+        self._P_upper = Pu
+        self._P_full = (Pu + sp.triu(Pu, 1).T).tocsc()
+        # A: [xi_0 = xi_bar; xi_{j+1} - F xi_j - G r_j = 0; A_cj r_j <= b_cj]
+        rows, cols, vals, tag = [], [], [], []
+        for a in range(2):
+            rows.append(a); cols.append(a); vals.append(1.0); tag.append(-1)
+        for j in range(N):
+            for a in range(2):
+                row = 2 + 2 * j + a
+                rows += [row, row, row]
+                cols += [2 * (j + 1) + a, 2 * j + a, ir + 2 * j + a]
+                vals += [1.0, -self.F, -self.G]
+                tag += [-1, -1, -1]
+        ineq_pos = []  # (row, col) of every inequality coefficient, in (knot, edge, axis) order
+        for j in range(N):
+            for e in range(E):
+                row = self.n_eq + j * E + e
+                for a in range(2):
+                    rows.append(row); cols.append(ir + 2 * j + a)
+                    vals.append(1.0 if a == 0 else 0.5)
+                    tag.append(len(ineq_pos))
+                    ineq_pos.append((row, ir + 2 * j + a))
+        nnz = len(vals)
+        ids = sp.coo_matrix((np.arange(1, nnz + 1, dtype=float), (rows, cols)),
+                            shape=(self.n_con, self.n_var)).tocsc()
+        ids.sort_indices()
+        perm = ids.data.astype(int) - 1          # csc position -> coo entry
+        vals = np.asarray(vals)
+        tag = np.asarray(tag)
+        A = sp.csc_matrix((vals[perm], ids.indices.copy(), ids.indptr.copy()),
+                          shape=(self.n_con, self.n_var))
+        # csc positions of the inequality coefficients, ordered as A_knots.reshape(-1)
+        csc_tag = tag[perm]
+        ineq_csc = np.where(csc_tag >= 0)[0]
+        order = np.argsort(csc_tag[ineq_csc])
+        self._Ax_idx = ineq_csc[order].astype(np.int64)
+        self._A = A
+        self._Ax_current = None
+        self._q = np.zeros(self.n_var)
+        self._l = np.concatenate([np.zeros(self.n_eq), np.full(N * E, -np.inf)])
+        self._u = np.concatenate([np.zeros(self.n_eq), np.full(N * E, np.inf)])
+        c = self.config
+        self._solver = osqp.OSQP()
+        self._solver.setup(Pu, self._q, A, self._l, self._u, verbose=False,
+                           polishing=bool(c.polishing), warm_starting=bool(c.warm_starting),
+                           max_iter=int(c.max_iter), eps_abs=float(c.eps_abs),
+                           eps_rel=float(c.eps_rel),
+                           time_limit=float(c.time_limit) if c.time_limit > 0 else 1e10)
+
+    def constraint_matrix_dense(self) -> np.ndarray:
+        """Current A (n_con x n_var) as a dense array, for tests."""
+        A = self._A.copy()
+        if self._Ax_current is not None:
+            A.data[self._Ax_idx] = self._Ax_current
+        return A.toarray()
+
+    # -- runtime ----------------------------------------------------------------------------
+    def reset(self, r_prev: np.ndarray) -> None:
+        """Set r_{-1} (previous ZMP) and clear the fallback's integral."""
+        self._r_prev = as_vec2('r_prev', r_prev)
+        self.fallback.reset()
+        self._out = None
+
+    @property
+    def r_prev(self) -> Optional[np.ndarray]:
+        return None if self._r_prev is None else self._r_prev.copy()
+
+    def set_input(self, xi: np.ndarray, xi_ref_knots: np.ndarray, xi_dot_ref: np.ndarray,
+                  A_knots: np.ndarray, b_knots: np.ndarray) -> None:
+        """xi: measured DCM (2); xi_ref_knots: planned DCM at the N+1 knots t, t+T, ..., t+NT
+        ((N+1, 2)); xi_dot_ref: planned DCM velocity now (for the fallback law);
+        A_knots (N, E, 2), b_knots (N, E): ZMP constraints per knot (see polygons_to_halfspaces).
+        """
+        N, E = self.N, self.E
+        xi = as_vec2('xi', xi)
+        xr = np.asarray(xi_ref_knots, dtype=float)
+        if xr.shape != (N + 1, 2) or not np.all(np.isfinite(xr)):
+            raise ValueError('xi_ref_knots must be finite with shape (%d, 2), got %s'
+                             % (N + 1, xr.shape))
+        Ak = np.asarray(A_knots, dtype=float)
+        bk = np.asarray(b_knots, dtype=float)
+        if Ak.shape != (N, E, 2) or bk.shape != (N, E):
+            raise ValueError('A_knots/b_knots must have shapes (%d, %d, 2)/(%d, %d), got %s/%s'
+                             % (N, E, N, E, Ak.shape, bk.shape))
+        if not np.all(np.isfinite(Ak)) or np.any(np.isnan(bk)) or np.any(bk == -np.inf):
+            raise ValueError('A_knots must be finite and b_knots finite or +inf')
+        self._inp = (xi, xr, as_vec2('xi_dot_ref', xi_dot_ref), Ak, bk)
+
+    def advance(self) -> bool:
+        if self._inp is None:
+            raise RuntimeError('DcmMpcController.advance() before set_input()')
+        xi, xr, xdr, Ak, bk = self._inp
+        if self._r_prev is None:
+            self._r_prev = xi.copy()
+        N = self.N
+        ir = self._ir
+        # linear term of (11a), (11c), and the r_{-1} part of (11b)
+        q = self._q
+        W = np.vstack([np.tile(self._Q, (N, 1)), self._QN[None, :]])
+        q[:ir] = (-2.0 * W * xr).reshape(-1)
+        q[ir:] = 0.0
+        q[ir:ir + 2] = -2.0 * self._R * self._r_prev
+        self._l[0:2] = xi
+        self._u[0:2] = xi
+        self._u[self.n_eq:] = bk.reshape(-1)
+        Ax = Ak.reshape(-1)
+        matrix_updated = self._Ax_current is None or not np.array_equal(Ax, self._Ax_current)
+        if matrix_updated:
+            self._Ax_current = Ax.copy()
+            self._solver.update(q=q, l=self._l, u=self._u, Ax=self._Ax_current,
+                                Ax_idx=self._Ax_idx)
+        else:
+            self._solver.update(q=q, l=self._l, u=self._u)
+        res = self._solver.solve()
+        status = str(res.info.status)
+        ok = res.info.status_val == 1 or (self.config.accept_inaccurate
+                                           and res.info.status_val == 2)
+        if ok and res.x is not None and np.all(np.isfinite(res.x)):
+            w = res.x
+            r0 = w[ir:ir + 2].copy()
+            xi_pred = w[:ir].reshape(N + 1, 2).copy()
+            r_pred = w[ir:].reshape(N, 2).copy()
+            fallback_used = False
+            self.fallback.reset()
+        else:
+            self.fallback.set_input(xi, xr[0], xdr)
+            self.fallback.advance()
+            r0 = self.fallback.output().r_zmp_ref
+            self.fallback_count += 1
+            fallback_used = True
+            xi_pred = np.full((N + 1, 2), np.nan)
+            r_pred = np.full((N, 2), np.nan)
+        self._r_prev = r0.copy()
+        self._out = DcmMpcOutput(r_zmp_ref=r0, xi_error=xi - xr[0], status=status,
+                                 solved=not fallback_used, fallback_used=fallback_used,
+                                 fallback_count=self.fallback_count,
+                                 iterations=int(res.info.iter),
+                                 solve_time=float(res.info.solve_time),
+                                 matrix_updated=matrix_updated, xi_pred=xi_pred, r_pred=r_pred)
+        return True
+
+    def output(self) -> DcmMpcOutput:
+        if self._out is None:
+            raise RuntimeError('DcmMpcController.output() before advance()')
+        return self._out

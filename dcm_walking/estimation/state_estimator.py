@@ -1,0 +1,210 @@
+"""State estimation for the simplified-model layer: floating base (legged odometry), CoM and DCM
+from kinematics, ZMP from the foot F/T sensors, with input validation.
+
+Order within a tick:
+ 1. validate the inputs (shapes, finiteness); a rejected tick keeps the last valid estimate;
+ 2. optional first-order low-pass of the joint velocities (paper: off);
+ 3. base pose from the current stance foot (legged_odometry.py);
+ 4. ZMP and foot normal forces (zmp.py) with the sensor poses of that base estimate;
+ 5. stance-foot choice (forces with hysteresis, or the planner's contacts), base twist;
+ 6. CoM x and xdot (pinocchio), DCM xi = x + xdot / omega (Sec. II-C).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+import pinocchio as pin
+
+from dcm_walking.control.lipm import lipm_omega
+from dcm_walking.estimation.legged_odometry import (LEFT, RIGHT, BaseEstimate, LeggedOdometry,
+                                                     LeggedOdometryConfig)
+from dcm_walking.estimation.zmp import ZmpEstimate, ZmpEstimator, ZmpEstimatorConfig
+from dcm_walking.robot import icub
+
+
+@dataclass(frozen=True)
+class StateEstimatorConfig:
+    """Suggested: dt 0.01, com_height 0.53, gravity 9.81, filter_joint_velocities False,
+    joint_velocity_cutoff_hz 10.0 (used only when filtering)."""
+    dt: float                          #: control period [s]
+    com_height: float                  #: LIPM height for omega [m]
+    gravity: float                     #: [m/s^2]
+    odometry: LeggedOdometryConfig
+    zmp: ZmpEstimatorConfig
+    filter_joint_velocities: bool      #: first-order low-pass of sdot (paper: off)
+    joint_velocity_cutoff_hz: float    #: cutoff of that filter [Hz], 0 < f < 1/(2 dt)
+
+    def __post_init__(self):
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError('dt must be > 0, got %r' % (self.dt,))
+        lipm_omega(self.com_height, self.gravity)
+        if not isinstance(self.odometry, LeggedOdometryConfig):
+            raise ValueError('odometry must be a LeggedOdometryConfig')
+        if not isinstance(self.zmp, ZmpEstimatorConfig):
+            raise ValueError('zmp must be a ZmpEstimatorConfig')
+        if abs(self.zmp.gravity - self.gravity) > 1e-12:
+            raise ValueError('zmp.gravity (%r) differs from gravity (%r)'
+                             % (self.zmp.gravity, self.gravity))
+        if not isinstance(self.filter_joint_velocities, (bool, np.bool_)):
+            raise ValueError('filter_joint_velocities must be a bool')
+        fc = self.joint_velocity_cutoff_hz
+        if not (np.isfinite(fc) and 0 < fc < 0.5 / self.dt):
+            raise ValueError('joint_velocity_cutoff_hz must be in (0, %g) (Nyquist), got %r'
+                             % (0.5 / self.dt, fc))
+
+
+@dataclass
+class EstimatorInput:
+    """One tick of sensor data, joint vectors in pinocchio order (IcubModel.joint_names)."""
+    s: np.ndarray                     #: joint positions [rad]
+    sdot: np.ndarray                  #: joint velocities [rad/s]
+    wrench_left: np.ndarray           #: [f, tau] leg-on-foot, l_foot_ft_sensor frame (iCub)
+    wrench_right: np.ndarray          #: same, right foot
+    R_world_imu: Optional[np.ndarray] = None        #: IMU orientation (if use_imu_roll_pitch)
+    planned_contact: Optional[Tuple[bool, bool]] = None   #: (left, right) ('schedule')
+    T_world_base_gt: Optional[pin.SE3] = None       #: ground truth (base_source ground_truth)
+    v_base_gt: Optional[np.ndarray] = None          #: ground-truth LOCAL base twist (6)
+
+
+@dataclass
+class StateEstimate:
+    base: BaseEstimate
+    p_world_com: np.ndarray       #: CoM (3) [m]
+    v_world_com: np.ndarray       #: CoM velocity (3) [m/s]
+    xi: np.ndarray                #: DCM (2) [m], x + xdot / omega (planar)
+    zmp: ZmpEstimate
+    T_world_l_sole: pin.SE3
+    T_world_r_sole: pin.SE3
+    sdot_used: np.ndarray         #: joint velocities after the optional filter
+
+
+def _finite(a, shape) -> bool:
+    a = np.asarray(a)
+    return a.shape == shape and a.dtype.kind in 'fiu' and bool(np.all(np.isfinite(a)))
+
+
+class StateEstimator:
+    """update(inp) -> '' if accepted, else the reason (last valid estimate kept); output()."""
+
+    def __init__(self, config: StateEstimatorConfig, robot: icub.IcubModel):
+        self.config = config
+        self.robot = robot
+        self.nj = robot.nj
+        self.omega = lipm_omega(config.com_height, config.gravity)
+        self.odometry = LeggedOdometry(config.odometry, robot)
+        self.zmp = ZmpEstimator(config.zmp, robot.model, icub.L_FOOT_FT, icub.R_FOOT_FT)
+        self.fid_ls = robot.frame_id(icub.L_FOOT_FT)
+        self.fid_rs = robot.frame_id(icub.R_FOOT_FT)
+        self.fid_l = robot.frame_id(icub.L_SOLE)
+        self.fid_r = robot.frame_id(icub.R_SOLE)
+        self._alpha = 1.0 - np.exp(-2.0 * np.pi * config.joint_velocity_cutoff_hz * config.dt)
+        self._sdot_f = None
+        self._out = None
+        self.rejected_count = 0
+
+    # initialization delegates to the odometry
+    def reset_from_base(self, s, T_world_base: pin.SE3, stance: str) -> None:
+        self.odometry.reset_from_base(s, T_world_base, stance)
+        self._reset_common()
+
+    def reset_on_ground(self, s, stance: str, p_world_mid=(0.0, 0.0), yaw: float = 0.0) -> None:
+        self.odometry.reset_on_ground(s, stance, p_world_mid, yaw)
+        self._reset_common()
+
+    def _reset_common(self) -> None:
+        self._sdot_f = None
+        self._out = None
+        self.zmp.reset()
+        self.rejected_count = 0
+
+    @property
+    def has_estimate(self) -> bool:
+        return self._out is not None
+
+    def validate(self, inp: EstimatorInput) -> str:
+        """'' if the input is usable, else a reason naming the offending field."""
+        n = self.nj
+        if not _finite(inp.s, (n,)):
+            return 'joint positions rejected: need %d finite values, got %s' % (
+                n, _describe(inp.s))
+        if not _finite(inp.sdot, (n,)):
+            return 'joint velocities rejected: need %d finite values, got %s' % (
+                n, _describe(inp.sdot))
+        for name in ('wrench_left', 'wrench_right'):
+            if not _finite(getattr(inp, name), (6,)):
+                return '%s rejected: need 6 finite values, got %s' % (
+                    name, _describe(getattr(inp, name)))
+        oc = self.config.odometry
+        if oc.use_imu_roll_pitch and oc.base_source == 'legged_odometry':
+            R = inp.R_world_imu
+            if R is None or not _finite(R, (3, 3)):
+                return 'IMU orientation rejected: need a finite 3x3 rotation, got %s' % (
+                    _describe(R),)
+            if np.linalg.norm(np.asarray(R).T @ R - np.eye(3)) > 1e-3:
+                return 'IMU orientation rejected: not a rotation matrix'
+        if oc.base_source == 'ground_truth':
+            if inp.T_world_base_gt is None or inp.v_base_gt is None:
+                return 'ground-truth base missing (base_source is ground_truth)'
+            T = inp.T_world_base_gt
+            if not (_finite(T.translation, (3,)) and _finite(T.rotation, (3, 3))
+                    and _finite(inp.v_base_gt, (6,))):
+                return 'ground-truth base rejected: not finite'
+        if oc.stance_source == 'schedule' and inp.planned_contact is not None:
+            if len(inp.planned_contact) != 2:
+                return 'planned_contact rejected: need (left, right)'
+        return ''
+
+    def update(self, inp: EstimatorInput) -> str:
+        reason = self.validate(inp)
+        if reason:
+            self.rejected_count += 1
+            return reason
+        c = self.config
+        s = np.asarray(inp.s, float)
+        sdot = np.asarray(inp.sdot, float)
+        if c.filter_joint_velocities:
+            if self._sdot_f is None:
+                self._sdot_f = sdot.copy()
+            else:
+                self._sdot_f = self._sdot_f + self._alpha * (sdot - self._sdot_f)
+            sdot = self._sdot_f.copy()
+        odo = self.odometry
+        odo.set_input(s, sdot, inp.R_world_imu, inp.T_world_base_gt, inp.v_base_gt)
+        odo.advance()
+        T_wb = odo.output().T_world_base
+        Tls, Trs = T_wb * odo.T_base(self.fid_ls), T_wb * odo.T_base(self.fid_rs)
+        Tl, Tr = T_wb * odo.T_base(self.fid_l), T_wb * odo.T_base(self.fid_r)
+        self.zmp.set_input(inp.wrench_left, inp.wrench_right, Tls, Trs, Tl, Tr)
+        self.zmp.advance()
+        z = self.zmp.output()
+        odo.update_stance(z.fz_left, z.fz_right, inp.planned_contact)
+        base = odo.output()
+        # CoM from the relative kinematics (base at identity), then one rigid transform
+        q_rel = odo._q_rel
+        v = base.v
+        Jcom = pin.jacobianCenterOfMass(self.robot.model, odo.data, q_rel, False)
+        com_b = odo.data.com[0]
+        p_com = T_wb.act(com_b)
+        v_com = T_wb.rotation @ (Jcom @ v)
+        xi = p_com[:2] + v_com[:2] / self.omega
+        self._out = StateEstimate(base=base, p_world_com=p_com, v_world_com=v_com, xi=xi,
+                                  zmp=z, T_world_l_sole=Tl, T_world_r_sole=Tr, sdot_used=sdot)
+        return ''
+
+    def output(self) -> StateEstimate:
+        if self._out is None:
+            raise RuntimeError('StateEstimator.output() before the first accepted update()')
+        return self._out
+
+
+def _describe(a) -> str:
+    if a is None:
+        return 'None'
+    try:
+        arr = np.asarray(a, dtype=float)
+    except (TypeError, ValueError):
+        return type(a).__name__
+    bad = int(np.sum(~np.isfinite(arr))) if arr.size else 0
+    return 'shape %s%s' % (arr.shape, ', %d non-finite' % bad if bad else '')

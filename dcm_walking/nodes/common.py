@@ -1,0 +1,183 @@
+"""Small helpers shared by the thin node wrappers (parameters, stamps, diagnostics, warnings)."""
+from __future__ import annotations
+
+import signal
+import sys
+
+import numpy as np
+
+from dcm_walking import contract
+from dcm_walking.ros import qos_from_contract
+from dcm_walking.ros.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+NS = 1_000_000_000
+
+
+class Params:
+    """Typed access to a node's parameters: declare with a typed placeholder, read the value.
+
+    The graph layer refuses a parameter that no params file or `-p` override sets (no silent
+    defaults), and `done()` refuses keys in the files that the node did not declare.
+    """
+
+    def __init__(self, node):
+        self.node = node
+
+    def _get(self, name, placeholder):
+        self.node.declare_parameter(name, placeholder)
+        return self.node.get_parameter(name).value
+
+    def float(self, name) -> float:
+        return float(self._get(name, 0.0))
+
+    def int(self, name) -> int:
+        return int(self._get(name, 0))
+
+    def str(self, name) -> str:
+        return str(self._get(name, ''))
+
+    def bool(self, name) -> bool:
+        return bool(self._get(name, False))
+
+    def floats(self, name) -> list:
+        return [float(x) for x in self._get(name, [0.0])]
+
+    def strs(self, name) -> list:
+        return [str(x) for x in self._get(name, [''])]
+
+    def choice(self, name, options) -> str:
+        v = self.str(name)
+        if v not in options:
+            from dcm_walking.ros import ParameterError
+            raise ParameterError('node %s: parameter %s = %r, expected one of %s'
+                                 % (self.node.get_name(), name, v, ', '.join(options)))
+        return v
+
+    def done(self):
+        self.node.check_parameters_complete()
+
+
+def stamp_to_ns(stamp) -> int:
+    return int(stamp.sec) * NS + int(stamp.nanosec)
+
+
+def set_stamp(stamp, t_ns: int) -> None:
+    stamp.sec = int(t_ns // NS)
+    stamp.nanosec = int(t_ns % NS)
+
+
+def pub(node, msg_type, topic: str):
+    """Publisher on a contract topic, with the contract's QoS (type checked against the contract)."""
+    spec = contract.topic(topic)
+    _check_type(msg_type, spec)
+    return node.create_publisher(msg_type, topic, qos_from_contract(topic))
+
+
+def sub(node, msg_type, topic: str, callback, raw: bool = False):
+    spec = contract.topic(topic)
+    _check_type(msg_type, spec)
+    return node.create_subscription(msg_type, topic, callback, qos_from_contract(topic), raw=raw)
+
+
+def _check_type(msg_type, spec) -> None:
+    from dcm_walking.ros.msg import full_name
+    name = getattr(msg_type, '__name__', str(msg_type)).split('::')[-1].rstrip('_')
+    if full_name(name) != spec.type:
+        raise TypeError('topic %s is %s in msgs_spec/contract.yaml, not %s' % (spec.name, spec.type, name))
+
+
+class Throttled:
+    """Rate-limited warnings per reason key (sim-time independent: wall clock)."""
+
+    def __init__(self, logger, period_s: float = 2.0):
+        import time
+        self._time = time.monotonic
+        self.logger, self.period_s = logger, period_s
+        self._last: dict = {}
+        self.counts: dict = {}
+
+    def warn(self, reason: str, key: str = None) -> None:
+        key = key or reason.split(';')[0]
+        self.counts[key] = self.counts.get(key, 0) + 1
+        now = self._time()
+        if now - self._last.get(key, -1e9) >= self.period_s:
+            self._last[key] = now
+            n = self.counts[key]
+            self.logger.warn(reason + ('' if n == 1 else ' (%d times so far)' % n))
+
+
+def diag_msg(name: str, t_ns: int, state: str, level: int, pairs) -> DiagnosticArray:
+    arr = DiagnosticArray()
+    set_stamp(arr.header.stamp, t_ns)
+    st = DiagnosticStatus()
+    st.level = bytes([level]) if isinstance(st.level, bytes) else level
+    st.name = name
+    st.hardware_id = 'dcm_walking'
+    st.message = state
+    vals = [('state', state)] + list(pairs)
+    kvs = []
+    for k, v in vals:
+        kv = KeyValue()
+        kv.key, kv.value = str(k), str(v)
+        kvs.append(kv)
+    st.values = kvs
+    arr.status = [st]
+    return arr
+
+
+def install_sigterm():
+    """SIGTERM behaves like Ctrl-C (KeyboardInterrupt), so nodes shut down the same way."""
+    def _h(signum, frame):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, _h)
+
+
+def vec(msg_vec3) -> np.ndarray:
+    return np.array([msg_vec3.x, msg_vec3.y, msg_vec3.z])
+
+
+def set_vec(dst, v) -> None:
+    dst.x, dst.y, dst.z = float(v[0]), float(v[1]), float(v[2])
+
+
+def set_quat_xyzw(dst, q) -> None:
+    dst.x, dst.y, dst.z, dst.w = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+
+
+def quat_xyzw(q) -> np.ndarray:
+    return np.array([q.x, q.y, q.z, q.w])
+
+
+def run_main(make, run, args=None) -> int:
+    """Standard node main: init the graph layer, `make()` the node (a configuration error -- bad
+    params file, unknown key, wrong type, gains outside the paper's bounds -- prints one line and
+    returns 2, nothing started), then `run(obj)` until Ctrl-C / SIGTERM (returns 0). Any other
+    exception propagates with its traceback (non-zero exit), so the orchestrator stops the graph.
+    """
+    from dcm_walking import ros
+    install_sigterm()
+    try:
+        ros.init(args=sys.argv if args is None else args)
+    except ros.ParameterError as e:
+        print('error: %s' % e, file=sys.stderr)
+        return 2
+    try:
+        try:
+            obj = make()
+        except (ros.ParameterError, ValueError) as e:
+            print('error: %s' % e, file=sys.stderr)
+            return 2
+        try:
+            run(obj)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            close = getattr(obj, 'close', None)
+            if close is not None:
+                close()
+        return 0
+    finally:
+        try:
+            ros.shutdown()
+        except Exception:  # noqa: BLE001 - already shutting down
+            pass

@@ -1,0 +1,92 @@
+"""Foot (sole) trajectories: stance poses held exactly constant, swing interpolated.
+
+Sec. III-A: "the desired feet trajectory is obtained by cubic spline interpolation".
+Planar (x, y, yaw): rest-to-rest cubic 3u^2 - 2u^3 (zero velocity at lift-off and touch-down)
+or quintic/minimum-jerk 10u^3 - 15u^4 + 6u^5 (zero velocity and acceleration at the ends).
+Height z: two rest-to-rest pieces ground -> ground + step_height (apex at apex_time_ratio of the
+swing, zero vertical velocity there) -> ground, with the same basis (cubic: C1, quintic: C2).
+Yaw only (flat ground); yaw is interpolated along the shortest arc.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .config import SwingConfig
+from .footsteps import Footstep
+from .geometry import wrap_angle
+
+__all__ = ["FootTrajectory", "blend"]
+
+
+def blend(u: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rest-to-rest basis b(u), b'(u), b''(u) on u in [0, 1]."""
+    if kind == "cubic":
+        return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u), 6.0 - 12.0 * u
+    u2 = u * u
+    return (u2 * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u2 * (1.0 - u) ** 2,
+            60.0 * u * (1.0 - u) * (1.0 - 2.0 * u))
+
+
+class FootTrajectory:
+    """Trajectory of one sole built from its footprints (sorted by impact time)."""
+
+    def __init__(self, cfg: SwingConfig, footprints: list[Footstep]) -> None:
+        if not footprints:
+            raise ValueError("FootTrajectory needs at least the initial footprint")
+        self.cfg = cfg
+        n = len(footprints)
+        # phases: stance_0, swing_1, stance_1, swing_2, ...; phase start times t0
+        t0, t1, p0, p1, swing = [], [], [], [], []
+        for j, f in enumerate(footprints):
+            if j > 0:
+                prev = footprints[j - 1]
+                t0.append(f.lift_off_time)
+                t1.append(f.impact_time)
+                a = np.array([prev.x, prev.y, prev.z, prev.yaw])
+                b = np.array([f.x, f.y, f.z, prev.yaw + float(wrap_angle(f.yaw - prev.yaw))])
+                p0.append(a)
+                p1.append(b)
+                swing.append(True)
+            t0.append(f.impact_time)
+            t1.append(footprints[j + 1].lift_off_time if j + 1 < n else np.inf)
+            pose = np.array([f.x, f.y, f.z, f.yaw])
+            p0.append(pose)
+            p1.append(pose)
+            swing.append(False)
+        self.t0 = np.array(t0, float)
+        self.t1 = np.array(t1, float)
+        self.p0 = np.array(p0)
+        self.p1 = np.array(p1)
+        self.swing = np.array(swing, bool)
+        if np.any(np.diff(self.t0) < 0):
+            raise ValueError("FootTrajectory: footprints are not in time order")
+
+    def evaluate(self, t) -> dict:
+        """pos (n,3), yaw (n,), lin_vel (n,3), yaw_rate (n,), lin_acc (n,3), yaw_acc (n,),
+        contact (n,) bool (in contact except strictly inside a swing interval)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        i = np.clip(np.searchsorted(self.t0, t, side="right") - 1, 0, len(self.t0) - 1)
+        sw = self.swing[i]
+        T = np.where(sw, self.t1[i] - self.t0[i], 1.0)
+        u = np.where(sw, np.clip((t - self.t0[i]) / T, 0.0, 1.0), 0.0)
+        kind = self.cfg.interpolation
+        b, db, ddb = blend(u, kind)
+        d = self.p1[i] - self.p0[i]
+        pose = self.p0[i] + d * b[:, None]
+        vel = d * (db / T)[:, None]
+        acc = d * (ddb / T**2)[:, None]
+        # height profile: rise on [0, a], fall on [a, 1]
+        a = self.cfg.apex_time_ratio
+        h = self.cfg.step_height
+        rise = u <= a
+        uz = np.where(rise, u / a, (1.0 - u) / (1.0 - a))
+        bz, dbz, ddbz = blend(uz, kind)
+        dz_du = np.where(rise, dbz / a, -dbz / (1.0 - a))
+        ddz_du = np.where(rise, ddbz / a**2, ddbz / (1.0 - a) ** 2)
+        zsw = sw.astype(float) * h
+        pose[:, 2] += zsw * bz
+        vel[:, 2] += zsw * dz_du / T
+        acc[:, 2] += zsw * ddz_du / T**2
+        contact = ~(sw & (t > self.t0[i]) & (t < self.t1[i]))
+        return {"pos": pose[:, :3], "yaw": pose[:, 3], "lin_vel": vel[:, :3], "yaw_rate": vel[:, 3],
+                "lin_acc": acc[:, :3], "yaw_acc": acc[:, 3], "contact": contact}

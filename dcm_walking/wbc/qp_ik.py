@@ -1,0 +1,521 @@
+"""Whole-body QP inverse kinematics (paper Sec. III-C, eq. (14)-(19), and III-C.1).
+
+    nu* = argmin 1/2 (v_T* - J_T nu)^T K_T (v_T* - J_T nu) + 1/2 (sdot - sdot*)^T Lambda (sdot - sdot*)
+          s.t.   J_C nu = v_C*,  J_LF nu = v_LF*,  J_RF nu = v_RF*          (hard tasks, eq. (16))
+                 max(sdot-, (s_min - s)/dt) <= sdot <= min(sdot+, (s_max - s)/dt)   (eq. (18) + limits)
+
+with v_T* = -K_wT sk(R_T R_T*^T)^vee (eq. (14)), sdot* = -K_s (s - s_d) (eq. (15)),
+v_C* = xdot* - K_C^p (x - x*) - K_C^i int(x - x*) (eq. after (17)) and
+v_#F* = [p_dot*; omega*] - [K^p e^p + K^i int e^p;  K_w sk(R R*^T)^vee] (eq. (17)).
+
+Solved with OSQP, set up once with a dense sparsity pattern (so the pattern never changes) and
+updated every tick (Px, Ax, q, l, u), warm-started. If OSQP does not return `solved`, a relaxed
+QP (hard tasks as heavily weighted soft tasks, only the joint bounds kept) is solved instead;
+the per-task residuals of that solve name the task(s) that could not be met.
+
+Modes (Sec. III-C.1):
+  * position: the IK integrates nu (pinocchio.integrate over dt) and evaluates every * quantity on
+    the integrated (desired) state; output joint positions (+ velocity as feed-forward).
+  * velocity: the * quantities are evaluated on the measured state (joint encoders + the base
+    pose estimated by the estimation layer, passed as q_measured); output joint velocities.
+The base twist of the measured state is not needed: eq. (19) is first order.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, fields
+from typing import Optional
+
+import numpy as np
+import osqp
+import pinocchio as pin
+import scipy.sparse as sp
+
+from .tasks import TaskJacobians, TaskKinematics, rotation_angle, rotation_error
+
+MODES = ('position', 'velocity')
+HARD_TASKS = ('com', 'l_foot', 'r_foot')
+
+
+# ------------------------------------------------------------------------------------------
+# configuration
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WbcConfig:
+    """Configuration of the whole-body QP IK. Every field is required (no silent defaults)."""
+    mode: str                          #: 'position' | 'velocity' (Sec. III-C.1)
+    dt: float                          #: control period [s], also the limit horizon
+    controlled_joints: tuple           #: joint names that are QP variables; others held fixed
+    frame_l_sole: str                  #: left foot frame (hard task, eq. (17))
+    frame_r_sole: str                  #: right foot frame
+    frame_torso: str                   #: torso frame (soft orientation task, eq. (14))
+    com_kp: tuple                      #: K_C^p diagonal (3) [1/s]
+    com_ki: tuple                      #: K_C^i diagonal (3) [1/s^2]
+    foot_kp: tuple                     #: K_x^p diagonal (3), both feet [1/s]
+    foot_ki: tuple                     #: K_x^i diagonal (3), both feet [1/s^2]
+    foot_k_rot: tuple                  #: K_w diagonal (3), both feet [1/s]
+    torso_k_rot: tuple                 #: K_wT diagonal (3) [1/s]
+    torso_weight: tuple                #: K_T diagonal (3), cost weight
+    postural_gain: float               #: K_s (scalar) [1/s], eq. (15)
+    postural_weights: tuple            #: Lambda diagonal, one per controlled joint, eq. (14)
+    base_regularization: float         #: small weight on the base twist (keeps H > 0)
+    joint_velocity_limit: float        #: |sdot| bound [rad/s] (intersected with the URDF's)
+    joint_limit_margin: float          #: position limits shrunk by this [rad]
+    integral_limit: float              #: clamp of each integral-error component [m s]
+    relaxed_hard_weight: float         #: weight of the hard tasks in the relaxed fallback QP
+    residual_tolerance: float          #: task velocity residual above which a task "failed"
+    osqp_eps_abs: float
+    osqp_eps_rel: float
+    osqp_max_iter: int
+    osqp_polishing: bool
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first offending field."""
+        def fail(name, why):
+            raise ValueError('WbcConfig.%s: %s' % (name, why))
+        if self.mode not in MODES:
+            fail('mode', '%r is not one of %s' % (self.mode, MODES))
+        for name in ('dt', 'postural_gain', 'joint_velocity_limit', 'integral_limit',
+                     'relaxed_hard_weight', 'residual_tolerance', 'osqp_eps_abs', 'osqp_eps_rel'):
+            val = getattr(self, name)
+            if not isinstance(val, (int, float)) or isinstance(val, bool) \
+                    or not math.isfinite(val) or val <= 0:
+                fail(name, 'must be a finite number > 0, got %r' % (val,))
+        for name in ('base_regularization', 'joint_limit_margin'):
+            val = getattr(self, name)
+            if not isinstance(val, (int, float)) or isinstance(val, bool) \
+                    or not math.isfinite(val) or val < 0:
+                fail(name, 'must be a finite number >= 0, got %r' % (val,))
+        if not isinstance(self.osqp_max_iter, int) or isinstance(self.osqp_max_iter, bool) \
+                or self.osqp_max_iter <= 0:
+            fail('osqp_max_iter', 'must be a positive int, got %r' % (self.osqp_max_iter,))
+        if not isinstance(self.osqp_polishing, bool):
+            fail('osqp_polishing', 'must be a bool, got %r' % (self.osqp_polishing,))
+        for name in ('frame_l_sole', 'frame_r_sole', 'frame_torso'):
+            if not isinstance(getattr(self, name), str) or not getattr(self, name):
+                fail(name, 'must be a non-empty frame name')
+        cj = self.controlled_joints
+        if isinstance(cj, str) or len(cj) == 0 or not all(isinstance(n, str) for n in cj):
+            fail('controlled_joints', 'must be a non-empty list of joint names')
+        if len(set(cj)) != len(cj):
+            fail('controlled_joints', 'duplicate names')
+        for name, positive in (('com_kp', True), ('com_ki', False), ('foot_kp', True),
+                               ('foot_ki', False), ('foot_k_rot', True), ('torso_k_rot', True),
+                               ('torso_weight', True)):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape != (3,) or not np.all(np.isfinite(v)):
+                fail(name, 'must be 3 finite numbers, got %r' % (getattr(self, name),))
+            if np.any(v < 0) or (positive and np.any(v <= 0)):
+                fail(name, 'must be %s' % ('> 0' if positive else '>= 0'))
+        w = np.asarray(self.postural_weights, dtype=float)
+        if w.shape != (len(cj),):
+            fail('postural_weights', 'needs one weight per controlled joint (%d), got %d'
+                 % (len(cj), w.size))
+        if not np.all(np.isfinite(w)) or np.any(w <= 0):
+            fail('postural_weights', 'must all be finite and > 0')
+        for name in ('com_kp', 'foot_kp', 'foot_k_rot'):
+            if np.max(getattr(self, name)) * self.dt >= 2.0:
+                fail(name, 'gain * dt >= 2 makes the discrete loop unstable')
+
+
+# ------------------------------------------------------------------------------------------
+# inputs / outputs
+# ------------------------------------------------------------------------------------------
+@dataclass
+class WbcReferences:
+    """Desired quantities at the current tick (world frame; velocities in mixed representation)."""
+    p_world_com: np.ndarray         #: x* (3,)
+    v_world_com: np.ndarray         #: xdot* (3,), output of the ZMP-CoM controller eq. (13)
+    T_world_lsole: pin.SE3          #: desired left sole pose
+    v_world_lsole: np.ndarray       #: (6,) [p_dot*, omega*] of the left sole, world coordinates
+    T_world_rsole: pin.SE3
+    v_world_rsole: np.ndarray
+    R_world_torso: np.ndarray       #: R_T* (3, 3)
+
+
+@dataclass
+class WbcOutput:
+    """Command and diagnostics of one tick. Joint arrays are over ALL joints, pinocchio order
+    (`WholeBodyIK.joint_names`); joints not controlled keep their held value / zero velocity."""
+    valid: bool                    #: a command has been computed since reset()
+    s_command: np.ndarray          #: desired joint positions at t + dt
+    sdot_command: np.ndarray       #: joint velocities (velocity mode command / position feed-fwd)
+    nu: np.ndarray                 #: QP solution (mixed base twist + controlled sdot)
+    q_desired: np.ndarray          #: position mode: integrated state at t + dt; velocity: q_meas
+    status: str                    #: 'solved' | 'relaxed' | 'held' | 'not_started'
+    solver_status: str             #: OSQP status of the main QP ('' if not run)
+    qp_iterations: int             #: OSQP iterations (main + relaxed if run)
+    solve_time: float              #: wall time of advance() [s]
+    task_residuals: dict           #: |J nu - v*| per task ('com', 'l_foot', 'r_foot', 'torso')
+    failed_tasks: tuple            #: hard tasks above residual_tolerance, worst first
+    tracking_errors: dict          #: errors at the evaluated state [m] / [rad]
+    fallback_count: int            #: ticks solved by the relaxed fallback since reset()
+    rejected_count: int            #: inputs rejected since reset()
+    reason: str                    #: why the tick was relaxed/held/rejected ('' if nominal)
+
+
+def _check_vec(name, x, n):
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        return None, '%s is not numeric' % name
+    if a.shape != (n,):
+        return None, '%s has shape %s, expected (%d,)' % (name, a.shape, n)
+    if not np.all(np.isfinite(a)):
+        return None, '%s is not finite' % name
+    return a, ''
+
+
+def _check_rot(name, R):
+    try:
+        a = np.asarray(R, dtype=float)
+    except (TypeError, ValueError):
+        return None, '%s is not numeric' % name
+    if a.shape != (3, 3):
+        return None, '%s has shape %s, expected (3, 3)' % (name, a.shape)
+    if not np.all(np.isfinite(a)):
+        return None, '%s is not finite' % name
+    if np.max(np.abs(a.T @ a - np.eye(3))) > 1e-6 or np.linalg.det(a) < 0:
+        return None, '%s is not a rotation matrix' % name
+    return a, ''
+
+
+def _check_se3(name, T):
+    if not isinstance(T, pin.SE3):
+        return None, '%s must be a pinocchio.SE3' % name
+    R, why = _check_rot(name + '.rotation', T.rotation)
+    if R is None:
+        return None, why
+    p, why = _check_vec(name + '.translation', T.translation, 3)
+    if p is None:
+        return None, why
+    return pin.SE3(R, p), ''
+
+
+# ------------------------------------------------------------------------------------------
+# dense-pattern sparse helpers
+# ------------------------------------------------------------------------------------------
+def _pattern_csc(mask: np.ndarray):
+    """CSC matrix with ones on `mask` (no zero ever dropped) + (row, col) of each stored entry."""
+    rows, cols = np.nonzero(mask)
+    M = sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=mask.shape)
+    M.sort_indices()
+    col_of = np.repeat(np.arange(mask.shape[1]), np.diff(M.indptr))
+    return M, M.indices.copy(), col_of
+
+
+# ------------------------------------------------------------------------------------------
+# solver
+# ------------------------------------------------------------------------------------------
+class WholeBodyIK:
+    """The whole-body QP of eq. (19); one class for both modes (Sec. III-C.1).
+
+    Usage per tick:  reason = set_input(refs, q_measured);  advance();  out = output()
+    `set_input` returns None when accepted, else the rejection reason (the last valid command
+    is then held by advance()).
+    """
+
+    def __init__(self, robot, cfg: WbcConfig):
+        cfg.validate()
+        self.cfg = cfg
+        self.robot = robot
+        self.model = robot.model
+        self.nq, self.nv, self.nj = self.model.nq, self.model.nv, robot.nj
+        self.joint_names = list(robot.joint_names)
+        for fname, attr in ((cfg.frame_l_sole, 'frame_l_sole'), (cfg.frame_r_sole, 'frame_r_sole'),
+                            (cfg.frame_torso, 'frame_torso')):
+            if not self.model.existFrame(fname):
+                raise ValueError('WbcConfig.%s: frame %r does not exist in the model'
+                                 % (attr, fname))
+        jidx = []
+        for n in cfg.controlled_joints:
+            try:
+                jidx.append(robot.joint_index(n))
+            except ValueError:
+                raise ValueError('WbcConfig.controlled_joints: joint %r does not exist in the '
+                                 'model' % n) from None
+        self.jidx = np.asarray(jidx, dtype=int)            # index in s
+        self.nc = len(jidx)
+        self.n = 6 + self.nc
+        self.kin = TaskKinematics(self.model, 6 + self.jidx,
+                                  self.model.getFrameId(cfg.frame_l_sole),
+                                  self.model.getFrameId(cfg.frame_r_sole),
+                                  self.model.getFrameId(cfg.frame_torso))
+        # joint bounds (controlled joints)
+        self.s_min = robot.lower[self.jidx] + cfg.joint_limit_margin
+        self.s_max = robot.upper[self.jidx] - cfg.joint_limit_margin
+        bad = np.nonzero(self.s_min > self.s_max)[0]
+        if bad.size:
+            raise ValueError('WbcConfig.joint_limit_margin: %.3f leaves no range for joint %r'
+                             % (cfg.joint_limit_margin, cfg.controlled_joints[bad[0]]))
+        urdf_v = robot.velocity_limit[self.jidx]
+        self.v_max = np.where(urdf_v > 0, np.minimum(urdf_v, cfg.joint_velocity_limit),
+                              cfg.joint_velocity_limit)
+        self.Kc_p, self.Kc_i = np.asarray(cfg.com_kp, float), np.asarray(cfg.com_ki, float)
+        self.Kf_p, self.Kf_i = np.asarray(cfg.foot_kp, float), np.asarray(cfg.foot_ki, float)
+        self.Kf_w = np.asarray(cfg.foot_k_rot, float)
+        self.Kt_w, self.Kt = np.asarray(cfg.torso_k_rot, float), np.asarray(cfg.torso_weight, float)
+        self.Lam = np.asarray(cfg.postural_weights, float)
+        self._setup_qps()
+        self._q0: Optional[np.ndarray] = None
+
+    # -- QP structure (set up once) -------------------------------------------------------
+    def _setup_qps(self):
+        """Both OSQP problems are set up once; afterwards only values change (fixed pattern:
+        P dense upper triangle, A dense task rows + identity bound rows)."""
+        n, nc, nh = self.n, self.nc, 15
+        cfg = self.cfg
+        self._nh = nh
+        P_mask = np.triu(np.ones((n, n), dtype=bool))
+        P0, self._P_r, self._P_c = _pattern_csc(P_mask)
+        A_mask = np.zeros((nh + nc, n), dtype=bool)
+        A_mask[:nh, :] = True
+        A_mask[nh + np.arange(nc), 6 + np.arange(nc)] = True
+        A0, self._A_r, self._A_c = _pattern_csc(A_mask)
+        self._A = np.zeros((nh + nc, n))
+        self._A[nh + np.arange(nc), 6 + np.arange(nc)] = 1.0
+        Ab_mask = np.zeros((nc, n), dtype=bool)
+        Ab_mask[np.arange(nc), 6 + np.arange(nc)] = True
+        Ab0, _, _ = _pattern_csc(Ab_mask)
+        # placeholder values: nonzero on the whole pattern, P diagonally dominant (PD)
+        P_ph = np.full((n, n), 1e-3) + n * np.eye(n)
+        P_init = sp.csc_matrix((P_ph[self._P_r, self._P_c], P0.indices, P0.indptr), shape=(n, n))
+        A_init = sp.csc_matrix((np.ones(A0.nnz), A0.indices, A0.indptr), shape=A0.shape)
+        settings = dict(verbose=False, eps_abs=cfg.osqp_eps_abs, eps_rel=cfg.osqp_eps_rel,
+                        max_iter=cfg.osqp_max_iter, polishing=cfg.osqp_polishing,
+                        warm_starting=True)
+        lo = np.concatenate([np.zeros(nh), -np.ones(nc)])
+        up = np.concatenate([np.zeros(nh), np.ones(nc)])
+        self._qp = osqp.OSQP()
+        self._qp.setup(P_init, np.zeros(n), A_init, lo, up, **settings)
+        self._qp_r = osqp.OSQP()
+        Ab_init = sp.csc_matrix((np.ones(nc), Ab0.indices, Ab0.indptr), shape=Ab0.shape)
+        self._qp_r.setup(P_init.copy(), np.zeros(n), Ab_init, -np.ones(nc), np.ones(nc),
+                         **settings)
+
+    # -- state -----------------------------------------------------------------------------
+    def reset(self, q0: np.ndarray) -> None:
+        """Start from configuration q0 (nq): integrated state (position mode), held values of
+        the uncontrolled joints, postural reference s_d = q0's joints; integrals cleared."""
+        q0, why = _check_vec('q0', q0, self.nq)
+        if q0 is None:
+            raise ValueError(why)
+        q0 = q0.copy()
+        q0[3:7] /= np.linalg.norm(q0[3:7])
+        self._q0 = q0
+        self._q = q0.copy()                 # state the * quantities are evaluated on
+        self.s_postural = q0[7:][self.jidx].copy()
+        self._int_com = np.zeros(3)
+        self._int_l = np.zeros(3)
+        self._int_r = np.zeros(3)
+        self._refs: Optional[WbcReferences] = None
+        self._rejected_reason = ''
+        self._fallbacks = 0
+        self._rejected = 0
+        self._solved_once = False
+        nu0 = np.zeros(self.n)
+        self._out = WbcOutput(valid=False, s_command=q0[7:].copy(), sdot_command=np.zeros(self.nj),
+                              nu=nu0, q_desired=q0.copy(), status='not_started', solver_status='',
+                              qp_iterations=0, solve_time=0.0, task_residuals={},
+                              failed_tasks=(), tracking_errors={}, fallback_count=0,
+                              rejected_count=0, reason='')
+        self._qp.warm_start(x=np.zeros(self.n), y=np.zeros(self._nh + self.nc))
+
+    def set_postural_reference(self, s_full: np.ndarray) -> Optional[str]:
+        """Postural target s_d (all joints, pinocchio order) of eq. (15)."""
+        s, why = _check_vec('s_postural', s_full, self.nj)
+        if s is None:
+            return why
+        self.s_postural = s[self.jidx].copy()
+        return None
+
+    def set_input(self, refs: WbcReferences, q_measured: Optional[np.ndarray] = None
+                  ) -> Optional[str]:
+        """Give this tick's references (and, in velocity mode, the measured state
+        q = [p_world_base, quat_world_base xyzw, s] with the estimated base pose).
+        Returns None if accepted, else the reason; nothing is changed on rejection."""
+        if self._q0 is None:
+            raise RuntimeError('WholeBodyIK.reset(q0) must be called first')
+        reason = self._validate(refs, q_measured)
+        if reason:
+            self._rejected_reason = reason
+            return reason
+        self._rejected_reason = ''
+        self._refs = self._clean
+        if q_measured is not None and self.cfg.mode == 'velocity':
+            self._q = self._clean_q
+        return None
+
+    def _validate(self, refs, q_measured) -> str:
+        if not isinstance(refs, WbcReferences):
+            return 'references must be a WbcReferences'
+        out = {}
+        for f in fields(WbcReferences):
+            x = getattr(refs, f.name)
+            if f.name.startswith('T_'):
+                a, why = _check_se3(f.name, x)
+            elif f.name.startswith('R_'):
+                a, why = _check_rot(f.name, x)
+            else:
+                a, why = _check_vec(f.name, x, 6 if 'sole' in f.name else 3)
+            if a is None:
+                return 'rejected reference: ' + why
+            out[f.name] = a
+        self._clean = WbcReferences(**out)
+        self._clean_q = None
+        if self.cfg.mode == 'velocity' and q_measured is None:
+            return 'rejected joint state: velocity mode needs q_measured'
+        if q_measured is not None:
+            q, why = _check_vec('q_measured', q_measured, self.nq)
+            if q is None:
+                return 'rejected joint state: ' + why
+            nq = np.linalg.norm(q[3:7])
+            if abs(nq - 1.0) > 1e-3:
+                return 'rejected joint state: base quaternion norm %.4f' % nq
+            q = q.copy()
+            q[3:7] /= nq
+            self._clean_q = q
+        return ''
+
+    # -- one tick ----------------------------------------------------------------------------
+    def advance(self) -> None:
+        """Solve eq. (19) for the current input; in position mode integrate nu over dt."""
+        t_start = time.perf_counter()
+        if self._q0 is None:
+            raise RuntimeError('WholeBodyIK.reset(q0) must be called first')
+        if self._rejected_reason or self._refs is None:
+            if self._rejected_reason:
+                reason = self._rejected_reason
+                self._rejected += 1
+                self._rejected_reason = ''   # holds this tick; the next input is judged anew
+            else:
+                reason = 'no reference yet'
+            self._out = WbcOutput(**{**self._out.__dict__, 'status': 'held', 'reason': reason,
+                                     'rejected_count': self._rejected,
+                                     'solve_time': time.perf_counter() - t_start})
+            return
+        cfg, refs, q = self.cfg, self._refs, self._q
+        K = self.kin.compute(q)
+        # ---- desired task velocities ----------------------------------------------------
+        e_com = K.p_world_com - refs.p_world_com
+        e_l = K.T_world_lsole.translation - refs.T_world_lsole.translation
+        e_r = K.T_world_rsole.translation - refs.T_world_rsole.translation
+        lim = cfg.integral_limit
+        int_com = np.clip(self._int_com + e_com * cfg.dt, -lim, lim)
+        int_l = np.clip(self._int_l + e_l * cfg.dt, -lim, lim)
+        int_r = np.clip(self._int_r + e_r * cfg.dt, -lim, lim)
+        v_com = refs.v_world_com - self.Kc_p * e_com - self.Kc_i * int_com          # eq. (16)+
+        eR_l = rotation_error(K.T_world_lsole.rotation, refs.T_world_lsole.rotation)
+        eR_r = rotation_error(K.T_world_rsole.rotation, refs.T_world_rsole.rotation)
+        v_l = refs.v_world_lsole - np.concatenate([self.Kf_p * e_l + self.Kf_i * int_l,
+                                                   self.Kf_w * eR_l])                  # eq. (17)
+        v_r = refs.v_world_rsole - np.concatenate([self.Kf_p * e_r + self.Kf_i * int_r,
+                                                   self.Kf_w * eR_r])
+        eR_t = rotation_error(K.R_world_torso, refs.R_world_torso)
+        v_t = -self.Kt_w * eR_t                                                        # eq. (14)
+        s = q[7:][self.jidx]
+        sdot_post = -cfg.postural_gain * (s - self.s_postural)                        # eq. (15)
+        # ---- bounds: eq. (18) intersected with position limits over dt --------------------
+        lb = np.maximum(-self.v_max, (self.s_min - s) / cfg.dt)
+        ub = np.minimum(self.v_max, (self.s_max - s) / cfg.dt)
+        lb = np.minimum(lb, self.v_max)       # outside a limit: allow moving back, stay ordered
+        ub = np.maximum(ub, -self.v_max)
+        ub = np.maximum(ub, lb)
+        # ---- cost eq. (14) ----------------------------------------------------------------
+        n = self.n
+        JtK = K.J_torso.T * self.Kt
+        H = JtK @ K.J_torso
+        g = -JtK @ v_t
+        H[6:, 6:] += np.diag(self.Lam)
+        g[6:] -= self.Lam * sdot_post
+        H[np.arange(6), np.arange(6)] += cfg.base_regularization
+        J_hard = np.vstack([K.J_com, K.J_lsole, K.J_rsole])
+        b_hard = np.concatenate([v_com, v_l, v_r])
+        self._A[:15] = J_hard
+        lo = np.concatenate([b_hard, lb])
+        up = np.concatenate([b_hard, ub])
+        qp = self._qp
+        qp.update(Px=H[self._P_r, self._P_c], Ax=self._A[self._A_r, self._A_c], q=g, l=lo, u=up)
+        res = qp.solve(raise_error=False)
+        iters = int(res.info.iter)
+        solver_status = str(res.info.status)
+        x = res.x
+        ok = (x is not None and np.all(np.isfinite(x))
+              and (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
+                   or (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED_INACCURATE
+                       and np.max(np.abs(J_hard @ x - b_hard)) <= cfg.residual_tolerance)))
+        status, reason = 'solved', ''
+        if not ok:
+            # relaxed QP: hard tasks as heavily weighted soft tasks, only bounds kept
+            w = cfg.relaxed_hard_weight
+            Hr = H + w * (J_hard.T @ J_hard)
+            gr = g - w * (J_hard.T @ b_hard)
+            self._qp_r.update(Px=Hr[self._P_r, self._P_c], q=gr, l=lb, u=ub)
+            rr = self._qp_r.solve(raise_error=False)
+            iters += int(rr.info.iter)
+            xr = rr.x
+            self._fallbacks += 1
+            if xr is not None and np.all(np.isfinite(xr)):
+                x = xr
+                status = 'relaxed'
+            else:
+                x = np.zeros(n)
+                status = 'held'
+            qp.warm_start(x=x, y=np.zeros(self._nh + self.nc))
+        x = x.copy()
+        x[6:] = np.clip(x[6:], lb, ub)        # bounded command, also within OSQP tolerance
+        x[:6] = np.clip(x[:6], -1e3, 1e3)
+        residuals = {'com': float(np.linalg.norm(K.J_com @ x - v_com)),
+                     'l_foot': float(np.linalg.norm(K.J_lsole @ x - v_l)),
+                     'r_foot': float(np.linalg.norm(K.J_rsole @ x - v_r)),
+                     'torso': float(np.linalg.norm(K.J_torso @ x - v_t))}
+        failed = tuple(sorted((t for t in HARD_TASKS if residuals[t] > cfg.residual_tolerance),
+                              key=lambda t: -residuals[t]))
+        if status != 'solved':
+            if failed:
+                reason = 'hard task(s) %s could not be met (residual %s); OSQP status %r' % (
+                    ', '.join(failed), ', '.join('%.3g' % residuals[t] for t in failed),
+                    solver_status)
+            else:
+                reason = 'OSQP status %r; relaxed solve meets all hard tasks' % solver_status
+            if status == 'held':
+                reason += '; relaxed solve failed too (%s): zero velocity' % rr.info.status
+        # ---- commit ---------------------------------------------------------------------
+        self._int_com, self._int_l, self._int_r = int_com, int_l, int_r
+        sdot_full = np.zeros(self.nj)
+        sdot_full[self.jidx] = x[6:]
+        v = self.kin.nu_to_v(q, x)
+        q_next = pin.integrate(self.model, q, v * cfg.dt)
+        if cfg.mode == 'position':
+            self._q = q_next
+            s_cmd = q_next[7:].copy()
+        else:
+            s_cmd = q_next[7:].copy()           # convenience: measured + dt * command
+        errors = {'com': float(np.linalg.norm(e_com)), 'l_foot_pos': float(np.linalg.norm(e_l)),
+                  'r_foot_pos': float(np.linalg.norm(e_r)),
+                  'l_foot_rot': rotation_angle(K.T_world_lsole.rotation,
+                                               refs.T_world_lsole.rotation),
+                  'r_foot_rot': rotation_angle(K.T_world_rsole.rotation,
+                                               refs.T_world_rsole.rotation),
+                  'torso_rot': rotation_angle(K.R_world_torso, refs.R_world_torso)}
+        self._out = WbcOutput(valid=True, s_command=s_cmd, sdot_command=sdot_full, nu=x,
+                              q_desired=q_next if cfg.mode == 'position' else q.copy(),
+                              status=status, solver_status=solver_status, qp_iterations=iters,
+                              solve_time=time.perf_counter() - t_start, task_residuals=residuals,
+                              failed_tasks=failed, tracking_errors=errors,
+                              fallback_count=self._fallbacks, rejected_count=self._rejected,
+                              reason=reason)
+
+    def output(self) -> WbcOutput:
+        return self._out
+
+    # -- helpers -----------------------------------------------------------------------------
+    @property
+    def q(self) -> np.ndarray:
+        """State the next tick's * quantities are evaluated on (integrated or measured)."""
+        return self._q.copy()
+
+    def task_jacobians(self, q: np.ndarray) -> TaskJacobians:
+        """Task quantities + Jacobians (mixed representation) at q (for tests/diagnostics)."""
+        return self.kin.compute(q)

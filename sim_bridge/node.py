@@ -1,0 +1,307 @@
+"""sim_bridge node: MuJoCo iCub (sim_bridge.sim.IcubSim) on the ROS 2 graph.
+
+Per control tick t_k = k * control_period:
+  1. publish /clock = t_k, then the state measured at t_k: /joint_states, /ft/{l,r}_foot/wrench,
+     /imu/data, /ground_truth/odom, /tf (every tf_every_ticks), /diagnostics;
+  2. lockstep: wait (spinning) for /joint_command stamped t_k, up to lockstep_timeout_s of wall
+     time; if it does not come, hold the last command, count a missed tick, warn.
+     real-time: take whatever command arrived (zero-order hold);
+  3. apply the pushes (/sim/push) whose stamp is <= t_k, step physics to t_{k+1}; in real-time
+     mode sleep until the wall clock reaches t_{k+1} (scaled by realtime_factor).
+Fallen (base too low, or a link other than the soles touching the floor): state `fallen` and
+fall_time_s on /diagnostics; the bridge keeps publishing so the orchestrator ends the run.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from dcm_walking import validation
+from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, run_main, set_quat_xyzw,
+                                      set_stamp, set_vec, stamp_to_ns, sub)
+from dcm_walking.robot import icub
+from dcm_walking.robot.icub import StandingPostureConfig
+from dcm_walking.ros import Node, spin_once
+from dcm_walking.ros.msg import (Clock, Imu, JointState, Odometry, String, TFMessage,
+                                 TransformStamped, WrenchStamped)
+from dcm_walking.timing import StageTimers
+
+from .model import GroupGains, ModelConfig
+from .sim import IcubSim, SensorConfig, SimConfig
+
+
+def read_posture(P: Params) -> StandingPostureConfig:
+    """The standing posture shared by the bridge (initial state) and the wbc (walking posture)."""
+    seed_names = P.strs('posture.seed_joints')
+    seed_values = P.floats('posture.seed_values')
+    if len(seed_names) != len(seed_values):
+        raise ValueError('posture.seed_joints and posture.seed_values differ in length')
+    return StandingPostureConfig(com_height=P.float('posture.com_height'),
+                                 foot_width=P.float('posture.foot_width'),
+                                 com_x_offset=P.float('posture.com_x_offset'),
+                                 torso_pitch=P.float('posture.torso_pitch'),
+                                 s_seed=tuple(zip(seed_names, seed_values)))
+
+
+def _gains(P: Params, prefix: str) -> GroupGains:
+    return GroupGains(legs=P.float(prefix + '.legs'), torso=P.float(prefix + '.torso'),
+                      arms=P.float(prefix + '.arms'), head=P.float(prefix + '.head'))
+
+
+class SimBridge:
+    def __init__(self):
+        self.node = n = Node('sim_bridge')
+        P = Params(n)
+        self.dt_ns = int(round(P.float('control_period') * NS))
+        self.lockstep = P.bool('lockstep')
+        mode = P.choice('mode', ('position', 'velocity'))
+        self.lockstep_timeout = P.float('lockstep_timeout_s')
+        self.startup_subscribers = P.int('startup_wait_subscribers')
+        self.startup_timeout = P.float('startup_timeout_s')
+        self.realtime_factor = P.float('realtime_factor')
+        self.tf_every = P.int('tf_every_ticks')
+        self.diag_every = P.int('diagnostics_every_ticks')
+        self.max_sim_time = P.float('max_sim_time')
+        model_cfg = ModelConfig(
+            robot_name=P.str('robot_name'), timestep=P.float('physics_timestep'),
+            integrator=P.str('integrator'), actuation=mode,
+            position_kp=_gains(P, 'position_kp'), position_kv=_gains(P, 'position_kv'),
+            velocity_kv=_gains(P, 'velocity_kv'), armature=P.float('armature'),
+            damping=P.float('damping'), frictionloss=P.float('frictionloss'),
+            contact_friction=tuple(P.floats('contact_friction')),
+            foot_box_size=tuple(P.floats('foot_box_size')), foot_box_x_min=icub.FOOT_X_MIN,
+            body_floor_collision=P.bool('body_floor_collision'), cache_dir=P.str('cache_dir'))
+        sensors = SensorConfig(
+            profile=P.choice('sensors', ('ideal', 'realistic')), seed=P.int('seed'),
+            delay_ticks=P.int('noise.delay_ticks'),
+            ft_force_noise=P.float('noise.ft_force'), ft_torque_noise=P.float('noise.ft_torque'),
+            ft_force_bias=P.float('noise.ft_force_bias'),
+            ft_torque_bias=P.float('noise.ft_torque_bias'),
+            ft_bias_time_constant=P.float('noise.ft_bias_time_constant'),
+            encoder_resolution=P.float('noise.encoder_resolution'),
+            gyro_noise=P.float('noise.gyro'), acc_noise=P.float('noise.acc'),
+            orientation_noise=P.float('noise.orientation'))
+        cfg = SimConfig(model=model_cfg, sensors=sensors, posture=read_posture(P),
+                        fall_base_height=P.float('fall_base_height'))
+        P.done()
+        dt_phys_ns = int(round(model_cfg.timestep * NS))
+        if self.dt_ns % dt_phys_ns:
+            raise ValueError('sim_bridge: control_period must be a multiple of physics_timestep')
+        self.sim = IcubSim(cfg)
+        self.robot = self.sim.robot
+        self.mode = mode
+        self.throttle = Throttled(n.get_logger())
+        self.timers = StageTimers()
+        # publishers (contract QoS)
+        self.p_clock = pub(n, Clock, '/clock')
+        self.p_js = pub(n, JointState, '/joint_states')
+        self.p_ft = {'l': pub(n, WrenchStamped, '/ft/l_foot/wrench'),
+                     'r': pub(n, WrenchStamped, '/ft/r_foot/wrench')}
+        self.p_imu = pub(n, Imu, '/imu/data')
+        self.p_odom = pub(n, Odometry, '/ground_truth/odom')
+        self.p_tf = pub(n, TFMessage, '/tf')
+        self.p_tf_static = pub(n, TFMessage, '/tf_static')
+        self.p_desc = pub(n, String, '/robot_description')
+        from dcm_walking.ros.msg import DiagnosticArray
+        self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
+        sub(n, JointState, '/joint_command', self._on_command)
+        sub(n, WrenchStamped, '/sim/push', self._on_push)
+        self.k = 0
+        self.cmd_stamp_ns = None     # stamp of the last accepted command
+        self.missed_ticks = 0
+        self.rejected_commands = 0
+        self.pushes = []             # pending (t_ns, seq, body, force, torque)
+        self._push_seq = 0
+        self.fall_time = None
+        desc = String()
+        desc.data = icub.urdf_text(model_cfg.robot_name)
+        self.p_desc.publish(desc)
+        self.p_tf_static.publish(TFMessage())
+        self._body_frames = [(f.name, i) for i, f in enumerate(self.robot.model.frames)
+                             if f.type == pin.FrameType.BODY]
+        n.get_logger().info('sim_bridge ready: %s, %s mode, %s sensors, %s'
+                            % (model_cfg.robot_name, mode, sensors.profile,
+                               'lockstep' if self.lockstep else 'real-time'))
+
+    # -- inputs -------------------------------------------------------------------------------
+    def _on_command(self, msg):
+        t_ns = stamp_to_ns(msg.header.stamp)
+        values = list(msg.position) if self.mode == 'position' else list(msg.velocity)
+        field = 'position' if self.mode == 'position' else 'velocity'
+        reason = validation.first(
+            validation.length(values, len(msg.name), '/joint_command', field),
+            validation.finite(values, '/joint_command', field),
+            validation.known_names(msg.name, self.robot.joint_names, '/joint_command'))
+        if reason is None:
+            reason = self.sim.set_command(list(msg.name), values)
+            if reason is not None:
+                reason = '/joint_command: ' + reason + '; last valid command held'
+        if reason is not None:
+            self.rejected_commands += 1
+            self.throttle.warn(reason)
+            # a rejected command still answers its tick in lockstep (the last valid one is held)
+        self.cmd_stamp_ns = t_ns
+
+    def _on_push(self, msg):
+        f = [msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z]
+        tq = [msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z]
+        reason = validation.finite(f + tq, '/sim/push', 'wrench')
+        body = msg.header.frame_id
+        if reason is None:
+            try:
+                self.sim.model.body(body)
+            except KeyError:
+                reason = '/sim/push: unknown body %r; push ignored' % body
+        if reason is not None:
+            self.throttle.warn(reason)
+            return
+        t_ns = stamp_to_ns(msg.header.stamp)
+        if t_ns == 0:
+            t_ns = (self.k + 1) * self.dt_ns
+        self._push_seq += 1
+        self.pushes.append((t_ns, self._push_seq, body, f, tq))
+        self.pushes.sort()
+
+    # -- outputs ------------------------------------------------------------------------------
+    def _publish_state(self, t_ns: int):
+        st = self.sim.state(contacts=False)
+        clk = Clock()
+        set_stamp(clk.clock, t_ns)
+        self.p_clock.publish(clk)
+        js = JointState()
+        set_stamp(js.header.stamp, t_ns)
+        js.name = list(st.joint_names)
+        js.position = st.joint_positions.tolist()
+        js.velocity = st.joint_velocities.tolist()
+        js.effort = st.joint_efforts.tolist()
+        self.p_js.publish(js)
+        for side in 'lr':
+            w = WrenchStamped()
+            set_stamp(w.header.stamp, t_ns)
+            w.header.frame_id = st.ft_frames[side]
+            set_vec(w.wrench.force, st.ft_wrench[side][:3])
+            set_vec(w.wrench.torque, st.ft_wrench[side][3:])
+            self.p_ft[side].publish(w)
+        imu = Imu()
+        set_stamp(imu.header.stamp, t_ns)
+        imu.header.frame_id = icub.IMU
+        set_quat_xyzw(imu.orientation, st.imu_quat_xyzw)
+        set_vec(imu.angular_velocity, st.imu_gyro)
+        set_vec(imu.linear_acceleration, st.imu_acc)
+        self.p_imu.publish(imu)
+        od = Odometry()
+        set_stamp(od.header.stamp, t_ns)
+        od.header.frame_id = 'odom'
+        od.child_frame_id = icub.BASE
+        set_vec(od.pose.pose.position, st.base_pose[:3])
+        set_quat_xyzw(od.pose.pose.orientation, st.base_pose[3:])
+        set_vec(od.twist.twist.linear, st.base_twist_local[:3])
+        set_vec(od.twist.twist.angular, st.base_twist_local[3:])
+        self.p_odom.publish(od)
+        if self.tf_every > 0 and self.k % self.tf_every == 0:
+            self._publish_tf(t_ns, st.base_q)
+        if st.fallen and self.fall_time is None:
+            self.fall_time = st.fall_time
+            self.node.get_logger().warn('robot fell at t=%.3f s (%s)' % (st.fall_time, st.fall_reason))
+        return st
+
+    def _publish_tf(self, t_ns, q):
+        model, data = self.robot.model, self.robot.data
+        pin.framesForwardKinematics(model, data, q)
+        tfs = []
+        for name, fid in self._body_frames:
+            if name in ('universe',):
+                continue
+            M = data.oMf[fid]
+            ts = TransformStamped()
+            set_stamp(ts.header.stamp, t_ns)
+            ts.header.frame_id = 'odom'
+            ts.child_frame_id = name
+            set_vec(ts.transform.translation, M.translation)
+            set_quat_xyzw(ts.transform.rotation, pin.Quaternion(M.rotation).coeffs())
+            tfs.append(ts)
+        m = TFMessage()
+        m.transforms = tfs
+        self.p_tf.publish(m)
+
+    def _publish_diag(self, t_ns, full: bool):
+        state = 'fallen' if self.fall_time is not None else 'running'
+        pairs = [('sim_time_s', '%.3f' % (t_ns / NS)), ('missed_ticks', self.missed_ticks),
+                 ('rejected_commands', self.rejected_commands),
+                 ('mode', self.mode), ('lockstep', str(self.lockstep).lower())]
+        if self.fall_time is not None:
+            pairs.append(('fall_time_s', '%.3f' % self.fall_time))
+        st = self.timers.stats.get('step')
+        if st is not None and st.count:
+            pairs.append(('step.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))
+        if full:
+            pairs += self.timers.key_values()
+        self.p_diag.publish(diag_msg('sim_bridge', t_ns, state, 2 if self.fall_time else 0, pairs))
+
+    # -- main loop ----------------------------------------------------------------------------
+    def _wait_for_graph(self):
+        """Start barrier: the expected subscribers of /joint_states and a /joint_command writer."""
+        t_end = time.monotonic() + self.startup_timeout
+        while time.monotonic() < t_end:
+            spin_once(self.node, timeout_sec=0.05)
+            if (self.p_js.get_subscription_count() >= self.startup_subscribers):
+                return True
+        self.node.get_logger().warn('startup: only %d of %d subscribers of /joint_states after %.1f s'
+                                    % (self.p_js.get_subscription_count(), self.startup_subscribers,
+                                       self.startup_timeout))
+        return False
+
+    def run(self):
+        self._wait_for_graph()
+        wall0 = time.monotonic()
+        max_k = int(round(self.max_sim_time * NS / self.dt_ns)) if self.max_sim_time > 0 else None
+        while True:
+            t_ns = self.k * self.dt_ns
+            self._publish_state(t_ns)
+            self._publish_diag(t_ns, full=(self.k % self.diag_every == 0))
+            if max_k is not None and self.k >= max_k:
+                # stay alive (the orchestrator stops the graph); keep answering the graph
+                spin_once(self.node, timeout_sec=0.1)
+                continue
+            if self.lockstep:
+                deadline = time.monotonic() + self.lockstep_timeout
+                while self.cmd_stamp_ns != t_ns:
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        self.missed_ticks += 1
+                        self.throttle.warn('lockstep: no /joint_command stamped %.3f s within %.1f s;'
+                                           ' last command held (missed tick)'
+                                           % (t_ns / NS, self.lockstep_timeout), key='missed')
+                        break
+                    spin_once(self.node, timeout_sec=min(left, 0.5))
+            else:
+                spin_once(self.node, timeout_sec=0.0)
+            # pushes due at this tick (latest per body wins)
+            while self.pushes and self.pushes[0][0] <= t_ns:
+                _, _, body, f, tq = self.pushes.pop(0)
+                self.sim.apply_wrench(body, f, tq)
+            with self.timers.stage('step'):
+                self.sim.step_control(self.dt_ns / NS)
+            self.k += 1
+            if not self.lockstep:
+                target = wall0 + self.k * self.dt_ns / NS / self.realtime_factor
+                while True:
+                    left = target - time.monotonic()
+                    if left <= 0:
+                        break
+                    spin_once(self.node, timeout_sec=left)
+
+    def close(self):
+        pass
+
+
+def main(args=None):
+    sys.exit(run_main(SimBridge, lambda b: b.run(), args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,114 @@
+"""Two processes over the DDS backend: contract QoS, intact delivery, latched late joiners,
+and ROS-2-looking discovery data (rt/ names, dds_ types, typehash and enclave USER_DATA)."""
+import json
+import os
+import random
+import subprocess
+import sys
+import time
+
+import pytest
+
+from helpers_ros import TEST_DIR, subprocess_env
+from helpers_ros.peer import messages
+
+from dcm_walking import contract, ros
+
+pytestmark = [pytest.mark.graph, pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')]
+
+PEER = os.path.join(TEST_DIR, 'helpers_ros', 'peer.py')
+TOPICS = ['/joint_states', '/walking/cmd_vel', '/ft/l_foot/wrench', '/walking/com_command', '/tf']
+LATCHED = ['/walking/reference', '/robot_description', '/tf_static']
+
+
+def _peer(mode, topics, env, *extra):
+    return subprocess.Popen([sys.executable, PEER, mode, '--topics', ','.join(topics), *extra],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _received(proc, timeout=30):
+    out, err = proc.communicate(timeout=timeout)
+    assert proc.returncode == 0, err
+    lines = [json.loads(x) for x in out.splitlines() if x.startswith('{')]
+    by_topic = {}
+    for r in lines:
+        by_topic.setdefault(r['topic'], []).append(bytes.fromhex(r['hex']))
+    return by_topic
+
+
+def _assert_intact(by_topic, topics, seed, count):
+    for t in topics:
+        want = [ros.serialize(m) for m in messages(t, seed, count)]
+        got = by_topic.get(t, [])
+        assert len(got) == count, f'{t}: got {len(got)} of {count}'
+        for w, g in zip(want, got):
+            # Cyclone pads the payload to a multiple of 4 bytes
+            assert g[:len(w)] == w and set(g[len(w):]) <= {0} and len(g) - len(w) < 4, t
+            assert ros.deserialize(g, contract.topic(t).type) == ros.deserialize(w, contract.topic(t).type)
+
+
+def test_pub_sub_two_processes():
+    env = subprocess_env(ros.pick_domain_id())
+    sub = _peer('sub', TOPICS, env, '--count', '4', '--timeout', '20')
+    assert sub.stdout.readline().strip() == 'ready'
+    pub = _peer('pub', TOPICS, env, '--count', '4', '--seed', '7')
+    by_topic = _received(sub)
+    assert pub.wait(20) == 0, pub.stderr.read()
+    _assert_intact(by_topic, TOPICS, '7', 4)
+    # non-trivial content really went through
+    traj = ros.deserialize(by_topic['/walking/com_command'][0], 'trajectory_msgs/msg/MultiDOFJointTrajectory')
+    assert len(traj.points) == 3 and len(traj.points[0].transforms) == 3
+
+
+def test_transient_local_late_joiner():
+    env = subprocess_env(ros.pick_domain_id())
+    pub = _peer('pub', LATCHED, env, '--latched', '--count', '2', '--seed', '3', '--hold', '15')
+    try:
+        assert pub.stdout.readline().strip() == 'published'
+        time.sleep(0.3)
+        sub = _peer('sub', LATCHED, env, '--count', '1', '--timeout', '10')
+        by_topic = _received(sub)
+    finally:
+        pub.kill()
+        pub.wait()
+    # depth 1 (contract): the late joiner gets exactly the last sample of each topic
+    for t in LATCHED:
+        assert len(by_topic.get(t, [])) == 1, t
+        last = ros.serialize(messages(t, '3', 2)[-1])
+        assert by_topic[t][0][:len(last)] == last
+
+
+def test_discovery_looks_like_ros2(monkeypatch):
+    from dcm_walking.ros import graph
+    from dcm_walking.ros._types import type_hash
+    did = ros.pick_domain_id()
+    env = subprocess_env(did)
+    topics = ['/joint_states', '/tf_static']
+    pub = _peer('pub', topics, env, '--latched', '--count', '1', '--hold', '15')
+    try:
+        assert pub.stdout.readline().strip() == 'published'
+        monkeypatch.setenv('ROS_DOMAIN_ID', str(did))
+        ros.init([])
+        try:
+            end = time.time() + 10
+            while True:
+                g = graph.discover(0.3)
+                pubs = {p['topic']: p for p in g['publications']}
+                if all('rt' + t in pubs for t in topics) or time.time() > end:
+                    break
+        finally:
+            ros.shutdown()
+    finally:
+        pub.kill()
+        pub.wait()
+    for t in topics:
+        p = pubs['rt' + t]
+        tn = contract.topic(t).type
+        pkg, _, name = tn.split('/')
+        assert p['type'] == f'{pkg}::msg::dds_::{name}_'
+        assert p['user_data'] == f'typehash={type_hash(tn)};' and p['user_data'].startswith('typehash=RIHS01_')
+    assert 'TransientLocal' in pubs['rt/tf_static']['durability']
+    remote = {pubs['rt/joint_states']['participant']}
+    parts = {p['key']: p for p in g['participants']}
+    assert remote <= set(parts)
+    assert all(parts[k]['user_data'] == 'enclave=/;' for k in remote)

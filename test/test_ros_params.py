@@ -1,0 +1,188 @@
+"""Parameters: rclpy typing, YAML files, -p overrides, /**, __node remap, and the strict rules."""
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from helpers_ros import subprocess_env
+
+from dcm_walking import ros
+from dcm_walking.ros import ParameterError, ParameterType
+
+
+@pytest.fixture
+def ctx(monkeypatch):
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(ros.pick_domain_id()))
+    started = []
+
+    def start(*argv):
+        ros.init(['prog', *argv])
+        started.append(1)
+    yield start
+    if ros.ok():
+        ros.shutdown()
+
+
+def write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return str(p)
+
+
+GOOD = """
+    /**:
+      ros__parameters:
+        use_sim_time: true
+    planner:
+      ros__parameters:
+        step_time: 0.85
+        n_steps: 4
+        mode: dcm
+        enabled: true
+        gains: [1.1, 0.042]
+        names: [a, b]
+        mpc:
+          horizon: 2.0
+          solver: {max_iter: 100}
+    dcm_controller:
+      ros__parameters:
+        k_dcm: 1.1
+"""
+
+
+def declare_planner(n):
+    n.declare_parameter('step_time', 0.0)
+    n.declare_parameter('n_steps', 0)
+    n.declare_parameter('mode', '')
+    n.declare_parameter('enabled', False)
+    n.declare_parameter('gains', [0.0])
+    n.declare_parameter('names', ParameterType.STRING_ARRAY)
+    n.declare_parameter('mpc.horizon', 0.0)
+    n.declare_parameter('mpc.solver.max_iter', 0)
+
+
+def test_good_file_override_and_wildcard(ctx, tmp_path):
+    f = write(tmp_path, 'p.yaml', GOOD)
+    ctx('--ros-args', '--params-file', f, '-p', 'planner:step_time:=0.9', '-p', 'planner:gains:=[2.0, 3.0]')
+    n = ros.Node('planner')
+    declare_planner(n)
+    n.check_parameters_complete()
+    assert n.get_parameter('step_time').value == 0.9  # -p wins over the file
+    assert n.get_parameter('gains').value == [2.0, 3.0]
+    assert n.get_parameter('n_steps').value == 4
+    assert n.get_parameter('mode').value == 'dcm' and n.get_parameter('enabled').value is True
+    assert n.get_parameter('names').value == ['a', 'b']
+    assert n.get_parameter('mpc.solver.max_iter').value == 100  # nested dicts -> dotted names
+    assert n.get_parameter('use_sim_time').value is True  # from /**
+    assert n.get_clock().ros_time_is_active
+    # /** applies to every node
+    c = ros.Node('dcm_controller')
+    c.declare_parameter('k_dcm', 0.0)
+    c.check_parameters_complete()
+    assert c.get_parameter('use_sim_time').value is True
+    rows = ros.dump_declarations(n)
+    assert {r['name'] for r in rows} >= {'step_time', 'mpc.horizon', 'use_sim_time'}
+    assert '| `step_time` | float |' in ros.declarations_markdown(n)
+
+
+def test_unknown_key_refused(ctx, tmp_path):
+    f = write(tmp_path, 'p.yaml', GOOD.replace('n_steps: 4', 'n_steps: 4\n        stpe_time: 1.0'))
+    ctx('--ros-args', '--params-file', f)
+    n = ros.Node('planner')
+    declare_planner(n)
+    with pytest.raises(ParameterError) as e:
+        n.check_parameters_complete()
+    msg = str(e.value)
+    assert '\n' not in msg and f in msg and 'planner' in msg and 'stpe_time' in msg
+
+
+def test_int_for_float_refused(ctx, tmp_path):
+    f = write(tmp_path, 'p.yaml', GOOD.replace('step_time: 0.85', 'step_time: 1'))
+    ctx('--ros-args', '--params-file', f)
+    n = ros.Node('planner')
+    with pytest.raises(ParameterError) as e:
+        n.declare_parameter('step_time', 0.0)
+    msg = str(e.value)
+    assert '\n' not in msg and f in msg and 'planner' in msg and 'step_time' in msg and 'float' in msg
+
+
+@pytest.mark.parametrize('bad', ['gains: [1, 0.042]', 'gains: 1.5', 'enabled: 1', 'n_steps: 4.0',
+                                 'n_steps: true', 'mode: 3'])
+def test_wrong_types_refused(ctx, tmp_path, bad):
+    key = bad.split(':')[0]
+    text = GOOD
+    for line in ('gains: [1.1, 0.042]', 'enabled: true', 'n_steps: 4', 'mode: dcm'):
+        if line.startswith(key + ':'):
+            text = text.replace(line, bad)
+    f = write(tmp_path, 'p.yaml', text)
+    ctx('--ros-args', '--params-file', f)
+    n = ros.Node('planner')
+    with pytest.raises(ParameterError) as e:
+        declare_planner(n)
+    assert key in str(e.value) and f in str(e.value)
+
+
+def test_missing_file_refused(ctx, tmp_path):
+    missing = str(tmp_path / 'nope.yaml')
+    with pytest.raises(ParameterError) as e:
+        ctx('--ros-args', '--params-file', missing)
+    assert missing in str(e.value) and '\n' not in str(e.value)
+
+
+def test_missing_required_parameter_refused(ctx, tmp_path):
+    f = write(tmp_path, 'p.yaml', GOOD)
+    ctx('--ros-args', '--params-file', f)
+    n = ros.Node('planner')
+    with pytest.raises(ParameterError) as e:
+        n.declare_parameter('swing_height', 0.02)
+    msg = str(e.value)
+    assert 'planner' in msg and 'swing_height' in msg and f in msg and '\n' not in msg
+    # use_sim_time is the only parameter with a default
+    m = ros.Node('other', use_global_arguments=False)
+    assert m.get_parameter('use_sim_time').value is False
+
+
+def test_remap_node_name_and_targeted_override(ctx, tmp_path):
+    f = write(tmp_path, 'p.yaml', GOOD)
+    ctx('--ros-args', '--params-file', f, '-r', '__node:=dcm_controller', '-p', 'dcm_controller:k_dcm:=2.5')
+    n = ros.Node('whatever')
+    assert n.get_name() == 'dcm_controller'
+    assert n.declare_parameter('k_dcm', 0.0).value == 2.5
+    n.check_parameters_complete()
+
+
+def test_yaml_like_rcl(ctx, tmp_path):
+    f = write(tmp_path, 'p.yaml', """
+        n:
+          ros__parameters:
+            a: 1e3
+            b: "1.0"
+            c: [true, false]
+        """)
+    ctx('--ros-args', '--params-file', f, '-p', 'd:=-2')
+    n = ros.Node('n')
+    assert n.declare_parameter('a', 0.0).value == 1000.0  # rcl reads 1e3 as a double
+    assert n.declare_parameter('b', '').value == '1.0'
+    assert n.declare_parameter('c', [False]).value == [True, False]
+    assert n.declare_parameter('d', 0).value == -2
+    n.check_parameters_complete()
+
+
+def test_main_exits_2_with_one_line(tmp_path):
+    f = write(tmp_path, 'p.yaml', GOOD.replace('k_dcm: 1.1', 'k_dcm: 1'))
+    code = textwrap.dedent("""
+        import sys
+        from dcm_walking import ros
+        class C(ros.Node):
+            def __init__(self):
+                super().__init__('dcm_controller')
+                self.declare_parameter('k_dcm', 0.0)
+                self.check_parameters_complete()
+        sys.exit(ros.run_node(C))
+        """)
+    r = subprocess.run([sys.executable, '-c', code, '--ros-args', '--params-file', f],
+                       env=subprocess_env(ros.pick_domain_id()), capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and f in lines[0] and 'dcm_controller' in lines[0] and 'k_dcm' in lines[0]

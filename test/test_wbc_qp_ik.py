@@ -1,0 +1,389 @@
+"""Whole-body QP IK (dcm_walking.wbc): task Jacobians, closed loops, infeasibility, bad input."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from dcm_walking.robot.icub import (ARM_JOINTS, LEG_JOINTS, TORSO_JOINTS, IcubModel,
+                                    StandingPostureConfig, standing_posture)
+from dcm_walking.wbc import (MinJerkJointInterpolator, PrepareRobotConfig, SyntheticWalkConfig,
+                             SyntheticWalkingReference, WbcConfig, WbcReferences, WholeBodyIK,
+                             rotation_angle)
+
+DT = 0.01
+CONTROLLED = tuple(LEG_JOINTS + TORSO_JOINTS + ARM_JOINTS)
+SEED = (('l_hip_pitch', 0.5), ('r_hip_pitch', 0.5), ('l_knee', -1.0), ('r_knee', -1.0),
+        ('l_ankle_pitch', -0.5), ('r_ankle_pitch', -0.5), ('l_shoulder_roll', 0.3),
+        ('r_shoulder_roll', 0.3), ('l_elbow', 0.5), ('r_elbow', 0.5))
+
+
+def make_cfg(mode='position', **kw) -> WbcConfig:
+    d = dict(mode=mode, dt=DT, controlled_joints=CONTROLLED, frame_l_sole='l_sole',
+             frame_r_sole='r_sole', frame_torso='chest',
+             com_kp=(50.0,) * 3, com_ki=(100.0,) * 3, foot_kp=(50.0,) * 3, foot_ki=(100.0,) * 3,
+             foot_k_rot=(50.0,) * 3, torso_k_rot=(10.0,) * 3, torso_weight=(100.0,) * 3,
+             postural_gain=5.0, postural_weights=(1.0,) * len(CONTROLLED),
+             base_regularization=1e-6, joint_velocity_limit=10.0, joint_limit_margin=0.01,
+             integral_limit=0.02, relaxed_hard_weight=1e4, residual_tolerance=1e-3,
+             osqp_eps_abs=1e-5, osqp_eps_rel=1e-5, osqp_max_iter=4000, osqp_polishing=False)
+    d.update(kw)
+    return WbcConfig(**d)
+
+
+@pytest.fixture(scope='module')
+def robot():
+    return IcubModel()
+
+
+@pytest.fixture(scope='module')
+def q_stand(robot):
+    return standing_posture(robot, StandingPostureConfig(
+        com_height=0.50, foot_width=0.14, com_x_offset=0.0, torso_pitch=0.1, s_seed=SEED))
+
+
+def walking_reference(ik, q0, n_steps=10):
+    K = ik.task_jacobians(q0)
+    return SyntheticWalkingReference(
+        SyntheticWalkConfig(t_start=1.0, n_steps=n_steps, step_time=0.85, swing_time=0.6,
+                            step_length=0.15, step_height=0.025, sway=0.03),
+        K.p_world_com, K.T_world_lsole, K.T_world_rsole, K.R_world_torso)
+
+
+def errors(ik, q, ref: WbcReferences):
+    K = ik.task_jacobians(q)
+    return dict(
+        com=np.linalg.norm(K.p_world_com - ref.p_world_com),
+        l_pos=np.linalg.norm(K.T_world_lsole.translation - ref.T_world_lsole.translation),
+        r_pos=np.linalg.norm(K.T_world_rsole.translation - ref.T_world_rsole.translation),
+        l_rot=rotation_angle(K.T_world_lsole.rotation, ref.T_world_lsole.rotation),
+        r_rot=rotation_angle(K.T_world_rsole.rotation, ref.T_world_rsole.rotation),
+        torso=rotation_angle(K.R_world_torso, ref.R_world_torso))
+
+
+def within_limits(robot, q, tol=1e-9):
+    s = q[7:]
+    return bool(np.all(s >= robot.lower - tol) and np.all(s <= robot.upper + tol))
+
+
+# ------------------------------------------------------------------------------------------
+# Jacobians vs finite differences
+# ------------------------------------------------------------------------------------------
+def test_task_jacobians_finite_differences(robot, q_stand):
+    ik = WholeBodyIK(robot, make_cfg())
+    rng = np.random.default_rng(0)
+    model, data = robot.model, robot.data
+    fl, fr, ft = (model.getFrameId(n) for n in ('l_sole', 'r_sole', 'chest'))
+    for trial in range(2):
+        # random base pose (exercises the mixed base columns) and random joints within limits
+        s = robot.lower + (robot.upper - robot.lower) * rng.uniform(0.2, 0.8, robot.nj)
+        R = pin.rpy.rpyToMatrix(*rng.uniform(-0.5, 0.5, 3))
+        q = robot.make_q(rng.uniform(-1, 1, 3), R, s) if trial else q_stand.copy()
+        K = ik.task_jacobians(q)
+
+        def quantities(qq):
+            pin.forwardKinematics(model, data, qq)
+            pin.updateFramePlacements(model, data)
+            c = pin.centerOfMass(model, data, qq, False).copy()
+            return c, pin.SE3(data.oMf[fl]), pin.SE3(data.oMf[fr]), data.oMf[ft].rotation.copy()
+
+        h = 1e-5
+        for i in range(ik.n):
+            e = np.zeros(ik.n)
+            e[i] = 1.0
+            v = ik.kin.nu_to_v(q, e)
+            cp, lp, rp, tp = quantities(pin.integrate(model, q, h * v))
+            cm, lm, rm, tm = quantities(pin.integrate(model, q, -h * v))
+            fd_com = (cp - cm) / (2 * h)
+            fd_l = np.concatenate([(lp.translation - lm.translation) / (2 * h),
+                                   pin.log3(lp.rotation @ lm.rotation.T) / (2 * h)])
+            fd_r = np.concatenate([(rp.translation - rm.translation) / (2 * h),
+                                   pin.log3(rp.rotation @ rm.rotation.T) / (2 * h)])
+            fd_t = pin.log3(tp @ tm.T) / (2 * h)
+            np.testing.assert_allclose(K.J_com[:, i], fd_com, atol=1e-6, err_msg='com col %d' % i)
+            np.testing.assert_allclose(K.J_lsole[:, i], fd_l, atol=1e-6, err_msg='l_sole %d' % i)
+            np.testing.assert_allclose(K.J_rsole[:, i], fd_r, atol=1e-6, err_msg='r_sole %d' % i)
+            np.testing.assert_allclose(K.J_torso[:, i], fd_t, atol=1e-6, err_msg='torso %d' % i)
+        # nu <-> v round trip
+        nu = rng.normal(size=ik.n)
+        np.testing.assert_allclose(ik.kin.v_to_nu(q, ik.kin.nu_to_v(q, nu)), nu, atol=1e-12)
+
+
+# ------------------------------------------------------------------------------------------
+# kinematic closed loops
+# ------------------------------------------------------------------------------------------
+def run_walk(robot, ik, ref, q_robot0, T, actuator_gain=None):
+    """Closed loop for T seconds. Position mode: the IK's integrated state is the robot.
+    Velocity mode: the robot integrates the command (joints * actuator_gain, base twist of the
+    QP as a perfect base estimate) and the IK reads the resulting measured q."""
+    q = q_robot0.copy()
+    errs, limits_ok, statuses = [], True, []
+    for k in range(int(round(T / DT))):
+        t = k * DT
+        r = ref.sample(t)
+        if ik.cfg.mode == 'position':
+            q = ik.q
+            assert ik.set_input(r) is None
+        else:
+            assert ik.set_input(r, q) is None
+        errs.append(errors(ik, q, r))
+        limits_ok &= within_limits(robot, q)
+        ik.advance()
+        out = ik.output()
+        statuses.append(out.status)
+        assert np.all(np.isfinite(out.nu))
+        if ik.cfg.mode == 'velocity':
+            nu = out.nu.copy()
+            if actuator_gain is not None:
+                nu[6:] *= actuator_gain
+            q = pin.integrate(robot.model, q, ik.kin.nu_to_v(q, nu) * DT)
+    e = {key: np.array([x[key] for x in errs]) for key in errs[0]}
+    return e, limits_ok, statuses
+
+
+def hard_max(e, k0=0):
+    return max(np.max(e[key][k0:]) for key in ('com', 'l_pos', 'r_pos'))
+
+
+def test_position_mode_tracks_10s_walk(robot, q_stand):
+    ik = WholeBodyIK(robot, make_cfg('position'))
+    ik.reset(q_stand)
+    ref = walking_reference(ik, q_stand)
+    e, limits_ok, statuses = run_walk(robot, ik, ref, q_stand, 10.0)
+    assert hard_max(e) < 1e-3, {k: v.max() for k, v in e.items()}
+    assert max(e['l_rot'].max(), e['r_rot'].max()) < np.deg2rad(0.1)
+    assert e['torso'].max() < np.deg2rad(1.0)
+    assert limits_ok
+    assert statuses.count('solved') == len(statuses)
+    # the reference really walks: the feet moved ~1.2 m
+    assert ref.sample(10.0).T_world_lsole.translation[0] > 1.0
+    assert ik.output().fallback_count == 0
+
+
+def test_position_mode_tracks_planner_walk(robot):
+    """Same closed loop on the real planner's references (dcm_walking.planning, paper preset:
+    0.2 m/s goal, CoM height 0.53 m, 0.16 m step width)."""
+    planning = pytest.importorskip('dcm_walking.planning.walking_planner')
+    from dcm_walking.planning.config import PAPER_PRESET, PlannerConfig
+    q0 = standing_posture(robot, StandingPostureConfig(
+        com_height=PAPER_PRESET['dcm']['com_height'],
+        foot_width=PAPER_PRESET['footsteps']['nominal_step_width'], com_x_offset=0.0,
+        torso_pitch=PAPER_PRESET['swing']['torso_pitch'], s_seed=SEED))
+    ik = WholeBodyIK(robot, make_cfg('position'))
+    ik.reset(q0)
+    K = ik.task_jacobians(q0)
+    pl = planning.WalkingPlanner(PlannerConfig.from_dict(PAPER_PRESET))
+    pl.initialize(planning.InitialState(
+        0.0, planning.SolePose(*K.T_world_lsole.translation, 0.0),
+        planning.SolePose(*K.T_world_rsole.translation, 0.0), tuple(K.p_world_com[:2])))
+    pl.set_goal(0.2, 0.0, 0.0, 1.0)
+
+    def Rz(a):
+        return pin.utils.rpyToMatrix(0.0, 0.0, a)
+
+    worst = {}
+    for k in range(1000):
+        t = k * DT
+        pl.advance(t)
+        p = pl.state_at(t)
+        ref = WbcReferences(
+            np.r_[p.p_world_com[:2], K.p_world_com[2]], np.asarray(p.v_world_com, float),
+            pin.SE3(Rz(p.yaw_world_lsole), np.asarray(p.p_world_lsole, float)),
+            np.r_[p.v_world_lsole, 0.0, 0.0, p.yaw_rate_world_lsole],
+            pin.SE3(Rz(p.yaw_world_rsole), np.asarray(p.p_world_rsole, float)),
+            np.r_[p.v_world_rsole, 0.0, 0.0, p.yaw_rate_world_rsole],
+            Rz(p.yaw_world_torso) @ K.R_world_torso)
+        for key, val in errors(ik, ik.q, ref).items():
+            worst[key] = max(worst.get(key, 0.0), val)
+        assert within_limits(robot, ik.q)
+        assert ik.set_input(ref) is None
+        ik.advance()
+        assert ik.output().status == 'solved', ik.output().reason
+    assert max(worst['com'], worst['l_pos'], worst['r_pos']) < 1e-3, worst
+    assert worst['torso'] < np.deg2rad(1.0)
+    assert p.p_world_lsole[0] > 1.0      # it walked
+
+
+def perturbed(robot, q, rng, joint_sigma=0.01, base=0.005):
+    qp = q.copy()
+    idx = 7 + robot.joint_indices(CONTROLLED)
+    qp[idx] += rng.uniform(-joint_sigma, joint_sigma, len(idx))
+    qp[:3] += rng.uniform(-base, base, 3)
+    return qp
+
+
+def test_position_mode_perturbed_initial_state_converges(robot, q_stand):
+    ik = WholeBodyIK(robot, make_cfg('position'))
+    q_start = perturbed(robot, q_stand, np.random.default_rng(1))
+    ik.reset(q_start)
+    ik.set_postural_reference(q_stand[7:])
+    ref = walking_reference(ik, q_stand)
+    e, limits_ok, _ = run_walk(robot, ik, ref, q_start, 6.0)
+    assert hard_max(e, 0) > 3e-3           # a real initial error...
+    assert hard_max(e, 150) < 1e-3          # ...gone after 1.5 s, while walking
+    assert e['torso'][150:].max() < np.deg2rad(1.0)
+    assert limits_ok
+
+
+def test_velocity_mode_closed_loop_converges(robot, q_stand):
+    ik = WholeBodyIK(robot, make_cfg('velocity'))
+    ik.reset(q_stand)
+    ref = walking_reference(ik, q_stand)
+    q_start = perturbed(robot, q_stand, np.random.default_rng(2))
+    e, limits_ok, _ = run_walk(robot, ik, ref, q_start, 6.0)
+    assert hard_max(e, 0) > 3e-3
+    assert hard_max(e, 150) < 1e-3
+    assert e['torso'][150:].max() < np.deg2rad(1.0)
+    assert limits_ok
+
+
+def test_velocity_mode_actuator_gain_error_bounded(robot, q_stand):
+    """Imperfect actuator (joints move at 80 % of the command): the measured-state feedback
+    (Sec. III-C.1) keeps the errors bounded (a few mm at 0.75 m/s swing speed)."""
+    ik = WholeBodyIK(robot, make_cfg('velocity'))
+    ik.reset(q_stand)
+    ref = walking_reference(ik, q_stand, n_steps=6)
+    e, limits_ok, _ = run_walk(robot, ik, ref, q_stand, 8.0, actuator_gain=0.8)
+    assert hard_max(e) < 6e-3, {k: v.max() for k, v in e.items()}
+    assert hard_max(e, 700) < 1e-3      # standing again at the end: converged
+    assert e['torso'].max() < np.deg2rad(3.0)   # soft task, lowest priority
+    assert limits_ok
+
+
+def test_joint_limits_respected_when_posture_asks_beyond(robot, q_stand):
+    ik = WholeBodyIK(robot, make_cfg('position'))
+    ik.reset(q_stand)
+    K = ik.task_jacobians(q_stand)
+    s_bad = q_stand[7:].copy()
+    i_el, i_tp = robot.joint_index('l_elbow'), robot.joint_index('torso_roll')
+    s_bad[i_el] = robot.upper[i_el] + 1.0
+    s_bad[i_tp] = robot.lower[i_tp] - 1.0
+    assert ik.set_postural_reference(s_bad) is None
+    ref = WbcReferences(K.p_world_com, np.zeros(3), K.T_world_lsole, np.zeros(6),
+                        K.T_world_rsole, np.zeros(6), K.R_world_torso)
+    for _ in range(200):
+        ik.set_input(ref)
+        ik.advance()
+        q = ik.q
+        assert within_limits(robot, q)
+        assert np.all(np.abs(ik.output().sdot_command) <= ik.cfg.joint_velocity_limit + 1e-12)
+    s = ik.q[7:]
+    assert s[i_el] == pytest.approx(robot.upper[i_el] - 0.01, abs=1e-6)   # at the margin
+    assert errors(ik, ik.q, ref)['com'] < 1e-4
+
+
+# ------------------------------------------------------------------------------------------
+# infeasible hard constraints
+# ------------------------------------------------------------------------------------------
+def test_infeasible_foot_target_reported_bounded(robot, q_stand):
+    ik = WholeBodyIK(robot, make_cfg('position'))
+    ik.reset(q_stand)
+    K = ik.task_jacobians(q_stand)
+    T_far = pin.SE3(K.T_world_lsole.rotation, K.T_world_lsole.translation + [0.8, 0.3, 0.2])
+    ref = WbcReferences(K.p_world_com, np.zeros(3), T_far, np.zeros(6),
+                        K.T_world_rsole, np.zeros(6), K.R_world_torso)
+    for k in range(100):
+        assert ik.set_input(ref) is None
+        ik.advance()
+        out = ik.output()
+        assert out.status == 'relaxed', (k, out.status, out.reason)
+        assert out.failed_tasks[0] == 'l_foot'
+        assert 'l_foot' in out.reason
+        assert np.all(np.isfinite(out.nu)) and np.all(np.isfinite(out.s_command))
+        assert np.all(np.abs(out.sdot_command) <= ik.cfg.joint_velocity_limit + 1e-12)
+        assert within_limits(robot, ik.q)
+    assert out.fallback_count == 100
+    # the right foot (feasible) is still held, by the relaxed solve
+    assert errors(ik, ik.q, ref)['r_pos'] < 1e-2
+    # back to a feasible reference: the main QP solves again
+    ref_ok = dataclasses.replace(ref, T_world_lsole=ik.task_jacobians(ik.q).T_world_lsole)
+    ik.set_input(ref_ok)
+    ik.advance()
+    assert ik.output().status in ('solved', 'relaxed')
+
+
+# ------------------------------------------------------------------------------------------
+# bad input, bad config
+# ------------------------------------------------------------------------------------------
+def test_bad_input_rejected_last_command_held(robot, q_stand):
+    ik = WholeBodyIK(robot, make_cfg('velocity'))
+    ik.reset(q_stand)
+    ref = walking_reference(ik, q_stand).sample(0.5)
+    assert ik.set_input(ref, q_stand) is None
+    ik.advance()
+    good = ik.output()
+    assert good.status == 'solved' and good.valid
+    bad_com = dataclasses.replace(ref, p_world_com=np.array([np.nan, 0.0, 0.5]))
+    reason = ik.set_input(bad_com, q_stand)
+    assert reason and 'p_world_com' in reason
+    ik.advance()
+    held = ik.output()
+    assert held.status == 'held' and held.rejected_count == 1 and 'p_world_com' in held.reason
+    np.testing.assert_array_equal(held.sdot_command, good.sdot_command)
+    np.testing.assert_array_equal(held.s_command, good.s_command)
+    bad_twist = dataclasses.replace(ref, v_world_lsole=np.array([0, 0, np.inf, 0, 0, 0]))
+    assert 'v_world_lsole' in ik.set_input(bad_twist, q_stand)
+    reason = ik.set_input(ref, q_stand[:-1])
+    assert 'q_measured' in reason and 'shape' in reason
+    reason = ik.set_input(ref, None)
+    assert 'q_measured' in reason
+    q_nan = q_stand.copy()
+    q_nan[10] = np.nan
+    assert 'q_measured' in ik.set_input(ref, q_nan)
+    ik.advance()
+    out = ik.output()
+    assert out.status == 'held' and out.rejected_count == 2
+    np.testing.assert_array_equal(out.sdot_command, good.sdot_command)
+    # a valid input resumes
+    assert ik.set_input(ref, q_stand) is None
+    ik.advance()
+    assert ik.output().status == 'solved'
+
+
+def test_config_errors_name_the_culprit(robot):
+    with pytest.raises(ValueError, match='l_knee_typo'):
+        WholeBodyIK(robot, make_cfg(controlled_joints=CONTROLLED[:-1] + ('l_knee_typo',)))
+    with pytest.raises(ValueError, match='no_such_frame'):
+        WholeBodyIK(robot, make_cfg(frame_torso='no_such_frame'))
+    with pytest.raises(ValueError, match='postural_weights'):
+        WholeBodyIK(robot, make_cfg(postural_weights=(1.0,) * 3))
+    with pytest.raises(ValueError, match='mode'):
+        WholeBodyIK(robot, make_cfg(mode='torque'))
+    with pytest.raises(ValueError, match='foot_kp'):
+        WholeBodyIK(robot, make_cfg(foot_kp=(50.0, -1.0, 50.0)))
+    with pytest.raises(ValueError, match='dt'):
+        WholeBodyIK(robot, make_cfg(dt=float('nan')))
+
+
+# ------------------------------------------------------------------------------------------
+# prepare robot
+# ------------------------------------------------------------------------------------------
+def test_prepare_robot_min_jerk(robot, q_stand):
+    with pytest.raises(ValueError, match='duration'):
+        MinJerkJointInterpolator(PrepareRobotConfig(duration=0.0))
+    interp = MinJerkJointInterpolator(PrepareRobotConfig(duration=2.0))
+    s0 = robot.neutral_s()
+    s1 = q_stand[7:]
+    assert interp.set_input(s0, s1[:-1]) is not None
+    assert interp.set_input(s0, s1) is None
+    out = interp.output()
+    np.testing.assert_allclose(out.s, s0)
+    assert not out.done and np.all(out.sdot == 0)
+    prev = s0
+    vmax = 0.0
+    for _ in range(250):
+        interp.advance(DT)
+        o = interp.output()
+        vmax = max(vmax, np.max(np.abs(o.sdot)))
+        # numerical derivative agrees with the analytic velocity
+        np.testing.assert_allclose((o.s - prev) / DT, o.sdot, atol=2e-2)
+        prev = o.s
+    assert o.done
+    np.testing.assert_allclose(o.s, s1)
+    np.testing.assert_allclose(o.sdot, 0.0)
+    mid = interp.sample(1.0)
+    np.testing.assert_allclose(mid.s, 0.5 * (s0 + s1))
+    np.testing.assert_allclose(np.max(np.abs(mid.sdot)), 1.875 * np.max(np.abs(s1 - s0)) / 2.0)
+    assert vmax <= 1.875 * np.max(np.abs(s1 - s0)) / 2.0 + 1e-12
