@@ -172,9 +172,10 @@ topics:
     frame: odom
     fields:
       header.stamp: the tick t_k it answers.
-      joint_names: [com, zmp]
+      joint_names: [com, zmp, base]
       points[0].transforms[com].translation / velocities[com].linear: x* (integrated) and xdot* of eq. (13), z = CoM height.
       points[0].transforms[zmp].translation: desired ZMP r_zmp_ref (eq. 7 or 12 output).
+      points[0].transforms[base] / velocities[base]: estimated base (root_link) pose and twist (world axes) at t_k, used by the velocity-mode IK.
   /walking/measured:
     type: trajectory_msgs/msg/MultiDOFJointTrajectory
     qos: default

@@ -60,3 +60,92 @@ recorder:
     topics: ['*']                   # '*' = every topic of msgs_spec/contract.yaml
     flush_period_s: 1.0             # [s] at most this much is lost on a SIGKILL
     compression: zstd               # zstd | none (per chunk)
+
+planner:
+  ros__parameters:
+    use_sim_time: true
+    control_period: 0.01            # [s] reference sampling period (= control period)
+    lockstep: true
+    replan_period: 0.5              # [s] sim time between published references (consumers wait for them)
+    reference_duration: 2.6         # [s] covered by each reference: MPC horizon 2 s + replan period + margin
+    diagnostics_every_ticks: 50
+    posture:                        # initial stance (same values as sim_bridge.posture)
+      com_height: 0.51
+      foot_width: 0.14
+      com_x_offset: 0.0
+    plan:
+      horizon: 3.0                  # [s] the plan always covers t + horizon (2 s MPC + one step)
+      goal_pose_tolerance: 0.02     # [m]
+      foot: {foot_front: 0.126, foot_back: 0.064, foot_width: 0.09}   # [m] iCub sole in the sole frame
+      footsteps:
+        nominal_step_duration: 0.85 # [s] impact-to-impact (paper preset)
+        min_step_duration: 0.75
+        max_step_duration: 0.95
+        double_support_ratio: 0.3   # DS share of each step
+        initial_double_support_duration: 0.6
+        final_double_support_duration: 0.8
+        max_step_length: 0.20       # [m] paper preset
+        nominal_step_width: 0.14    # [m] = posture.foot_width
+        min_step_width: 0.12        # [m] feet never collide (foot 9 cm wide)
+        max_step_width: 0.22
+        max_yaw_change: 0.31        # [rad]
+        first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
+        max_forward_speed: 0.25     # [m/s] goals beyond are saturated (warning)
+        max_backward_speed: 0.10
+        max_lateral_speed: 0.05
+        max_yaw_rate: 0.35          # [rad/s]
+        duration_candidates: 21
+      dcm:
+        com_height: 0.51            # [m] = posture.com_height
+        gravity: 9.81
+        zmp_offset_x: 0.031         # [m] ZMP reference at mid-foot (sole frame is under the ankle)
+        zmp_offset_y: 0.0
+      swing:
+        step_height: 0.02           # [m] paper preset
+        apex_time_ratio: 0.5
+        interpolation: cubic        # cubic (paper) | quintic
+        torso_pitch: 0.0            # [rad]
+
+wbc:
+  ros__parameters:
+    use_sim_time: true
+    robot_name: iCubGazeboV2_7
+    control_period: 0.01
+    lockstep: true
+    replan_period: 0.5              # = planner.replan_period (which reference to wait for)
+    reference_wait_timeout_s: 5.0   # [s wall] lockstep: proceed without the scheduled reference after this
+    diagnostics_every_ticks: 50
+    mode: position                  # position | velocity (paper Sec. III-C.1); = sim_bridge.mode
+    prepare_duration: 0.5           # [s] min-jerk move to the walking posture before walking
+    velocity_posture_gain: 10.0     # [1/s] velocity mode: posture feedback during prepare only
+    posture:                        # walking posture (same values as sim_bridge.posture)
+      com_height: 0.51
+      foot_width: 0.14
+      com_x_offset: 0.0
+      torso_pitch: 0.0
+      seed_joints: [l_hip_pitch, r_hip_pitch, l_knee, r_knee, l_ankle_pitch, r_ankle_pitch, l_shoulder_pitch, r_shoulder_pitch, l_shoulder_roll, r_shoulder_roll, l_elbow, r_elbow]
+      seed_values: [0.54, 0.54, -1.04, -1.04, -0.5, -0.5, -0.16, -0.16, 0.35, 0.35, 0.5, 0.5]
+    controlled_joints: [l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll, r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll, torso_pitch, torso_roll, torso_yaw, l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow]
+    frame_l_sole: l_sole
+    frame_r_sole: r_sole
+    frame_torso: chest
+    com_kp: [50.0, 50.0, 50.0]      # [1/s] K_C^p of v_C* (eq. 16)
+    com_ki: [100.0, 100.0, 100.0]   # [1/s^2] K_C^i
+    foot_kp: [50.0, 50.0, 50.0]     # [1/s] eq. (17) position gain (50: < 1 mm kinematic tracking)
+    foot_ki: [100.0, 100.0, 100.0]
+    foot_k_rot: [50.0, 50.0, 50.0]  # [1/s] eq. (17) orientation gain
+    torso_k_rot: [10.0, 10.0, 10.0] # [1/s] K_wT (eq. 14)
+    torso_weight: [100.0, 100.0, 100.0]   # K_T
+    postural_gain: 5.0              # [1/s] K_s (eq. 15)
+    postural_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    base_regularization: 1.0e-6
+    joint_velocity_limit: 10.0      # [rad/s] (the URDF says 50000 for upper-body joints)
+    joint_limit_margin: 0.01        # [rad]
+    integral_limit: 0.02            # [m s]
+    relaxed_hard_weight: 10000.0
+    residual_tolerance: 0.001
+    osqp:
+      eps_abs: 1.0e-5
+      eps_rel: 1.0e-5
+      max_iter: 4000
+      polishing: false

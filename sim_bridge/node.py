@@ -13,9 +13,9 @@ fall_time_s on /diagnostics; the bridge keeps publishing so the orchestrator end
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -32,6 +32,8 @@ from dcm_walking.timing import StageTimers
 
 from .model import GroupGains, ModelConfig
 from .sim import IcubSim, SensorConfig, SimConfig
+
+NODE_NAME = 'sim_bridge'
 
 
 def read_posture(P: Params) -> StandingPostureConfig:
@@ -52,45 +54,69 @@ def _gains(P: Params, prefix: str) -> GroupGains:
                       arms=P.float(prefix + '.arms'), head=P.float(prefix + '.head'))
 
 
+@dataclass(frozen=True)
+class BridgeConfig:
+    dt_ns: int
+    lockstep: bool
+    mode: str
+    lockstep_timeout: float
+    startup_subscribers: int
+    startup_timeout: float
+    realtime_factor: float
+    tf_every: int
+    diag_every: int
+    max_sim_time: float
+    sim: SimConfig
+
+
+def read_config(P: Params) -> BridgeConfig:
+    """All sim_bridge parameters (params/dcm_walking.yaml, section sim_bridge)."""
+    dt_ns = int(round(P.float('control_period') * NS))
+    lockstep = P.bool('lockstep')
+    mode = P.choice('mode', ('position', 'velocity'))
+    rest = dict(lockstep_timeout=P.float('lockstep_timeout_s'),
+                startup_subscribers=P.int('startup_wait_subscribers'),
+                startup_timeout=P.float('startup_timeout_s'),
+                realtime_factor=P.float('realtime_factor'), tf_every=P.int('tf_every_ticks'),
+                diag_every=P.int('diagnostics_every_ticks'), max_sim_time=P.float('max_sim_time'))
+    model_cfg = ModelConfig(
+        robot_name=P.str('robot_name'), timestep=P.float('physics_timestep'),
+        integrator=P.str('integrator'), actuation=mode,
+        position_kp=_gains(P, 'position_kp'), position_kv=_gains(P, 'position_kv'),
+        velocity_kv=_gains(P, 'velocity_kv'), armature=P.float('armature'),
+        damping=P.float('damping'), frictionloss=P.float('frictionloss'),
+        contact_friction=tuple(P.floats('contact_friction')),
+        foot_box_size=tuple(P.floats('foot_box_size')), foot_box_x_min=icub.FOOT_X_MIN,
+        body_floor_collision=P.bool('body_floor_collision'), cache_dir=P.str('cache_dir'))
+    sensors = SensorConfig(
+        profile=P.choice('sensors', ('ideal', 'realistic')), seed=P.int('seed'),
+        delay_ticks=P.int('noise.delay_ticks'),
+        ft_force_noise=P.float('noise.ft_force'), ft_torque_noise=P.float('noise.ft_torque'),
+        ft_force_bias=P.float('noise.ft_force_bias'),
+        ft_torque_bias=P.float('noise.ft_torque_bias'),
+        ft_bias_time_constant=P.float('noise.ft_bias_time_constant'),
+        encoder_resolution=P.float('noise.encoder_resolution'),
+        gyro_noise=P.float('noise.gyro'), acc_noise=P.float('noise.acc'),
+        orientation_noise=P.float('noise.orientation'))
+    sim = SimConfig(model=model_cfg, sensors=sensors, posture=read_posture(P),
+                    fall_base_height=P.float('fall_base_height'))
+    P.done()
+    if dt_ns % int(round(model_cfg.timestep * NS)):
+        raise ValueError('sim_bridge: control_period must be a multiple of physics_timestep')
+    if rest['diag_every'] < 1:
+        raise ValueError('sim_bridge: diagnostics_every_ticks must be >= 1')
+    return BridgeConfig(dt_ns=dt_ns, lockstep=lockstep, mode=mode, sim=sim, **rest)
+
+
 class SimBridge:
     def __init__(self):
         self.node = n = Node('sim_bridge')
-        P = Params(n)
-        self.dt_ns = int(round(P.float('control_period') * NS))
-        self.lockstep = P.bool('lockstep')
-        mode = P.choice('mode', ('position', 'velocity'))
-        self.lockstep_timeout = P.float('lockstep_timeout_s')
-        self.startup_subscribers = P.int('startup_wait_subscribers')
-        self.startup_timeout = P.float('startup_timeout_s')
-        self.realtime_factor = P.float('realtime_factor')
-        self.tf_every = P.int('tf_every_ticks')
-        self.diag_every = P.int('diagnostics_every_ticks')
-        self.max_sim_time = P.float('max_sim_time')
-        model_cfg = ModelConfig(
-            robot_name=P.str('robot_name'), timestep=P.float('physics_timestep'),
-            integrator=P.str('integrator'), actuation=mode,
-            position_kp=_gains(P, 'position_kp'), position_kv=_gains(P, 'position_kv'),
-            velocity_kv=_gains(P, 'velocity_kv'), armature=P.float('armature'),
-            damping=P.float('damping'), frictionloss=P.float('frictionloss'),
-            contact_friction=tuple(P.floats('contact_friction')),
-            foot_box_size=tuple(P.floats('foot_box_size')), foot_box_x_min=icub.FOOT_X_MIN,
-            body_floor_collision=P.bool('body_floor_collision'), cache_dir=P.str('cache_dir'))
-        sensors = SensorConfig(
-            profile=P.choice('sensors', ('ideal', 'realistic')), seed=P.int('seed'),
-            delay_ticks=P.int('noise.delay_ticks'),
-            ft_force_noise=P.float('noise.ft_force'), ft_torque_noise=P.float('noise.ft_torque'),
-            ft_force_bias=P.float('noise.ft_force_bias'),
-            ft_torque_bias=P.float('noise.ft_torque_bias'),
-            ft_bias_time_constant=P.float('noise.ft_bias_time_constant'),
-            encoder_resolution=P.float('noise.encoder_resolution'),
-            gyro_noise=P.float('noise.gyro'), acc_noise=P.float('noise.acc'),
-            orientation_noise=P.float('noise.orientation'))
-        cfg = SimConfig(model=model_cfg, sensors=sensors, posture=read_posture(P),
-                        fall_base_height=P.float('fall_base_height'))
-        P.done()
-        dt_phys_ns = int(round(model_cfg.timestep * NS))
-        if self.dt_ns % dt_phys_ns:
-            raise ValueError('sim_bridge: control_period must be a multiple of physics_timestep')
+        c = read_config(Params(n))
+        self.dt_ns, self.lockstep, mode = c.dt_ns, c.lockstep, c.mode
+        self.lockstep_timeout, self.startup_subscribers = c.lockstep_timeout, c.startup_subscribers
+        self.startup_timeout, self.realtime_factor = c.startup_timeout, c.realtime_factor
+        self.tf_every, self.diag_every, self.max_sim_time = c.tf_every, c.diag_every, c.max_sim_time
+        cfg, model_cfg, sensors = c.sim, c.sim.model, c.sim.sensors
         self.sim = IcubSim(cfg)
         self.robot = self.sim.robot
         self.mode = mode

@@ -303,7 +303,7 @@ class DcmMpcController:
                                 Ax_idx=self._Ax_idx)
         else:
             self._solver.update(q=q, l=self._l, u=self._u)
-        res = self._solver.solve()
+        res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         ok = res.info.status_val == 1 or (self.config.accept_inaccurate
                                            and res.info.status_val == 2)

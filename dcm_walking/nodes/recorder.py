@@ -22,23 +22,33 @@ from dcm_walking.nodes.common import Params, run_main
 from dcm_walking.ros import Node, get_message, qos_from_contract, spin
 
 
+NODE_NAME = 'recorder'
+
+
+def read_config(P: Params):
+    bag_path = P.str('bag_path')
+    topics = P.strs('topics')
+    flush = P.float('flush_period_s')
+    compression = P.choice('compression', ('zstd', 'none'))
+    P.done()
+    spec = contract.load()
+    if topics == ['*']:
+        topics = sorted(spec)
+    unknown = [t for t in topics if t not in spec]
+    if unknown:
+        raise ValueError('topics not in msgs_spec/contract.yaml: %s' % ', '.join(unknown))
+    if not bag_path:
+        raise ValueError('parameter bag_path is empty')
+    if not flush > 0:
+        raise ValueError('flush_period_s must be > 0')
+    return bag_path, topics, flush, compression
+
+
 class Recorder:
     def __init__(self):
         self.node = Node('recorder')
-        P = Params(self.node)
-        bag_path = P.str('bag_path')
-        topics = P.strs('topics')
-        flush = P.float('flush_period_s')
-        compression = P.choice('compression', ('zstd', 'none'))
-        P.done()
+        bag_path, topics, flush, compression = read_config(Params(self.node))
         spec = contract.load()
-        if topics == ['*']:
-            topics = sorted(spec)
-        unknown = [t for t in topics if t not in spec]
-        if unknown:
-            raise ValueError('recorder: topics not in msgs_spec/contract.yaml: %s' % ', '.join(unknown))
-        if not bag_path:
-            raise ValueError('recorder: parameter bag_path is empty')
         if os.path.exists(bag_path):
             raise ValueError('recorder: bag_path %s exists already; refusing to overwrite' % bag_path)
         self.writer = BagWriter(bag_path, flush_period_s=flush, compression=compression)

@@ -1,0 +1,241 @@
+"""planner node: unicycle footsteps + DCM / CoM / ZMP / feet references (dcm_walking.planning).
+
+Timing (deterministic in lockstep): the planner acts on replan ticks, t = m * replan_period of sim
+time (taken from the stamps of /joint_states, which are reliable, so a tick is never missed).
+At each replan tick it applies every goal whose apply time is <= t, extends the plan, and
+publishes /walking/reference stamped t (reference_duration of samples every control_period) and
+/walking/footsteps. The consumers (dcm_controller, wbc) know the replan period from their own
+parameters and, in lockstep mode, wait for the reference stamped t before they compute tick t.
+A goal stamped t_apply takes effect at the first replan tick >= t_apply (and then, as the
+planning library defines it, at the next touch-down), so it never changes a reference that was
+already published. Goals with a zero stamp apply at the next replan tick.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+from dcm_walking import contract, validation
+from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, run_main, set_quat_xyzw,
+                                      set_stamp, stamp_to_ns, sub)
+from dcm_walking.planning import PAPER_PRESET, PlannerConfig, WalkingPlanner
+from dcm_walking.planning.geometry import yaw_to_quat_xyzw
+from dcm_walking.planning.walking_planner import InitialState, SolePose
+from dcm_walking.ros import Node, spin
+from dcm_walking.ros.msg import (DiagnosticArray, JointState, MultiDOFJointTrajectory,
+                                 MultiDOFJointTrajectoryPoint, Path, PoseStamped, Transform,
+                                 Twist, TwistStamped)
+from dcm_walking.timing import StageTimers
+
+NODE_NAME = 'planner'
+REF_NAMES = contract.reference_joint_names('/walking/reference')
+
+
+def _read_nested(P: Params, template: dict, prefix: str = '') -> dict:
+    """Read every key of `template` (nested dict) as a typed parameter; values from the files."""
+    out = {}
+    for k, v in template.items():
+        name = prefix + k
+        if isinstance(v, dict):
+            out[k] = _read_nested(P, v, name + '.')
+        elif isinstance(v, bool):
+            out[k] = P.bool(name)
+        elif isinstance(v, int):
+            out[k] = P.int(name)
+        elif isinstance(v, float):
+            out[k] = P.float(name)
+        else:
+            out[k] = P.str(name)
+    return out
+
+
+def read_config(P: Params) -> dict:
+    c = dict(
+        control_period=P.float('control_period'),
+        lockstep=P.bool('lockstep'),
+        replan_period=P.float('replan_period'),
+        reference_duration=P.float('reference_duration'),
+        foot_width=P.float('posture.foot_width'),
+        com_x_offset=P.float('posture.com_x_offset'),
+        com_height=P.float('posture.com_height'),
+        diag_every=P.int('diagnostics_every_ticks'),
+        planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')))
+    P.done()
+    dt_ns = int(round(c['control_period'] * NS))
+    rp_ns = int(round(c['replan_period'] * NS))
+    if rp_ns <= 0 or rp_ns % dt_ns:
+        raise ValueError('replan_period must be a positive multiple of control_period')
+    if c['reference_duration'] < c['replan_period']:
+        raise ValueError('reference_duration must be >= replan_period')
+    if abs(c['planner'].dcm.com_height - c['com_height']) > 1e-9:
+        raise ValueError('plan.dcm.com_height (%g) differs from posture.com_height (%g)'
+                         % (c['planner'].dcm.com_height, c['com_height']))
+    c['dt_ns'], c['replan_ns'] = dt_ns, rp_ns
+    return c
+
+
+def _tf(tr: Transform, p, q_xyzw=(0.0, 0.0, 0.0, 1.0)):
+    tr.translation.x, tr.translation.y, tr.translation.z = float(p[0]), float(p[1]), float(p[2])
+    set_quat_xyzw(tr.rotation, q_xyzw)
+
+
+def reference_message(sample, t0_ns: int, dt_ns: int) -> MultiDOFJointTrajectory:
+    """/walking/reference from a PlanSample (layout fixed in msgs_spec/contract.yaml)."""
+    msg = MultiDOFJointTrajectory()
+    set_stamp(msg.header.stamp, t0_ns)
+    msg.header.frame_id = 'odom'
+    msg.joint_names = list(REF_NAMES)
+    s = sample
+    pts = []
+    zero = (0.0, 0.0, 0.0)
+    for i in range(len(s.t)):
+        pt = MultiDOFJointTrajectoryPoint()
+        tfs = [Transform() for _ in REF_NAMES]
+        vels = [Twist() for _ in REF_NAMES]
+        accs = [Twist() for _ in REF_NAMES]
+        _tf(tfs[0], s.xi_ref[i])
+        vels[0].linear.x, vels[0].linear.y, vels[0].linear.z = (float(x) for x in s.xi_dot_ref[i])
+        _tf(tfs[1], s.p_world_com[i])
+        vels[1].linear.x, vels[1].linear.y, vels[1].linear.z = (float(x) for x in s.v_world_com[i])
+        accs[1].linear.x, accs[1].linear.y, accs[1].linear.z = (float(x) for x in s.a_world_com[i])
+        _tf(tfs[2], s.p_world_zmp[i])
+        _tf(tfs[3], s.p_world_lsole[i], yaw_to_quat_xyzw(float(s.yaw_world_lsole[i])))
+        vl, vr = s.v_world_lsole[i], s.v_world_rsole[i]
+        vels[3].linear.x, vels[3].linear.y, vels[3].linear.z = float(vl[0]), float(vl[1]), float(vl[2])
+        vels[3].angular.z = float(s.yaw_rate_world_lsole[i])
+        _tf(tfs[4], s.p_world_rsole[i], yaw_to_quat_xyzw(float(s.yaw_world_rsole[i])))
+        vels[4].linear.x, vels[4].linear.y, vels[4].linear.z = float(vr[0]), float(vr[1]), float(vr[2])
+        vels[4].angular.z = float(s.yaw_rate_world_rsole[i])
+        _tf(tfs[5], zero, s.quat_world_torso[i])
+        vels[5].angular.z = float(s.yaw_rate_world_torso[i])
+        _tf(tfs[6], (1.0 if s.contact_left[i] else 0.0, 1.0 if s.contact_right[i] else 0.0, 0.0))
+        pt.transforms, pt.velocities, pt.accelerations = tfs, vels, accs
+        t = i * dt_ns
+        pt.time_from_start.sec, pt.time_from_start.nanosec = int(t // NS), int(t % NS)
+        pts.append(pt)
+    msg.points = pts
+    return msg
+
+
+def footsteps_message(steps, t_ns: int) -> Path:
+    path = Path()
+    set_stamp(path.header.stamp, t_ns)
+    path.header.frame_id = 'odom'
+    poses = []
+    for f in steps:
+        ps = PoseStamped()
+        set_stamp(ps.header.stamp, int(round(f.impact_time * NS)))
+        ps.header.frame_id = 'l_sole' if f.foot == 'left' else 'r_sole'
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = float(f.x), float(f.y), float(f.z)
+        set_quat_xyzw(ps.pose.orientation, yaw_to_quat_xyzw(float(f.yaw)))
+        poses.append(ps)
+    path.poses = poses
+    return path
+
+
+class PlannerNode:
+    def __init__(self):
+        self.node = n = Node(NODE_NAME)
+        self.c = read_config(Params(n))
+        self.planner = WalkingPlanner(self.c['planner'])
+        w = self.c['foot_width']
+        self.planner.initialize(InitialState(
+            t0=0.0, T_world_lsole=SolePose(0.0, w / 2, 0.0, 0.0),
+            T_world_rsole=SolePose(0.0, -w / 2, 0.0, 0.0),
+            p_world_com=(self.c['com_x_offset'], 0.0)))
+        self.throttle = Throttled(n.get_logger())
+        self.timers = StageTimers()
+        self.p_ref = pub(n, MultiDOFJointTrajectory, '/walking/reference')
+        self.p_steps = pub(n, Path, '/walking/footsteps')
+        self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
+        sub(n, JointState, '/joint_states', self._on_tick)
+        sub(n, TwistStamped, '/walking/cmd_vel', self._on_goal)
+        self.goals = []           # (t_apply_ns, seq, vx, vy, wz) not yet handed to the library
+        self._seq = 0
+        self.last_tick_ns = -1
+        self.next_replan_ns = 0
+        self.n_ref = int(round(self.c['reference_duration'] * NS / self.c['dt_ns'])) + 1
+        self.goal = (0.0, 0.0, 0.0)
+        n.get_logger().info('planner ready: replan every %.2f s, reference %d samples'
+                            % (self.c['replan_period'], self.n_ref))
+
+    def _on_goal(self, msg):
+        v = (msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z)
+        reason = validation.finite(v, '/walking/cmd_vel', 'twist')
+        if reason is not None:
+            self.throttle.warn(reason + '; previous goal kept')
+            return
+        t_ns = stamp_to_ns(msg.header.stamp)
+        if t_ns == 0:
+            t_ns = max(self.last_tick_ns, 0)
+        self._seq += 1
+        self.goals.append((t_ns, self._seq) + v)
+        self.goals.sort()
+
+    def _on_tick(self, msg):
+        t_ns = stamp_to_ns(msg.header.stamp)
+        if t_ns <= self.last_tick_ns:
+            return
+        self.last_tick_ns = t_ns
+        k = t_ns // self.c['dt_ns']
+        while self.next_replan_ns <= t_ns:
+            tr = self.next_replan_ns
+            self.next_replan_ns += self.c['replan_ns']
+            if tr < t_ns and not self.c['lockstep']:
+                continue  # real-time mode: a missed replan tick is simply skipped
+            self._replan(tr)
+        if k % self.c['diag_every'] == 0:
+            self._publish_diag(t_ns, full=True)
+
+    def _replan(self, t_ns: int):
+        t = t_ns / NS
+        with self.timers.stage('replan'):
+            while self.goals and self.goals[0][0] <= t_ns:
+                _, _, vx, vy, wz = self.goals.pop(0)
+                g = self.planner.set_goal(vx, wz, vy, t)
+                applied = (g.forward, g.lateral, g.yaw_rate) if hasattr(g, 'forward') else (vx, vy, wz)
+                if any(abs(a - b) > 1e-12 for a, b in zip(applied, (vx, vy, wz))):
+                    self.node.get_logger().warn(
+                        '/walking/cmd_vel: goal (vx=%.3f, vy=%.3f, wz=%.3f) outside the limits; '
+                        'saturated to (%.3f, %.3f, %.3f)' % ((vx, vy, wz) + tuple(applied)))
+                self.goal = applied
+            self.planner.advance(t)
+            self.planner.ensure_horizon(t)
+        with self.timers.stage('sample'):
+            sample = self.planner.sample(t, self.n_ref, self.c['dt_ns'] / NS)
+            ref = reference_message(sample, t_ns, self.c['dt_ns'])
+            steps = footsteps_message(self.planner.footsteps_after(t), t_ns)
+        with self.timers.stage('publish'):
+            self.p_ref.publish(ref)
+            self.p_steps.publish(steps)
+        self.planner.forget_before(t - 5.0)
+        self._publish_diag(t_ns, full=False)
+
+    def _state(self, t):
+        s = self.planner.state_at(t)
+        moving = abs(self.goal[0]) + abs(self.goal[1]) + abs(self.goal[2]) > 0
+        both = bool(s.contact_left) and bool(s.contact_right)
+        still = float(np.linalg.norm(np.asarray(s.xi_dot_ref)[:2])) < 1e-4
+        if both and still:
+            return 'standing'
+        return 'walking' if moving else 'stopping'
+
+    def _publish_diag(self, t_ns, full):
+        pairs = [('goal_vx', '%.3f' % self.goal[0]), ('goal_vy', '%.3f' % self.goal[1]),
+                 ('goal_wz', '%.3f' % self.goal[2])]
+        st = self.timers.stats.get('replan')
+        if st is not None and st.count:
+            pairs.append(('replan.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))
+        if full:
+            pairs += self.timers.key_values()
+        self.p_diag.publish(diag_msg(NODE_NAME, t_ns, self._state(t_ns / NS), 0, pairs))
+
+
+def main(args=None):
+    sys.exit(run_main(PlannerNode, lambda p: spin(p.node), args))
+
+
+if __name__ == '__main__':
+    main()

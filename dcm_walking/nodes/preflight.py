@@ -1,0 +1,46 @@
+"""Check the parameter files of every node before anything is started (walk.py).
+
+Each node module exposes `NODE_NAME` and `read_config(P)`: the very function its node uses to read
+and validate its parameters. Here it runs against a parameter store without any middleware, so a
+bad file (unknown key, wrong type, missing value, gains outside the paper's bounds) is refused
+with one line naming file, node and key, and no process is started.
+"""
+from __future__ import annotations
+
+import importlib
+
+from dcm_walking.nodes.common import Params
+from dcm_walking.ros._params import ParameterError, ParameterStore, parse_ros_args
+
+
+class _ParamsOnlyNode:
+    """The parameter part of a Node, with no middleware."""
+
+    def __init__(self, name: str, argv: list):
+        args = parse_ros_args(argv)
+        self._name = args.resolved_name(name)
+        self._params = ParameterStore(self._name, args.values_for(self._name, '/'), args.params_files)
+        self._params.declare('use_sim_time', False)
+
+    def get_name(self):
+        return self._name
+
+    def declare_parameter(self, name, value=None, descriptor=None):
+        return self._params.declare(name, value, '')
+
+    def get_parameter(self, name):
+        return self._params.get(name)
+
+    def check_parameters_complete(self):
+        self._params.check_complete()
+
+
+def check_node(module: str, argv: list):
+    """None if the node `module` accepts its parameters in argv, else the one-line error."""
+    mod = importlib.import_module(module)
+    node = _ParamsOnlyNode(mod.NODE_NAME, argv)
+    try:
+        mod.read_config(Params(node))
+    except (ParameterError, ValueError) as e:
+        return '%s: %s' % (mod.NODE_NAME, e)
+    return None

@@ -1,0 +1,218 @@
+"""DCM MPC, eq. (9)-(12): QP assembly checked against independent dense solutions, closed loop on
+the LIPM, ZMP constraints, fallback to eq. (7)."""
+import numpy as np
+import pytest
+from scipy.optimize import LinearConstraint, minimize
+
+from dcm_walking.control import presets
+from dcm_walking.control.dcm_instantaneous import DcmInstantaneousController
+from dcm_walking.control.dcm_mpc import DcmMpcController, polygons_to_halfspaces
+from dcm_walking.control.lipm import lipm_step
+from dcm_walking.control.pipeline import DcmControllerPipeline
+from dcm_walking.control.polygon import foot_rectangle, halfspaces, support_polygon
+from dcm_walking.control.synthetic import straight_walk
+
+TIGHT = dict(eps_abs=1e-10, eps_rel=1e-10, time_limit=0.0, max_iter=100000)
+
+
+def condensed(m, xi0, r_prev, xi_ref):
+    """Dense condensed cost 1/2 r'Hr + g'r of (11) with xi eliminated through (9), built
+    without the controller's matrices: xi_j = F^j xi0 + sum_i F^(j-1-i) G r_i."""
+    c = m.config
+    N, F, G = m.N, np.exp(m.omega * c.knot_dt), 1 - np.exp(m.omega * c.knot_dt)
+    Phi = np.zeros((2 * (N + 1), 2))
+    Gam = np.zeros((2 * (N + 1), 2 * N))
+    for j in range(N + 1):
+        Phi[2 * j:2 * j + 2] = F ** j * np.eye(2)
+        for i in range(j):
+            Gam[2 * j:2 * j + 2, 2 * i:2 * i + 2] = F ** (j - 1 - i) * G * np.eye(2)
+    Wx = np.diag(np.concatenate([np.tile(c.q, N), c.q_terminal]))
+    D = np.eye(2 * N) - np.eye(2 * N, k=-2)
+    d = np.zeros(2 * N)
+    d[:2] = r_prev
+    Wr = np.diag(np.tile(c.r, N))
+    H = 2 * (Gam.T @ Wx @ Gam + D.T @ Wr @ D)
+    g = 2 * (Gam.T @ Wx @ (Phi @ xi0 - xi_ref.reshape(-1)) - D.T @ Wr @ d)
+    return H, g
+
+
+def small_mpc(**kw):
+    cfg = presets.mpc(**{**dict(horizon=0.3, knot_dt=0.03), **TIGHT, **kw})
+    return DcmMpcController(cfg, presets.instantaneous())
+
+
+def test_unconstrained_first_zmp_equals_dense_least_squares():
+    m = small_mpc(q=(3.0, 7.0), r=(0.2, 0.05), q_terminal=(40.0, 20.0))
+    rng = np.random.default_rng(1)
+    N = m.N
+    xi_ref = rng.normal(scale=0.05, size=(N + 1, 2))
+    xi0, r_prev = np.array([0.01, -0.02]), np.array([0.003, 0.001])
+    m.reset(r_prev)
+    A, b = polygons_to_halfspaces([None] * N, m.E)   # no active constraint
+    m.set_input(xi0, xi_ref, np.zeros(2), A, b)
+    m.advance()
+    o = m.output()
+    H, g = condensed(m, xi0, r_prev, xi_ref)
+    r = np.linalg.solve(H, -g)
+    assert o.solved and not o.fallback_used
+    np.testing.assert_allclose(o.r_zmp_ref, r[:2], atol=1e-8)
+    np.testing.assert_allclose(o.r_pred.reshape(-1), r, atol=1e-8)
+    # the predicted DCM follows the prediction model (9)
+    F, G = m.F, m.G
+    np.testing.assert_allclose(o.xi_pred[1:], F * o.xi_pred[:-1] + G * o.r_pred, atol=1e-9)
+    np.testing.assert_allclose(o.xi_pred[0], xi0, atol=1e-10)
+
+
+def test_constrained_solution_matches_independent_solver():
+    """Active ZMP constraints: compare with SLSQP on the condensed problem."""
+    m = small_mpc(horizon=0.2, knot_dt=0.04)
+    N = m.N
+    poly = foot_rectangle(0.0, 0.0, 0.3, 0.0)
+    xi_ref = np.tile([0.2, 0.1], (N + 1, 1))    # far outside: constraints active
+    xi0, r_prev = np.array([0.01, 0.0]), np.zeros(2)
+    m.reset(r_prev)
+    A, b = polygons_to_halfspaces([poly] * N, m.E)
+    m.set_input(xi0, xi_ref, np.zeros(2), A, b)
+    m.advance()
+    o = m.output()
+    H, g = condensed(m, xi0, r_prev, xi_ref)
+    Ap, bp = halfspaces(poly)
+    A_all, b_all = np.kron(np.eye(N), Ap), np.tile(bp, N)
+    res = minimize(lambda r: 0.5 * r @ H @ r + g @ r, np.zeros(2 * N), jac=lambda r: H @ r + g,
+                   hess=lambda r: H, constraints=[LinearConstraint(A_all, -np.inf, b_all)],
+                   method='trust-constr', options=dict(gtol=1e-12, xtol=1e-14, maxiter=5000))
+    assert res.success
+    assert np.max(Ap @ o.r_zmp_ref - bp) < 1e-6
+    assert np.max(Ap @ o.r_zmp_ref - bp) > -1e-6           # on the boundary
+    np.testing.assert_allclose(o.r_pred.reshape(-1), res.x, atol=2e-6)
+
+
+def walk():
+    return straight_walk(n_steps=10, step_length=0.1, step_width=0.14, step_time=0.85,
+                         ds_time=0.2, dt=presets.DT, com_height=presets.COM_HEIGHT,
+                         gravity=presets.GRAVITY, t_start=1.0, t_end=1.0)
+
+
+def knot_builder(cfg):
+    """The pipeline's per-knot sampling of references and support polygons, without a robot."""
+    p = DcmControllerPipeline.__new__(DcmControllerPipeline)
+    p.config = presets.pipeline(mpc=cfg)
+    p._stride = int(round(cfg.knot_dt / presets.DT))
+    p._hs_cache = {}
+    return p
+
+
+def run_mpc(cfg, W, e0):
+    m = DcmMpcController(cfg, presets.instantaneous())
+    p = knot_builder(cfg)
+    p.mpc = m
+    ref = W.reference()
+    x = W.com[0].copy()
+    xi = W.xi[0] + e0
+    m.reset(W.zmp[0])
+    errs, viol = [], []
+    for k in range(len(W.t)):
+        xk, A, b = p.knot_constraints(ref, k)
+        m.set_input(xi, xk, W.xi_dot[k], A, b)
+        m.advance()
+        r = m.output().r_zmp_ref
+        Aj, bj = halfspaces(support_polygon(W.left_foot[k], W.right_foot[k], W.left_contact[k],
+                                            W.right_contact[k], 0.01))
+        viol.append(np.max(Aj @ r - bj))
+        errs.append(xi - W.xi[k])
+        x, _, xi = lipm_step(x, xi, r, m.omega, W.dt)
+    return m, np.array(errs), np.array(viol)
+
+
+def test_closed_loop_paper_horizon_tracks_and_respects_support():
+    """2 s horizon, 10 ms knots (paper), 10 s of walking, perfect measurements."""
+    W = walk()
+    m, errs, viol = run_mpc(presets.mpc(time_limit=0.0), W, np.zeros(2))
+    assert W.t[-1] >= 10.0
+    assert m.fallback_count == 0
+    assert np.max(np.linalg.norm(errs, axis=1)) < 0.01
+    assert np.max(viol) < 1e-4
+
+
+def test_large_error_zmp_stays_in_support_where_eq7_would_leave_it():
+    """6 cm forward DCM error while standing: eq. (7) with Kp = 2 asks for a ZMP 2 cm beyond
+    the toes; the MPC (50 ms knots) saturates at the polygon and still recovers."""
+    W = walk()
+    e0 = np.array([0.06, 0.0])
+    inst = DcmInstantaneousController(presets.instantaneous(kp=(2.0, 2.0)))
+    inst.set_input(W.xi[0] + e0, W.xi[0], W.xi_dot[0])
+    inst.advance()
+    Aj, bj = halfspaces(support_polygon(W.left_foot[0], W.right_foot[0], True, True, 0.01))
+    assert np.max(Aj @ inst.output().r_zmp_ref - bj) > 0.01
+    cfg = presets.mpc(knot_dt=0.05, q=(10.0, 10.0), r=(0.02, 0.02), time_limit=0.0)
+    m, errs, viol = run_mpc(cfg, W, e0)
+    assert m.fallback_count == 0
+    assert np.max(viol) < 1e-4
+    assert np.max(viol[:20]) > -1e-4          # the constraint was active at the start
+    assert np.max(np.linalg.norm(errs[300:], axis=1)) < 0.01
+
+
+def test_coarse_knots_prediction_model():
+    cfg = presets.mpc(knot_dt=0.05, time_limit=0.0)
+    m = DcmMpcController(cfg, presets.instantaneous())
+    assert m.N == 40 and np.isclose(m.F, np.exp(m.omega * 0.05))
+    W = walk()
+    p = knot_builder(cfg)
+    p.mpc = m
+    xk, A, b = p.knot_constraints(W.reference(), 150)
+    np.testing.assert_allclose(xk, W.xi[np.minimum(150 + 5 * np.arange(41), len(W.t) - 1)])
+    m.reset(W.zmp[150])
+    m.set_input(W.xi[150], xk, W.xi_dot[150], A, b)
+    m.advance()
+    o = m.output()
+    np.testing.assert_allclose(o.xi_pred[1:], m.F * o.xi_pred[:-1] + m.G * o.r_pred, atol=1e-5)
+
+
+def test_fallback_to_instantaneous_law_counts():
+    cfg = presets.mpc(horizon=0.5, max_iter=1, polishing=False)
+    m = DcmMpcController(cfg, presets.instantaneous())
+    inst = DcmInstantaneousController(presets.instantaneous())
+    A, b = polygons_to_halfspaces([foot_rectangle(0, 0, 0, 0.0)] * m.N, m.E)
+    xi, xr, xdr = np.array([0.05, 0.02]), np.tile([0.03, 0.0], (m.N + 1, 1)), np.array([0.1, 0])
+    m.reset(np.zeros(2))
+    for i in range(3):
+        m.set_input(xi, xr, xdr, A, b)
+        m.advance()
+        o = m.output()
+        assert o.fallback_used and not o.solved and o.fallback_count == i + 1
+        assert 'max' in o.status or 'iter' in o.status
+    for i in range(3):   # the fallback's integral runs through the fallback episode
+        inst.set_input(xi, xr[0], xdr)
+        inst.advance()
+    np.testing.assert_allclose(o.r_zmp_ref, inst.output().r_zmp_ref, atol=1e-15)
+
+
+def test_fixed_sparsity_and_inplace_updates():
+    m = small_mpc()
+    solver = m._solver
+    N, E = m.N, m.E
+    polys = [foot_rectangle(0.01 * j, 0.0, 0.1 * j, 0.0) for j in range(N)]
+    for shift in range(3):
+        A, b = polygons_to_halfspaces(polys[shift:] + polys[:shift], E)
+        m.set_input(np.zeros(2), np.zeros((N + 1, 2)), np.zeros(2), A, b)
+        m.advance()
+        assert m.output().matrix_updated
+        Ad = m.constraint_matrix_dense()
+        np.testing.assert_allclose(Ad[m.n_eq:, m._ir:].reshape(N, E, N, 2)[
+            np.arange(N), :, np.arange(N)], A)
+    m.set_input(np.ones(2) * 0.01, np.zeros((N + 1, 2)), np.zeros(2), A, b)
+    m.advance()
+    assert not m.output().matrix_updated            # same polygons: only q, l, u change
+    assert m._solver is solver
+    with pytest.raises(ValueError, match='max_polygon_edges'):
+        polygons_to_halfspaces([np.array([[np.cos(a), np.sin(a)] for a in
+                                          np.linspace(0, 2 * np.pi, 10)[:-1]])], 8)
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match='horizon'):
+        presets.mpc(horizon=0.33, knot_dt=0.1)
+    with pytest.raises(ValueError, match='q_terminal'):
+        presets.mpc(q_terminal=(0.0, 1.0))
+    with pytest.raises(ValueError, match='max_polygon_edges'):
+        presets.mpc(max_polygon_edges=2)
