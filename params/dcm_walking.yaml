@@ -48,7 +48,7 @@ sim_bridge:
     posture:
       com_height: 0.51              # [m] initial / walking CoM height
       foot_width: 0.14              # [m] distance between the sole frames
-      com_x_offset: 0.0             # [m] CoM ahead of the sole midpoint
+      com_x_offset: 0.031           # [m] CoM ahead of the sole midpoint: over mid-foot (= plan.dcm.zmp_offset_x)
       torso_pitch: 0.0              # [rad]
       seed_joints: [l_hip_pitch, r_hip_pitch, l_knee, r_knee, l_ankle_pitch, r_ankle_pitch, l_shoulder_pitch, r_shoulder_pitch, l_shoulder_roll, r_shoulder_roll, l_elbow, r_elbow]
       seed_values: [0.54, 0.54, -1.04, -1.04, -0.5, -0.5, -0.16, -0.16, 0.35, 0.35, 0.5, 0.5]
@@ -72,7 +72,7 @@ planner:
     posture:                        # initial stance (same values as sim_bridge.posture)
       com_height: 0.51
       foot_width: 0.14
-      com_x_offset: 0.0
+      com_x_offset: 0.031
     plan:
       horizon: 3.0                  # [s] the plan always covers t + horizon (2 s MPC + one step)
       goal_pose_tolerance: 0.02     # [m]
@@ -121,7 +121,7 @@ wbc:
     posture:                        # walking posture (same values as sim_bridge.posture)
       com_height: 0.51
       foot_width: 0.14
-      com_x_offset: 0.0
+      com_x_offset: 0.031
       torso_pitch: 0.0
       seed_joints: [l_hip_pitch, r_hip_pitch, l_knee, r_knee, l_ankle_pitch, r_ankle_pitch, l_shoulder_pitch, r_shoulder_pitch, l_shoulder_roll, r_shoulder_roll, l_elbow, r_elbow]
       seed_values: [0.54, 0.54, -1.04, -1.04, -0.5, -0.5, -0.16, -0.16, 0.35, 0.35, 0.5, 0.5]
@@ -149,3 +149,58 @@ wbc:
       eps_rel: 1.0e-5
       max_iter: 4000
       polishing: false
+
+dcm_controller:
+  ros__parameters:
+    use_sim_time: true
+    robot_name: iCubGazeboV2_7
+    control_period: 0.01
+    lockstep: true
+    replan_period: 0.5              # = planner.replan_period
+    reference_wait_timeout_s: 5.0   # [s wall]
+    diagnostics_every_ticks: 50
+    posture:
+      foot_width: 0.14              # = sim_bridge.posture.foot_width
+    com_height: 0.51                # [m] LIPM height z0 (= posture.com_height); omega = sqrt(g / z0)
+    gravity: 9.81
+    controller: instantaneous       # instantaneous (eq. 7) | predictive (MPC, eq. 9-12); set by the variant
+    com_reference_source: planner   # planner (integrated CoM ref) | stable_dcm_model
+    support_margin: 0.01            # [m] foot rectangle shrink for the MPC ZMP constraints (eq. 10)
+    reference_timeout: 0.1          # [s] past the end of the reference window -> safe standing reference
+    walking_dcm_velocity_threshold: 0.001   # [m/s] |xidot_ref| above: walking gains of eq. (13)
+    instantaneous:
+      kp: [1.1, 1.1]                # K_p^xi > 1 (paper preset kDCM)
+      ki: [0.042, 0.042]            # K_i^xi > 0 (paper preset kIDCM)
+      integral_limit: [0.1, 0.1]    # [m s] anti-windup
+      saturate_zmp: false           # clip the ZMP into the support polygon (paper: off)
+    mpc:
+      horizon: 2.0                  # [s] paper
+      knot_dt: 0.01                 # [s] paper: 10 ms knots
+      q: [10.0, 10.0]               # DCM tracking weight per knot (11a)
+      r: [0.1, 0.1]                 # ZMP rate weight (11b)
+      q_terminal: [100.0, 100.0]    # terminal weight (11c)
+      max_polygon_edges: 8
+      max_iter: 4000
+      time_limit: 0.005             # [s] OSQP time limit; then the instantaneous law is used
+      eps_abs: 1.0e-5
+      eps_rel: 1.0e-5
+      polishing: true
+      warm_starting: true
+      accept_inaccurate: false
+    zmp_com:
+      walking_k_zmp: [1.0, 1.0]     # 0 < K_zmp < omega (eq. 13); larger oscillates at 100 Hz
+      walking_k_com: [5.0, 5.0]     # K_com > omega (= 4.39 at 0.51 m)
+      standing_k_zmp: [0.5, 0.5]
+      standing_k_com: [4.5, 4.5]
+      gain_transition_duration: 1.0 # [s] min-jerk blend between the gain sets (paper Sec. IV)
+    estimation:
+      base_source: legged_odometry  # legged_odometry | ground_truth (diagnosis only)
+      stance_source: force          # force (F/T normal force, hysteresis) | schedule
+      stance_switch_hysteresis: 20.0  # [N]
+      use_imu_roll_pitch: false
+      contact_force_threshold: 20.0 # [N] a foot is in contact above this normal force
+      zmp_support_margin: 0.01      # [m] measured ZMP farther outside the hull = invalid
+      frozen_ticks: 50              # identical wrenches this many ticks = frozen sensor (0 = off)
+      compensate_foot_mass: true
+      filter_joint_velocities: false  # paper: no filter (delays the DCM)
+      joint_velocity_cutoff_hz: 10.0

@@ -3,7 +3,8 @@
 Prediction model (9), ZMP piecewise constant over a knot of length T (= knot_dt):
     xi_{j+1} = F xi_j + G r_j,   F = e^{omega T} I_2,  G = (1 - e^{omega T}) I_2.
 Cost (11a-c), with r_{-1} = r_bar (the ZMP commanded at the previous tick):
-    J = sum_{j=0}^{N-1} [ (xi_j - xi_j^ref)' Q (xi_j - xi_j^ref) + (r_j - r_{j-1})' R (r_j - r_{j-1}) ]
+    J = sum_{j=0}^{N-1} [ (xi_j - xi_j^ref)' Q (xi_j - xi_j^ref)
+                          + (r_j - r_{j-1})' R (r_j - r_{j-1}) ]
         + (xi_N - xi_N^ref)' Q_N (xi_N - xi_N^ref)
 Constraints (10) and (12): A_cj r_j <= b_cj (support polygon planned at knot j), xi_0 = xi_bar
 (the measured DCM), the dynamics (9) as equalities.
@@ -18,7 +19,6 @@ instantaneous law (7) and `fallback_count` is incremented.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 

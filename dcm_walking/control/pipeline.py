@@ -153,6 +153,8 @@ class DcmControllerPipeline:
     reset_from_base(...) / reset_on_ground(...) once; then per tick set_reference(ref) whenever
     the planner publishes, set_input(t, EstimatorInput), advance(), output().
     A reference whose t0 is in the future is kept pending until t >= t0.
+    advance() returns False (and output() raises) only while no sensor input has ever been
+    accepted; last_reason then says why.
     """
 
     def __init__(self, config: PipelineConfig, robot: icub.IcubModel):
@@ -173,6 +175,7 @@ class DcmControllerPipeline:
         self._hs_cache: Dict[bytes, tuple] = {}
         self._inp = None
         self._out = None
+        self.last_reason = ''   #: reason of the last rejected sensor input ('' if accepted)
 
     # -- initialization ---------------------------------------------------------------------
     def reset_from_base(self, s, T_world_base, stance: str) -> None:
@@ -293,9 +296,11 @@ class DcmControllerPipeline:
         timing = {}
         t_start = time.perf_counter()
         reason = self.estimator.update(inp)
+        self.last_reason = reason
         if not self.estimator.has_estimate:
-            raise RuntimeError('first sensor input rejected, no estimate to fall back on: '
-                               + reason)
+            # nothing to fall back on yet: no output this tick (advance() returns False)
+            self._out = None
+            return False
         est = self.estimator.output()
         t_est = time.perf_counter()
         timing['estimation'] = t_est - t_start
@@ -369,7 +374,8 @@ class DcmControllerPipeline:
             com_ref, com_dot_ref = self.stable_dcm.output()
         else:
             com_ref, com_dot_ref = com_planned, com_dot_planned
-        walking = (not stale) and float(np.linalg.norm(xi_dot_ref)) > c.walking_dcm_velocity_threshold
+        walking = (not stale and float(np.linalg.norm(xi_dot_ref))
+                   > c.walking_dcm_velocity_threshold)
         self.zmp_com.set_phase(walking)
         r_meas = est.zmp.p_world_zmp if zmp_ok else r_zmp_ref
         self.zmp_com.set_input(r_zmp_ref, r_meas, com_ref, com_dot_ref, x)

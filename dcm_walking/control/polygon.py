@@ -14,24 +14,25 @@ from dcm_walking.robot.icub import FOOT_X_MAX, FOOT_X_MIN, FOOT_Y_HALF
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Convex hull (counter-clockwise, no repeated first vertex) of (P, 2) points.
 
-    Andrew's monotone chain; collinear points are dropped.
+    Andrew's monotone chain on Python floats (fast for the few points of two feet);
+    collinear points are dropped.
     """
-    pts = np.unique(np.asarray(points, dtype=float).reshape(-1, 2), axis=0)
+    pts = sorted(set(map(tuple, np.asarray(points, dtype=float).reshape(-1, 2).tolist())))
     if len(pts) <= 2:
-        return pts
+        return np.array(pts, dtype=float).reshape(-1, 2)
 
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    def chain(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2:
+                o, a = out[-2], out[-1]
+                if (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0]) > 1e-14:
+                    break
+                out.pop()
+            out.append(p)
+        return out
 
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-14:
-            lower.pop()
-        lower.append(p)
-    for p in pts[::-1]:
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-14:
-            upper.pop()
-        upper.append(p)
+    lower, upper = chain(pts), chain(reversed(pts))
     return np.array(lower[:-1] + upper[:-1])
 
 
@@ -43,14 +44,18 @@ def halfspaces(polygon: np.ndarray):
     v = np.asarray(polygon, dtype=float)
     if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3:
         raise ValueError('polygon must be (V>=3, 2), got shape %s' % (v.shape,))
-    e = np.roll(v, -1, axis=0) - v
-    n = np.stack([e[:, 1], -e[:, 0]], axis=1)
-    norm = np.linalg.norm(n, axis=1)
-    if np.any(norm < 1e-12):
+    e = np.empty_like(v)
+    e[:-1] = v[1:] - v[:-1]
+    e[-1] = v[0] - v[-1]
+    n = np.empty_like(v)
+    n[:, 0] = e[:, 1]
+    n[:, 1] = -e[:, 0]
+    norm = np.sqrt(n[:, 0] ** 2 + n[:, 1] ** 2)
+    if norm.min() < 1e-12:
         raise ValueError('polygon has a degenerate (zero-length) edge')
     A = n / norm[:, None]
-    b = np.einsum('ij,ij->i', A, v)
-    if np.any(A @ v.mean(axis=0) > b + 1e-12):
+    b = A[:, 0] * v[:, 0] + A[:, 1] * v[:, 1]
+    if (A @ v.mean(axis=0) - b).max() > 1e-12:
         raise ValueError('polygon is not convex counter-clockwise')
     return A, b
 

@@ -27,8 +27,11 @@ class ZmpComConfig:
     """Parameters of eq. (13) and of the gain schedule.
 
     Suggested (omega = 4.30 at z0 = 0.53): dt 0.01, com_height 0.53, gravity 9.81,
-    walking_k_zmp (1.0, 1.0), walking_k_com (5.0, 5.0), standing_k_zmp (2.0, 2.0),
-    standing_k_com (5.0, 5.0), gain_transition_duration 1.0.
+    walking_k_zmp (1.0, 1.0), walking_k_com (5.0, 5.0), standing_k_zmp (0.5, 0.5),
+    standing_k_com (4.5, 4.5), gain_transition_duration 1.0.
+    Caution: the measured ZMP reacts to the derivative of the commanded CoM velocity; at
+    100 Hz with a stiff whole-body layer (CoM velocity lag tau), K_zmp / (tau omega^2) must stay
+    below ~1 or the sampled loop oscillates (tests: tau 0.05 s, K_zmp 1).
     """
     dt: float                              #: control period [s] (integration of x*)
     com_height: float                      #: LIPM height z0 [m]

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from dcm_walking.control.lipm import lipm_omega
-from dcm_walking.estimation.legged_odometry import (LEFT, RIGHT, BaseEstimate, LeggedOdometry,
+from dcm_walking.estimation.legged_odometry import (BaseEstimate, LeggedOdometry,
                                                      LeggedOdometryConfig)
 from dcm_walking.estimation.zmp import ZmpEstimate, ZmpEstimator, ZmpEstimatorConfig
 from dcm_walking.robot import icub
@@ -60,7 +60,7 @@ class EstimatorInput:
     """One tick of sensor data, joint vectors in pinocchio order (IcubModel.joint_names)."""
     s: np.ndarray                     #: joint positions [rad]
     sdot: np.ndarray                  #: joint velocities [rad/s]
-    wrench_left: np.ndarray           #: [f, tau] leg-on-foot, l_foot_ft_sensor frame (iCub)
+    wrench_left: np.ndarray           #: [f, tau] foot-on-leg (URDF child_to_parent), l_foot_ft_sensor frame (iCub)
     wrench_right: np.ndarray          #: same, right foot
     R_world_imu: Optional[np.ndarray] = None        #: IMU orientation (if use_imu_roll_pitch)
     planned_contact: Optional[Tuple[bool, bool]] = None   #: (left, right) ('schedule')

@@ -1,12 +1,14 @@
 """Measured ZMP from the two foot F/T sensors.
 
-Input convention (iCub, DESIGN §6): each foot sensor gives the wrench [f (3), tau (3)] that the
-upper part (leg) applies on the lower part (foot), expressed in the sensor frame
-(`l_foot_ft_sensor`, `r_foot_ft_sensor`), torque about the sensor frame origin.
+Input convention (iCub, DESIGN §6, as published by sim_bridge on /ft/{l,r}_foot/wrench): each foot
+sensor gives the wrench [f (3), tau (3)] that the foot (the URDF child link, below the sensor)
+applies on the leg (the parent) -- the URDF's ``measure_direction child_to_parent`` -- expressed in
+the sensor frame (`l_foot_ft_sensor`, `r_foot_ft_sensor`, whose z axis points down), torque about
+the sensor frame origin. Standing, Fz is negative (about -158 N per foot for iCub).
 
 Quasi-static balance of the foot below the sensor (its acceleration is neglected):
-    w_ground_on_foot = - w_leg_on_foot - w_gravity_on_foot,
-so the ground reaction is the negated sensor wrench moved to the world, minus the weight of the
+    w_ground_on_foot = - w_leg_on_foot - w_gravity_on_foot = w_sensor - w_gravity_on_foot,
+so the ground reaction is the sensor wrench moved to the world, minus the weight of the
 foot link(s) below the sensor (from the URDF inertias; pinocchio stores the inertia of the child
 link of a fixed joint on that joint's frame). The CoP of each foot in contact is computed in the
 horizontal plane through its sole frame origin; the ZMP is their normal-force-weighted mean.
@@ -156,8 +158,8 @@ class ZmpEstimator:
         m = self._foot_mass[side]
         w = np.array([0.0, 0.0, -self.config.gravity * m])
         c = T_world_sensor.act(self._foot_com[side])
-        f = -f_s - w
-        tau = -tau_s - _cross(c, w)
+        f = f_s - w                      # w_sensor = foot on leg = - leg on foot
+        tau = tau_s - _cross(c, w)
         return f, tau
 
     def advance(self) -> bool:

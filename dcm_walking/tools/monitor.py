@@ -1,0 +1,134 @@
+"""The orchestrator's own node: sends the scenario, follows the run (sim time, fall, distance)."""
+from __future__ import annotations
+
+import math
+import time
+
+from dcm_walking.nodes.common import NS, pub, set_stamp, stamp_to_ns, sub
+from dcm_walking.ros import Node, spin_once
+from dcm_walking.ros.msg import DiagnosticArray, JointState, Odometry, TwistStamped, WrenchStamped
+
+
+def goal_message(t_apply: float, vx: float, vy: float, wz: float) -> TwistStamped:
+    m = TwistStamped()
+    set_stamp(m.header.stamp, int(round(t_apply * NS)))
+    m.header.frame_id = 'base_unicycle'
+    m.twist.linear.x, m.twist.linear.y, m.twist.angular.z = float(vx), float(vy), float(wz)
+    return m
+
+
+def push_messages(p) -> list:
+    out = []
+    for t, scale in ((p.t, 1.0), (p.t + p.duration, 0.0)):
+        m = WrenchStamped()
+        set_stamp(m.header.stamp, int(round(t * NS)))
+        m.header.frame_id = p.body
+        m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = (scale * x for x in p.force)
+        m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z = (scale * x for x in p.torque)
+        out.append(m)
+    return out
+
+
+class RunMonitor:
+    def __init__(self, scenario, quiet: bool = False):
+        self.scenario = scenario
+        self.node = Node('walk')
+        self.p_goal = pub(self.node, TwistStamped, '/walking/cmd_vel')
+        self.p_push = pub(self.node, WrenchStamped, '/sim/push')
+        sub(self.node, DiagnosticArray, '/diagnostics', self._on_diag)
+        sub(self.node, Odometry, '/ground_truth/odom', self._on_odom)
+        self.sim_time = 0.0
+        self.fall_time = None
+        self.x0 = None
+        self.distance = 0.0
+        self.estimation_source = None
+        self.quiet = quiet
+        self._wall0 = time.monotonic()
+        self._progress = None
+        self._last_print = 0.0
+
+    # -- scenario ---------------------------------------------------------------------------
+    def send_scenario(self, sup, timeout_s: float) -> bool:
+        """Wait for the planner / bridge / recorder to be matched, send every event, then join
+        /joint_states (the simulator's start barrier counts this subscriber)."""
+        t_end = time.monotonic() + timeout_s
+        while time.monotonic() < t_end:
+            spin_once(self.node, timeout_sec=0.05)
+            if sup.dead() is not None:
+                return False
+            if (self.p_goal.get_subscription_count() >= 2 and
+                    self.p_push.get_subscription_count() >= 2):
+                break
+        else:
+            return False
+        for g in self.scenario.goals:
+            self.p_goal.publish(goal_message(g.t, g.vx, g.vy, g.wz))
+        for p in self.scenario.pushes:
+            for m in push_messages(p):
+                self.p_push.publish(m)
+        self.p_goal.wait_for_acknowledgments(5.0)
+        self.p_push.wait_for_acknowledgments(5.0)
+        sub(self.node, JointState, '/joint_states', lambda m: None)
+        self._wall0 = time.monotonic()
+        self._start_progress()
+        return True
+
+    # -- following the run ------------------------------------------------------------------
+    def _on_diag(self, msg):
+        for st in msg.status:
+            kv = {k.key: k.value for k in st.values}
+            if st.name == 'sim_bridge' and kv.get('state') == 'fallen' and self.fall_time is None:
+                self.fall_time = float(kv.get('fall_time_s', self.sim_time))
+            if st.name == 'dcm_controller' and 'base_source' in kv:
+                self.estimation_source = kv['base_source']
+
+    def _on_odom(self, msg):
+        self.sim_time = max(self.sim_time, stamp_to_ns(msg.header.stamp) / NS)
+        p = msg.pose.pose.position
+        if self.x0 is None:
+            self.x0 = (p.x, p.y)
+        self.distance = math.hypot(p.x - self.x0[0], p.y - self.x0[1])
+
+    def spin(self, timeout_s: float):
+        spin_once(self.node, timeout_sec=timeout_s)
+        self._update_progress()
+
+    def _start_progress(self):
+        if self.quiet:
+            return
+        try:
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+            self._progress = Progress(TextColumn('[bold]sim'), BarColumn(),
+                                      TextColumn('{task.completed:.1f}/{task.total:.1f} s'),
+                                      TextColumn('rtf {task.fields[rtf]:.2f}'),
+                                      TextColumn('dist {task.fields[dist]:.2f} m'),
+                                      TextColumn('{task.fields[state]}'), TimeElapsedColumn(),
+                                      transient=False)
+            self._task = self._progress.add_task('run', total=self.scenario.duration, rtf=0.0,
+                                                 dist=0.0, state='')
+            self._progress.start()
+        except Exception:  # noqa: BLE001 - no rich: plain lines
+            self._progress = None
+
+    def _update_progress(self):
+        if self.quiet:
+            return
+        wall = max(time.monotonic() - self._wall0, 1e-6)
+        state = 'FALLEN' if self.fall_time is not None else ''
+        if self._progress is not None:
+            self._progress.update(self._task, completed=min(self.sim_time, self.scenario.duration),
+                                  rtf=self.sim_time / wall, dist=self.distance, state=state)
+        elif wall - self._last_print > 5.0:
+            self._last_print = wall
+            print('sim %.1f / %.1f s  rtf %.2f  dist %.2f m %s'
+                  % (self.sim_time, self.scenario.duration, self.sim_time / wall, self.distance,
+                     state), flush=True)
+
+    def close(self):
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None
+        try:
+            self.node.destroy_node()
+        except Exception:  # noqa: BLE001
+            pass

@@ -1,0 +1,285 @@
+"""walk.py -- run the dcm_walking node graph on the simulated iCub and summarize the run.
+
+Starts sim_bridge, planner, dcm_controller, wbc and recorder, each as its own process, on a fresh
+ROS domain id with loopback-only DDS discovery and sim time; sends the scenario (velocity goals
+and pushes, stamped with the sim time at which they apply); shows progress; stops the graph at the
+end (or when the robot falls, or when a node dies); writes RUN/summary.json; prints the run folder
+as its last line.
+
+Exit codes: 0 run completed (fell or not: see summary.json), 1 a node died (named, with its exit
+code; the other nodes are stopped within 2 s and the bag is finalized), 2 bad arguments or a bad
+parameter file (nothing started), 130 interrupted by Ctrl-C (graph stopped, bag finalized).
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.normpath(os.path.join(HERE, '..', '..'))
+
+#: node name -> python module (order = start order; sim_bridge last, it is the clock)
+NODES = {'recorder': 'dcm_walking.nodes.recorder', 'planner': 'dcm_walking.nodes.planner',
+         'dcm_controller': 'dcm_walking.nodes.dcm_controller', 'wbc': 'dcm_walking.nodes.wbc',
+         'sim_bridge': 'sim_bridge.node'}
+#: stop order: the clock first, the recorder last (so it records everything and finalizes)
+STOP_ORDER = ['sim_bridge', 'wbc', 'dcm_controller', 'planner', 'recorder']
+
+
+def params_dir() -> str:
+    d = os.path.join(REPO, 'params')
+    if os.path.isdir(d):
+        return d
+    import sysconfig
+    return os.path.join(sysconfig.get_paths()['data'], 'share', 'dcm_walking', 'params')
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog='walk.py', formatter_class=argparse.RawDescriptionHelpFormatter,
+        description='Walk the simulated iCub with one of the four DCM architectures of Romualdi et '
+                    'al. 2018 (instantaneous|predictive DCM law x position|velocity whole-body QP), '
+                    'through the real multi-process ROS 2 node graph.',
+        epilog='examples:\n'
+               '  walk.py                                   # 0.3 m/s straight, instantaneous/position\n'
+               '  walk.py --controller predictive --mode velocity --speed 0.2 --duration 15\n'
+               '  walk.py --scenario scripts/scenarios/curve.yaml --video\n'
+               '  walk.py --params my_gains.yaml            # later files override earlier ones\n'
+               'outputs: OUT/<run>/bag (rosbag2 MCAP), summary.json, logs/<node>.log, video.mp4')
+    ap.add_argument('--controller', choices=('instantaneous', 'predictive'), default='instantaneous',
+                    help='simplified-model DCM law: eq. (7) or the MPC eq. (9)-(12) (default: %(default)s)')
+    ap.add_argument('--mode', choices=('position', 'velocity'), default='position',
+                    help='whole-body QP output / robot actuation (default: %(default)s)')
+    ap.add_argument('--speed', type=float, default=0.3, metavar='M_PER_S',
+                    help='forward speed goal of the default scenario (default: %(default)s)')
+    ap.add_argument('--yaw-rate', type=float, default=0.0, metavar='RAD_PER_S',
+                    help='yaw rate goal of the default scenario (default: %(default)s)')
+    ap.add_argument('--duration', type=float, default=None, metavar='S',
+                    help='sim seconds to run (default: the scenario\'s, or 20 for the default one)')
+    ap.add_argument('--start', type=float, default=1.0, metavar='S',
+                    help='default scenario: sim time at which walking starts (default: %(default)s)')
+    ap.add_argument('--stop-before-end', type=float, default=4.0, metavar='S',
+                    help='default scenario: send the stop goal this long before the end (default: %(default)s)')
+    ap.add_argument('--scenario', metavar='FILE', help='scenario YAML (timeline of goals and pushes)')
+    ap.add_argument('--params', metavar='FILE', nargs='+', default=[],
+                    help='extra ROS 2 parameter files, applied after the defaults and the variant')
+    ap.add_argument('--sensors', choices=('ideal', 'realistic'), default=None,
+                    help='sensor profile of the simulator (default: params file, realistic)')
+    ap.add_argument('--out', metavar='DIR', default='runs', help='output folder (default: %(default)s)')
+    ap.add_argument('--name', metavar='RUN', default=None, help='run folder name (default: timestamped)')
+    ap.add_argument('--realtime', action='store_true',
+                    help='pace physics to the wall clock (default: lockstep, deterministic)')
+    ap.add_argument('--video', action='store_true', help='render RUN/video.mp4 from the bag afterwards')
+    ap.add_argument('--seed', type=int, default=None, help='sensor noise seed (default: params file)')
+    ap.add_argument('--stop-on-fall', type=float, default=0.5, metavar='S',
+                    help='end the run this many sim seconds after a fall (default: %(default)s)')
+    ap.add_argument('--wall-timeout', type=float, default=None, metavar='S',
+                    help='abort if the run takes longer than this (default: 60 + 30 x duration)')
+    ap.add_argument('--quiet', action='store_true', help='no progress bar')
+    return ap
+
+
+def _scenario(a):
+    from dcm_walking.tools import scenario as sc
+    if a.scenario:
+        s = sc.load(a.scenario)
+        if a.duration is not None:
+            s.duration = a.duration
+        return s
+    duration = a.duration if a.duration is not None else 20.0
+    return sc.straight(a.speed, a.yaw_rate, duration, a.start, a.stop_before_end)
+
+
+def _variant_file(controller, mode) -> str:
+    return os.path.join(params_dir(), 'variants', '%s_%s.yaml' % (controller, mode))
+
+
+def node_argv(name, files, overrides):
+    from dcm_walking.tools.supervisor import python_node_argv
+    return python_node_argv(NODES[name], files, overrides)
+
+
+def run(a) -> int:
+    from dcm_walking import ros
+    from dcm_walking.nodes.preflight import check_node
+    from dcm_walking.tools import scenario as scmod
+    from dcm_walking.tools.supervisor import Supervisor
+
+    try:
+        scen = _scenario(a)
+    except scmod.ScenarioError as e:
+        print('error: %s' % e, file=sys.stderr)
+        return 2
+    files = [os.path.join(params_dir(), 'dcm_walking.yaml'), _variant_file(a.controller, a.mode)]
+    for f in files[1:2] + a.params:
+        if not os.path.isfile(f):
+            print('error: parameter file %s does not exist' % f, file=sys.stderr)
+            return 2
+    files += [os.path.abspath(f) for f in a.params]
+    stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+    name = a.name or '%s_%s_%s_v%.2f' % (stamp, a.controller, a.mode, a.speed if not a.scenario else 0)
+    run_dir = os.path.abspath(os.path.join(a.out, name))
+    if os.path.exists(run_dir):
+        print('error: run folder %s exists already' % run_dir, file=sys.stderr)
+        return 2
+    bag = os.path.join(run_dir, 'bag')
+    lock = not a.realtime
+    ov = {n: {} for n in NODES}
+    for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc'):
+        ov[n]['lockstep'] = lock
+    ov['sim_bridge']['startup_wait_subscribers'] = 4   # dcm_controller, wbc, recorder, walk.py
+    if a.sensors:
+        ov['sim_bridge']['sensors'] = a.sensors
+    if a.seed is not None:
+        ov['sim_bridge']['seed'] = a.seed
+    ov['recorder']['bag_path'] = bag
+    # -- preflight: every node's parameters, before anything starts ---------------------------
+    errors = []
+    for n, mod in NODES.items():
+        argv = node_argv(n, files, ov[n])[2:]
+        err = check_node(mod, ['x'] + argv[1:])
+        if err:
+            errors.append(err)
+    if errors:
+        for e in errors:
+            print('error: %s' % e, file=sys.stderr)
+        print('error: nothing started (fix the parameter files above)', file=sys.stderr)
+        return 2
+    os.makedirs(run_dir)
+    with open(os.path.join(run_dir, 'command.json'), 'w') as f:
+        json.dump({'argv': sys.argv, 'params_files': files, 'overrides': ov}, f, indent=1)
+    domain = ros.pick_domain_id()
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain)
+    env.setdefault('MUJOCO_GL', 'osmesa')
+    env['PYTHONPATH'] = REPO + os.pathsep + env.get('PYTHONPATH', '')
+    os.environ['ROS_DOMAIN_ID'] = str(domain)
+    print('run %s: domain id %d (send goals with: scripts/send_goal.py --domain %d ...)'
+          % (name, domain, domain), flush=True)
+    sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'))
+    wall0 = time.monotonic()
+    rc = 0
+    died = None
+    interrupted = False
+    monitor = None
+    try:
+        for n in NODES:
+            sup.start(n, node_argv(n, files, ov[n]))
+        ros.init(args=['walk'])
+        from dcm_walking.tools.monitor import RunMonitor
+        monitor = RunMonitor(scen, quiet=a.quiet)
+        if not monitor.send_scenario(sup, timeout_s=60.0):
+            died = sup.dead()
+            if died is None:
+                print('error: the graph did not come up within 60 s (see %s/logs)' % run_dir,
+                      file=sys.stderr)
+                rc = 1
+        wall_timeout = a.wall_timeout or (60.0 + 30.0 * scen.duration)
+        while died is None and rc == 0:
+            monitor.spin(0.05)
+            died = sup.dead()
+            if monitor.sim_time >= scen.duration:
+                break
+            if monitor.fall_time is not None and monitor.sim_time >= monitor.fall_time + a.stop_on_fall:
+                break
+            if time.monotonic() - wall0 > wall_timeout:
+                print('error: wall timeout (%.0f s) reached at sim time %.2f s'
+                      % (wall_timeout, monitor.sim_time), file=sys.stderr)
+                rc = 1
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        codes = sup.stop(order=STOP_ORDER, timeout_s=1.5)
+        if monitor is not None:
+            monitor.close()
+        try:
+            ros.shutdown()
+        except Exception:  # noqa: BLE001
+            pass
+    wall = time.monotonic() - wall0
+    if died is not None:
+        dn, drc = died
+        print('error: node %s died with exit code %s; graph stopped. Last lines of its log:\n%s'
+              % (dn, drc, sup.tail(dn)), file=sys.stderr)
+        rc = 1
+    summary = summarize(a, scen, bag, wall, monitor, codes, run_dir)
+    if a.video and os.path.isdir(bag):
+        try:
+            from sim_bridge.video import render_bag
+            render_bag(bag, os.path.join(run_dir, 'video.mp4'), png_path=os.path.join(run_dir, 'frame.png'),
+                       png_time=min(scen.duration, 3.0))
+            summary['video'] = os.path.join(run_dir, 'video.mp4')
+            _write_summary(run_dir, summary)
+        except Exception as e:  # noqa: BLE001 - a video failure must not hide the run
+            print('warning: video not rendered: %s' % e, file=sys.stderr)
+    print_summary(summary)
+    print(run_dir)
+    if interrupted:
+        return 130
+    return rc
+
+
+def _write_summary(run_dir, summary):
+    with open(os.path.join(run_dir, 'summary.json'), 'w') as f:
+        json.dump(summary, f, indent=1, sort_keys=False)
+
+
+def summarize(a, scen, bag, wall, monitor, codes, run_dir) -> dict:
+    from dcm_walking.analysis.metrics import compute_metrics, load_run
+    s = {'controller': a.controller, 'mode': a.mode, 'scenario': scen.name,
+         'speed_cmd': a.speed if not a.scenario else None,
+         'yaw_rate_cmd': a.yaw_rate if not a.scenario else None,
+         'duration_s': scen.duration, 'realtime': bool(a.realtime), 'sensors': a.sensors or 'params',
+         'wall_time_s': wall, 'exit_codes': codes, 'bag': bag}
+    try:
+        m = compute_metrics(load_run(bag))
+    except Exception as e:  # noqa: BLE001 - the bag may be missing if the recorder never started
+        m = {'analysis_error': str(e)}
+    s.update(m)
+    st = s.get('sim_time_s')
+    s['rtf'] = (st / wall) if st else None
+    if monitor is not None and monitor.estimation_source:
+        s['estimation'] = monitor.estimation_source
+    _write_summary(run_dir, s)
+    return s
+
+
+def print_summary(s: dict):
+    def f(v, fmt='%.3f'):
+        return 'null' if v is None else (fmt % v if isinstance(v, float) else str(v))
+    rows = [('architecture', '%s / %s' % (s['controller'], s['mode'])),
+            ('sim time / wall time', '%s s / %s s (rtf %s)' % (f(s.get('sim_time_s'), '%.2f'),
+                                                             f(s.get('wall_time_s'), '%.1f'),
+                                                             f(s.get('rtf'), '%.2f'))),
+            ('distance (forward)', '%s m' % f(s.get('distance_m'))),
+            ('mean speed (walking)', '%s m/s (goal %s)' % (f(s.get('mean_speed_mps')), f(s.get('speed_cmd')))),
+            ('fell', '%s%s' % (s.get('fell'), '' if not s.get('fell') else ' at %s s' % f(s.get('fall_time_s'), '%.2f'))),
+            ('steps taken', f(s.get('steps_taken'))),
+            ('RMS error DCM / CoM / ZMP', '%s / %s / %s m' % (f(s.get('rms_dcm_m'), '%.4f'),
+                                                             f(s.get('rms_com_m'), '%.4f'),
+                                                             f(s.get('rms_zmp_m'), '%.4f'))),
+            ('max foot position error', '%s m' % f(s.get('max_foot_position_error_m'), '%.4f')),
+            ('missed ticks', f(s.get('missed_ticks')))]
+    width = max(len(r[0]) for r in rows)
+    print('-' * 60)
+    for k, v in rows:
+        print('%-*s  %s' % (width, k, v))
+    for node, stages in sorted((s.get('compute_ms') or {}).items()):
+        for stage, v in sorted(stages.items()):
+            print('%-*s  mean %s  p99 %s  max %s ms' % (width, 'compute %s/%s' % (node, stage),
+                                                        f(v.get('mean')), f(v.get('p99')), f(v.get('max'))))
+    print('-' * 60)
+
+
+def main(argv=None) -> int:
+    a = build_parser().parse_args(argv)
+    return run(a)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
