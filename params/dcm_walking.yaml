@@ -115,6 +115,8 @@ wbc:
     replan_period: 0.5              # = planner.replan_period (which reference to wait for)
     reference_wait_timeout_s: 5.0   # [s wall] lockstep: proceed without the scheduled reference after this
     diagnostics_every_ticks: 50
+    startup_wait_subscribers: 2     # /joint_command readers before the first command (sim_bridge, recorder)
+    startup_timeout_s: 20.0         # [s wall]
     mode: position                  # position | velocity (paper Sec. III-C.1); = sim_bridge.mode
     prepare_duration: 0.5           # [s] min-jerk move to the walking posture before walking
     velocity_posture_gain: 10.0     # [1/s] velocity mode: posture feedback during prepare only
@@ -159,6 +161,8 @@ dcm_controller:
     replan_period: 0.5              # = planner.replan_period
     reference_wait_timeout_s: 5.0   # [s wall]
     diagnostics_every_ticks: 50
+    startup_wait_subscribers: 2     # /walking/com_command readers before the first output (wbc, recorder)
+    startup_timeout_s: 20.0         # [s wall]
     posture:
       foot_width: 0.14              # = sim_bridge.posture.foot_width
     com_height: 0.51                # [m] LIPM height z0 (= posture.com_height); omega = sqrt(g / z0)

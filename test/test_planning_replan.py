@@ -201,3 +201,20 @@ def test_goal_during_initial_double_support_merges_immediately():
     tick(q, 0.3)
     q.stop(q.t_now)
     assert len(q.footsteps()) == 2 and math.isfinite(q.t_standing)
+
+
+@pytest.mark.parametrize('t_forget', [-5.0, 0.0, 0.5])
+def test_forget_before_the_first_step_changes_nothing(t_forget):
+    """Regression: forget_before(t) with t before (or at) the first impact used to duplicate the
+    initial footprints, so the sampled swing foot jumped back to its initial stance."""
+    p = new_planner()
+    p.set_goal(0.2, 0.0, 0.0, 0.0)
+    tick(p, 2.0, dt=0.5)
+    t = np.arange(2.0, 6.0, 0.01)
+    before = p.sample_times(t)
+    n_steps = len(p.footsteps())
+    p.forget_before(t_forget)
+    after = p.sample_times(t)
+    assert len(p.footsteps()) <= n_steps
+    for name in FIELDS:
+        assert np.array_equal(getattr(before, name), getattr(after, name)), name

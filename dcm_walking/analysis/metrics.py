@@ -136,13 +136,16 @@ def compute_metrics(rd: RunData) -> dict:
     out: dict = {'truncated': rd.truncated, 'sim_time_s': rd.sim_time_end, 'message_counts': rd.counts}
     # -- distance, speed, yaw ---------------------------------------------------------------------
     if rd.odom_t.size:
+        from dcm_walking.robot.icub import BASE_YAW_OFFSET
         p0, yaw0 = rd.odom_p[0], rd.odom_yaw[0]
+        # heading of the robot (root_link's x axis points backward on iCub)
+        yaw0 = yaw0 + BASE_YAW_OFFSET
         heading = np.array([math.cos(yaw0), math.sin(yaw0)])
         d = rd.odom_p[:, :2] - p0[:2]
         fwd = d @ heading
         out['distance_m'] = float(fwd[-1])
         out['path_length_m'] = float(np.sum(np.linalg.norm(np.diff(rd.odom_p[:, :2], axis=0), axis=1)))
-        out['yaw_turned_rad'] = float(rd.odom_yaw[-1] - yaw0)
+        out['yaw_turned_rad'] = float(rd.odom_yaw[-1] - rd.odom_yaw[0])
         t0, t1 = walking_window(rd)
         if t0 is not None and t1 > t0:
             i0 = int(np.searchsorted(rd.odom_t, t0))

@@ -86,6 +86,21 @@ def _check_type(msg_type, spec) -> None:
         raise TypeError('topic %s is %s in msgs_spec/contract.yaml, not %s' % (spec.name, spec.type, name))
 
 
+def wait_matched(node, publisher, n: int, timeout_s: float, topic: str) -> bool:
+    """Block until `publisher` has at least n matched subscribers (DDS discovery runs in its own
+    threads). Used once, before a node's first lockstep output, so that a volatile message of the
+    first tick is not published before its reader exists."""
+    import time
+    t_end = time.monotonic() + timeout_s
+    while publisher.get_subscription_count() < n:
+        if time.monotonic() > t_end:
+            node.get_logger().warn('%s: only %d of %d subscribers after %.1f s; going on'
+                                   % (topic, publisher.get_subscription_count(), n, timeout_s))
+            return False
+        time.sleep(0.01)
+    return True
+
+
 class Throttled:
     """Rate-limited warnings per reason key (sim-time independent: wall clock)."""
 

@@ -21,7 +21,7 @@ from dcm_walking.control.zmp_com import ZmpComConfig
 from dcm_walking.estimation.legged_odometry import LeggedOdometryConfig
 from dcm_walking.estimation.state_estimator import EstimatorInput, StateEstimatorConfig
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig, ZmpValidity
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, quat_xyzw, run_main,
+from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
                                       set_quat_xyzw, set_stamp, stamp_to_ns, sub)
 from dcm_walking.nodes.refs import TickGate, decode_reference, reference_is_finite
 from dcm_walking.robot.icub import IcubModel
@@ -51,6 +51,8 @@ def read_config(P: Params) -> dict:
     c = dict(control_period=dt, lockstep=P.bool('lockstep'), replan_period=P.float('replan_period'),
              reference_wait_timeout_s=P.float('reference_wait_timeout_s'),
              robot_name=P.str('robot_name'), diag_every=P.int('diagnostics_every_ticks'),
+             startup_wait_subscribers=P.int('startup_wait_subscribers'),
+             startup_timeout_s=P.float('startup_timeout_s'),
              foot_width=P.float('posture.foot_width'))
     inst = DcmInstantaneousConfig(kp=_pair(P, 'instantaneous.kp'), ki=_pair(P, 'instantaneous.ki'),
                                   integral_limit=_pair(P, 'instantaneous.integral_limit'),
@@ -152,6 +154,7 @@ class DcmControllerNode:
         sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref)
         self._js_order = None
         self.started = False
+        self._matched = False
         self.ref = None
         self.out = None
         n.get_logger().info('dcm_controller ready: %s DCM law, base from %s'
@@ -261,6 +264,10 @@ class DcmControllerNode:
         self._diag(t_ns, out)
 
     def _publish(self, t_ns, out, ref):
+        if not self._matched:
+            wait_matched(self.node, self.p_cmd, self.c['startup_wait_subscribers'],
+                         self.c['startup_timeout_s'], '/walking/com_command')
+            self._matched = True
         est = out.estimate
         h = self.com_height
         cmd = MultiDOFJointTrajectory()

@@ -16,11 +16,11 @@ import numpy as np
 import pinocchio as pin
 
 from dcm_walking import validation
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, quat_xyzw, run_main,
+from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
                                       stamp_to_ns, sub)
 from dcm_walking.nodes.refs import TickGate, decode_reference, reference_is_finite
 from dcm_walking.robot import icub
-from dcm_walking.robot.icub import IcubModel, standing_posture
+from dcm_walking.robot.icub import IcubModel, R_world_torso_upright, standing_posture
 from dcm_walking.ros import Node, spin
 from dcm_walking.ros.msg import DiagnosticArray, JointState, MultiDOFJointTrajectory
 from dcm_walking.timing import StageTimers
@@ -37,6 +37,8 @@ def read_config(P: Params) -> dict:
              reference_wait_timeout_s=P.float('reference_wait_timeout_s'),
              robot_name=P.str('robot_name'), prepare_duration=P.float('prepare_duration'),
              posture=read_posture(P), diag_every=P.int('diagnostics_every_ticks'),
+             startup_wait_subscribers=P.int('startup_wait_subscribers'),
+             startup_timeout_s=P.float('startup_timeout_s'),
              velocity_posture_gain=P.float('velocity_posture_gain'))
     joints = P.strs('controlled_joints')
     w = P.floats('postural_weights')
@@ -79,6 +81,8 @@ class WbcNode:
         self.mode = self.c['wbc'].mode
         self.q_walk = standing_posture(self.robot, self.c['posture'])
         self.s_walk = self.q_walk[7:].copy()
+        # planner torso references are world rotations (yaw, pitch) of the upright chest
+        self.R_torso_upright = R_world_torso_upright(self.robot)
         self.ctrl = list(self.c['wbc'].controlled_joints)
         self.ctrl_idx = self.robot.joint_indices(self.ctrl)
         self.prepare = MinJerkJointInterpolator(PrepareRobotConfig(self.c['prepare_duration']))
@@ -92,6 +96,7 @@ class WbcNode:
         sub(n, JointState, '/joint_states', self._on_js)
         sub(n, MultiDOFJointTrajectory, '/walking/com_command', self._on_cmd)
         sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref)
+        self._matched = False
         self.last_cmd = None            # last valid (positions or velocities) for ctrl joints
         self.out = None
         self._js_order = None
@@ -206,7 +211,7 @@ class WbcNode:
             v_world_lsole=np.concatenate([ref.lin['l_sole'][k], ref.ang['l_sole'][k]]),
             T_world_rsole=_se3(ref.pos['r_sole'][k], ref.quat['r_sole'][k]),
             v_world_rsole=np.concatenate([ref.lin['r_sole'][k], ref.ang['r_sole'][k]]),
-            R_world_torso=_se3((0, 0, 0), ref.quat['torso'][k]).rotation)
+            R_world_torso=_se3((0, 0, 0), ref.quat['torso'][k]).rotation @ self.R_torso_upright)
         with self.timers.stage('ik'):
             q_meas = self._q_measured(s, base_p, base_q)
             reason = self.ik.set_input(refs, q_meas)
@@ -230,6 +235,10 @@ class WbcNode:
     def _publish(self, t_ns, cmd):
         if cmd is None:
             return
+        if not self._matched:
+            wait_matched(self.node, self.p_cmd, self.c['startup_wait_subscribers'],
+                         self.c['startup_timeout_s'], '/joint_command')
+            self._matched = True
         self.last_cmd = np.asarray(cmd, float)
         m = JointState()
         m.header.stamp.sec, m.header.stamp.nanosec = int(t_ns // NS), int(t_ns % NS)

@@ -333,7 +333,8 @@ class WalkingPlanner:
             fs = [f for f in self._footprints if f.foot == side]
             cur = [f for f in fs if f.impact_time <= t]
             keep.append(cur[-1] if cur else fs[0])
-        rest = [f for f in self._footprints if f.impact_time > t]
+        kept = {id(f) for f in keep}
+        rest = [f for f in self._footprints if f.impact_time > t and id(f) not in kept]
         first = min(f.impact_time for f in keep)
         self._footprints = sorted(keep, key=lambda f: f.impact_time) + rest
         self._dcm.forget_before(min(t, first))

@@ -24,6 +24,8 @@ BASE = 'root_link'
 L_FOOT_FT = 'l_foot_ft_sensor'
 R_FOOT_FT = 'r_foot_ft_sensor'
 IMU = 'root_link_imu_frame'
+#: root_link's x axis points backward: the robot's heading is the base yaw + BASE_YAW_OFFSET
+BASE_YAW_OFFSET = 3.141592653589793
 
 LEG_JOINTS = ['l_hip_pitch', 'l_hip_roll', 'l_hip_yaw', 'l_knee', 'l_ankle_pitch', 'l_ankle_roll',
               'r_hip_pitch', 'r_hip_roll', 'r_hip_yaw', 'r_knee', 'r_ankle_pitch', 'r_ankle_roll']
@@ -146,6 +148,16 @@ class IcubModel:
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
 
+def R_world_torso_upright(robot: IcubModel) -> np.ndarray:
+    """Orientation of the TORSO frame (chest) of the robot upright and facing +x: base yaw pi,
+    torso joints at zero. The chest frame's axes are not the world's, so a torso orientation
+    reference R (e.g. yaw about z, pitch about y, in world terms) means R @ this."""
+    q0 = robot.make_q([0, 0, 0], pin.utils.rpyToMatrix(0.0, 0.0, np.pi), robot.neutral_s())
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q0)
+    return data.oMf[robot.frame_id(TORSO)].rotation.copy()
+
+
 @dataclass(frozen=True)
 class StandingPostureConfig:
     """Targets of the standing / walking posture IK (all in meters / radians)."""
@@ -174,10 +186,7 @@ def standing_posture(robot: IcubModel, cfg: StandingPostureConfig, max_iter: int
     fl, fr, ft = robot.frame_id(L_SOLE), robot.frame_id(R_SOLE), robot.frame_id(TORSO)
     T_l = pin.SE3(np.eye(3), np.array([0.0, cfg.foot_width / 2, 0.0]))
     T_r = pin.SE3(np.eye(3), np.array([0.0, -cfg.foot_width / 2, 0.0]))
-    # Chest orientation with all torso joints at zero and the base upright is "upright".
-    q0 = robot.make_q([0, 0, 0], R_base, robot.neutral_s())
-    pin.framesForwardKinematics(model, data, q0)
-    R_torso = pin.utils.rpyToMatrix(0.0, cfg.torso_pitch, 0.0) @ data.oMf[ft].rotation
+    R_torso = pin.utils.rpyToMatrix(0.0, cfg.torso_pitch, 0.0) @ R_world_torso_upright(robot)
     com_des = np.array([cfg.com_x_offset, 0.0, cfg.com_height])
     active = np.zeros(model.nv, dtype=bool)
     active[:6] = True
