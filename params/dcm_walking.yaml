@@ -28,6 +28,8 @@ sim_bridge:
     damping: 0.0                    # [N m s/rad]
     frictionloss: 0.0               # [N m]
     contact_friction: [1.0, 0.005, 0.0001]   # sliding, torsional, rolling
+    contact_solref: [0.02, 1.0]     # foot-floor contact time constant [s] and damping ratio
+    foot_condim: 3                  # 3 sliding friction; 4 adds torsional friction (yaw)
     foot_box_size: [0.19, 0.09, 0.01]        # [m] iCub sole 19 x 9 cm (paper Sec. IV)
     body_floor_collision: true      # link meshes touch the floor (fall detection)
     cache_dir: ''                   # compiled model cache; '' = ~/.cache/dcm_walking
@@ -138,6 +140,8 @@ wbc:
     foot_k_rot: [50.0, 50.0, 50.0]  # [1/s] eq. (17) orientation gain
     torso_k_rot: [10.0, 10.0, 10.0] # [1/s] K_wT (eq. 14)
     torso_weight: [100.0, 100.0, 100.0]   # K_T
+    base_k_rot: [10.0, 10.0, 10.0]  # [1/s] soft root_link (pelvis) orientation task (our addition, see params/README)
+    base_weight: [100.0, 100.0, 100.0]    # without it the IK rolls/pitches the pelvis by +-0.2 rad while walking
     postural_gain: 5.0              # [1/s] K_s (eq. 15)
     postural_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     base_regularization: 1.0e-6
@@ -202,6 +206,7 @@ dcm_controller:
       stance_source: force          # force (F/T normal force, hysteresis) | schedule
       stance_switch_hysteresis: 20.0  # [N]
       use_imu_roll_pitch: false
+      flat_ground_reprojection: true  # a new stance sole is put flat on z = 0 (flat floor); stops drift
       contact_force_threshold: 20.0 # [N] a foot is in contact above this normal force
       zmp_support_margin: 0.01      # [m] measured ZMP farther outside the hull = invalid
       frozen_ticks: 50              # identical wrenches this many ticks = frozen sensor (0 = off)

@@ -40,6 +40,7 @@ def make_cfg(mode: str, joints) -> WbcConfig:
                      frame_r_sole='r_sole', frame_torso='chest', com_kp=(50.0,) * 3,
                      com_ki=(100.0,) * 3, foot_kp=(50.0,) * 3, foot_ki=(100.0,) * 3,
                      foot_k_rot=(50.0,) * 3, torso_k_rot=(10.0,) * 3, torso_weight=(100.0,) * 3,
+             base_k_rot=(10.0,) * 3, base_weight=(0.0,) * 3,
                      postural_gain=5.0, postural_weights=(1.0,) * len(joints),
                      base_regularization=1e-6, joint_velocity_limit=10.0,
                      joint_limit_margin=0.01, integral_limit=0.02, relaxed_hard_weight=1e4,

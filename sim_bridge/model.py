@@ -59,6 +59,10 @@ IMU_SITE = 'imu'
 _PLACEHOLDER_LIMIT = 1e4
 
 
+#: [rad] position actuators' ctrlrange beyond the joint limits (room for the feed-forward)
+CTRL_MARGIN = 0.3
+
+
 def joint_group(name: str) -> str:
     """'legs', 'torso', 'arms' (shoulders, elbows, wrists) or 'head' (neck) for an iCub joint."""
     if name in icub.LEG_JOINTS:
@@ -98,6 +102,8 @@ class ModelConfig:
     damping: float                  #: viscous joint damping [N m s / rad]
     frictionloss: float             #: dry joint friction [N m]
     contact_friction: tuple         #: (sliding, torsional, rolling) of the foot boxes and floor
+    contact_solref: tuple           #: foot-floor contact (timeconst [s], dampratio); MuJoCo default (0.02, 1)
+    foot_condim: int                #: 3 (sliding only), 4 (+ torsional) or 6 (+ rolling) friction
     foot_box_size: tuple            #: (length x, width y, thickness z) [m]
     foot_box_x_min: float           #: rear edge of the box in the sole frame [m]
     body_floor_collision: bool      #: other links' collision meshes collide with the floor
@@ -111,6 +117,11 @@ class ModelConfig:
                              % (', '.join(_INTEGRATORS), self.integrator))
         if not self.timestep > 0:
             raise ValueError('timestep must be > 0')
+        if self.foot_condim not in (3, 4, 6):
+            raise ValueError('foot_condim must be 3, 4 or 6, not %r' % (self.foot_condim,))
+        if len(self.contact_solref) != 2 or not self.contact_solref[0] >= 2 * self.timestep:
+            raise ValueError('contact_solref must be (timeconst >= 2 * timestep, dampratio), got %r'
+                             % (self.contact_solref,))
 
 
 _INTEGRATORS = {'euler': mujoco.mjtIntegrator.mjINT_EULER,
@@ -128,7 +139,7 @@ def default_model_config(**overrides) -> ModelConfig:
         position_kv=GroupGains(legs=20.0, torso=5.0, arms=5.0, head=5.0),
         velocity_kv=GroupGains(legs=50.0, torso=50.0, arms=20.0, head=20.0),
         armature=0.02, damping=0.0, frictionloss=0.0,
-        contact_friction=(1.0, 0.005, 0.0001),
+        contact_friction=(1.0, 0.005, 0.0001), contact_solref=(0.02, 1.0), foot_condim=3,
         foot_box_size=(0.19, 0.09, 0.01), foot_box_x_min=icub.FOOT_X_MIN,
         body_floor_collision=True, cache_dir='')
     cfg.update(overrides)
@@ -213,7 +224,8 @@ def build_spec(cfg: ModelConfig) -> mujoco.MjSpec:
         sole.add_geom(name=side + '_sole_box', type=mujoco.mjtGeom.mjGEOM_BOX,
                       size=[lx / 2, ly / 2, lz / 2],
                       pos=[cfg.foot_box_x_min + lx / 2, 0.0, lz / 2],  # sole z points up
-                      contype=1, conaffinity=0, condim=3, friction=friction, group=2,
+                      contype=1, conaffinity=0, condim=int(cfg.foot_condim), friction=friction,
+                      solref=[float(x) for x in cfg.contact_solref], group=2,
                       rgba=[0.2, 0.6, 0.2, 0.5], mass=0.0)
 
     # F/T sensors at the sensor frames (= {l,r}_foot link frames)
@@ -245,7 +257,10 @@ def build_spec(cfg: ModelConfig) -> mujoco.MjSpec:
         if cfg.actuation == 'position':
             a.set_to_position(kp=cfg.position_kp.of(jn), kv=cfg.position_kv.of(jn))
             a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            a.ctrlrange = [robot.lower[i], robot.upper[i]]
+            # wider than the joint range: the velocity feed-forward (sim.set_command) offsets
+            # the target by (kv/kp) qdot_ref; commands outside the joint limits are refused
+            # by IcubSim.set_command, and the joint limits themselves still hold.
+            a.ctrlrange = [robot.lower[i] - CTRL_MARGIN, robot.upper[i] + CTRL_MARGIN]
         else:
             a.set_to_velocity(kv=cfg.velocity_kv.of(jn))
             vmax = robot.velocity_limit[i]

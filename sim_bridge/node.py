@@ -86,6 +86,7 @@ def read_config(P: Params) -> BridgeConfig:
         velocity_kv=_gains(P, 'velocity_kv'), armature=P.float('armature'),
         damping=P.float('damping'), frictionloss=P.float('frictionloss'),
         contact_friction=tuple(P.floats('contact_friction')),
+        contact_solref=tuple(P.floats('contact_solref')), foot_condim=P.int('foot_condim'),
         foot_box_size=tuple(P.floats('foot_box_size')), foot_box_x_min=icub.FOOT_X_MIN,
         body_floor_collision=P.bool('body_floor_collision'), cache_dir=P.str('cache_dir'))
     sensors = SensorConfig(

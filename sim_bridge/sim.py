@@ -228,6 +228,9 @@ class IcubSim:
         vmax = self.robot.velocity_limit.copy()
         vmax[(vmax <= 0) | (vmax >= 1e4)] = np.inf
         self._vmax = vmax
+        mc = cfg.model
+        self._kv_over_kp = np.array([mc.position_kv.of(n) / mc.position_kp.of(n)
+                                     for n in self.joint_names])
         self.reset()
 
     # ------------------------------------------------------------------------------------
@@ -248,6 +251,7 @@ class IcubSim:
         self.q0 = self.map.qpos_to_q(d.qpos)
         self._s0 = self.q0[7:].copy()
         self._cmd = self._s0.copy() if self.mode == 'position' else np.zeros(self.map.nj)
+        self._ff_offset = np.zeros(self.map.nj)
         self._apply_ctrl()
         d.xfrc_applied[:] = 0.0
         mujoco.mj_forward(m, d)
@@ -264,13 +268,19 @@ class IcubSim:
         self._meas_prev = self._meas
 
     # ------------------------------------------------------------------------------------
-    def set_command(self, names, values) -> Optional[str]:
+    def set_command(self, names, values, velocity_feedforward=None) -> Optional[str]:
         """Set joint targets by name: positions [rad] in position mode, velocities [rad/s] in
         velocity mode. `names` may be any subset of the joints; the others keep their last
         command. Returns None if accepted, else the reason (and the last valid command is held):
         unknown or duplicated joint, len(names) != len(values), NaN/inf, position outside the
         URDF limits (more than LIMIT_TOLERANCE; within it the value is clipped), velocity above
-        the URDF velocity limit."""
+        the URDF velocity limit.
+
+        Position mode, `velocity_feedforward` (rad/s, same joints): the joint controller becomes
+        a PD on the tracking error, tau = kp (q_ref - q) + kv (qdot_ref - qdot), as a real
+        position loop tracking a trajectory does. MuJoCo's position actuator damps the absolute
+        velocity (tau = kp (ctrl - q) - kv qdot), which lags a moving reference by kv/kp
+        seconds; the feed-forward is applied as ctrl = q_ref + (kv/kp) qdot_ref."""
         names = list(names)
         try:
             vals = np.asarray(values, dtype=float).reshape(-1)
@@ -302,6 +312,14 @@ class IcubSim:
                     '%s=%.4f not in [%.4f, %.4f]' % (names[k], vals[k], lo[k], hi[k])
                     for k in np.flatnonzero(out))
             vals = np.clip(vals, lo, hi)
+            ff = np.zeros_like(vals)
+            if velocity_feedforward is not None:
+                ff = np.asarray(velocity_feedforward, dtype=float).reshape(-1)
+                if ff.size != vals.size:
+                    return 'velocity feed-forward has %d values for %d joints' % (ff.size, vals.size)
+                if not np.all(np.isfinite(ff)):
+                    return 'non-finite velocity feed-forward'
+            self._ff_offset[idx] = self._kv_over_kp[idx] * ff
         else:
             vm = self._vmax[idx]
             out = np.abs(vals) > vm
@@ -319,7 +337,10 @@ class IcubSim:
         return self._cmd.copy()
 
     def _apply_ctrl(self):
-        self.data.ctrl[self.map.actuator_ids] = self._cmd
+        if self.mode == 'position':
+            self.data.ctrl[self.map.actuator_ids] = self._cmd + self._ff_offset
+        else:
+            self.data.ctrl[self.map.actuator_ids] = self._cmd
 
     # ------------------------------------------------------------------------------------
     def apply_wrench(self, body_name: str, force_world, torque_world) -> None:

@@ -53,7 +53,7 @@ def true_base(robot, s, T_world_sole, frame):
 
 def cfg(**kw):
     d = dict(base_source='legged_odometry', stance_source='force', stance_switch_hysteresis=20.0,
-             use_imu_roll_pitch=False)
+             use_imu_roll_pitch=False, flat_ground_reprojection=False)
     d.update(kw)
     return LeggedOdometryConfig(**d)
 
@@ -112,6 +112,31 @@ def test_contact_switch_by_force_with_hysteresis(robot, q0):
             assert pose_error(o.T_world_stance, T_R) < 1e-12
         assert o.stance == ('left' if k < 40 else 'right')
     assert o.stance_switches == 1
+
+
+def test_flat_ground_reprojection_on_switch(robot, q0):
+    """With flat_ground_reprojection, the sole that takes over is stored flat on z = 0 with the
+    planar pose (x, y, yaw) that kinematics gives it, whatever tilt / height kinematics says."""
+    m = Motion(robot, q0[7:], seed=7)
+    # a base pose that puts the right sole 1 cm up and tilted (as at a heel-first touch-down)
+    T_wb = pin.XYZQUATToSE3(q0[:7]) * pin.SE3(pin.utils.rpyToMatrix(0.03, -0.05, 0.02),
+                                             np.array([0.0, 0.0, 0.01]))
+    odo = LeggedOdometry(cfg(flat_ground_reprojection=True), robot)
+    odo.reset_from_base(m.s(0.0), T_wb, 'left')
+    odo.set_input(m.s(0.0), m.sdot(0.0))
+    odo.advance()
+    T_kin = odo.output().T_world_base * T_base(robot, m.s(0.0), icub.R_SOLE)
+    assert odo.update_stance(0.0, 300.0)
+    T_st = odo.output().T_world_stance
+    yaw = np.arctan2(T_kin.rotation[1, 0], T_kin.rotation[0, 0])
+    assert abs(T_st.translation[2]) < 1e-12
+    assert np.allclose(T_st.translation[:2], T_kin.translation[:2], atol=1e-12)
+    assert np.allclose(T_st.rotation, pin.utils.rpyToMatrix(0.0, 0.0, yaw), atol=1e-12)
+    # and the base now follows from the flat right sole
+    odo.set_input(m.s(0.01), m.sdot(0.01))
+    odo.advance()
+    T_true = true_base(robot, m.s(0.01), T_st, icub.R_SOLE)
+    assert pose_error(odo.output().T_world_base, T_true) < 1e-9
 
 
 def test_contact_switch_from_schedule(robot, q0):

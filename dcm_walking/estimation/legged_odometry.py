@@ -40,6 +40,7 @@ class LeggedOdometryConfig:
     stance_source: str               #: 'force' (larger normal force) | 'schedule' (planner)
     stance_switch_hysteresis: float  #: switch if fz_other > fz_stance + this [N] ('force')
     use_imu_roll_pitch: bool         #: base roll/pitch from the IMU orientation
+    flat_ground_reprojection: bool   #: new stance sole put on z = 0, flat (x, y, yaw kept)
 
     def __post_init__(self):
         if self.base_source not in BASE_SOURCES:
@@ -51,6 +52,9 @@ class LeggedOdometryConfig:
         if not (np.isfinite(self.stance_switch_hysteresis) and self.stance_switch_hysteresis >= 0):
             raise ValueError('stance_switch_hysteresis must be >= 0, got %r'
                              % (self.stance_switch_hysteresis,))
+        if not isinstance(self.flat_ground_reprojection, (bool, np.bool_)):
+            raise ValueError('flat_ground_reprojection must be a bool, got %r'
+                             % (self.flat_ground_reprojection,))
         if not isinstance(self.use_imu_roll_pitch, (bool, np.bool_)):
             raise ValueError('use_imu_roll_pitch must be a bool, got %r'
                              % (self.use_imu_roll_pitch,))
@@ -211,7 +215,15 @@ class LeggedOdometry:
                 switch = (not pc[cur]) and pc[other]
         if switch:
             self._stance = other
-            self._T_world_stance = self._T_wb * self.data.oMf[self.fid[other]]
+            T = self._T_wb * self.data.oMf[self.fid[other]]
+            if self.config.flat_ground_reprojection:
+                # flat ground: the sole that takes over is on z = 0 and flat, only its planar
+                # pose comes from kinematics (stops drift in height / tilt across steps)
+                yaw = _yaw(T.rotation)
+                c, sn = np.cos(yaw), np.sin(yaw)
+                R = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
+                T = pin.SE3(R, np.array([T.translation[0], T.translation[1], 0.0]))
+            self._T_world_stance = T
             self._switches += 1
             if self.config.base_source != 'ground_truth':
                 self._v_b = self._base_twist(self._sdot)

@@ -49,7 +49,8 @@ def read_config(P: Params) -> dict:
         com_kp=tuple(P.floats('com_kp')), com_ki=tuple(P.floats('com_ki')),
         foot_kp=tuple(P.floats('foot_kp')), foot_ki=tuple(P.floats('foot_ki')),
         foot_k_rot=tuple(P.floats('foot_k_rot')), torso_k_rot=tuple(P.floats('torso_k_rot')),
-        torso_weight=tuple(P.floats('torso_weight')), postural_gain=P.float('postural_gain'),
+        torso_weight=tuple(P.floats('torso_weight')), base_k_rot=tuple(P.floats('base_k_rot')),
+        base_weight=tuple(P.floats('base_weight')), postural_gain=P.float('postural_gain'),
         postural_weights=tuple(w), base_regularization=P.float('base_regularization'),
         joint_velocity_limit=P.float('joint_velocity_limit'),
         joint_limit_margin=P.float('joint_limit_margin'), integral_limit=P.float('integral_limit'),
@@ -72,6 +73,15 @@ def _se3(p, q_xyzw) -> pin.SE3:
     return pin.SE3(q.matrix(), np.asarray(p, float))
 
 
+def _yaw(q_xyzw) -> float:
+    x, y, z, w = (float(v) for v in q_xyzw)
+    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def _rz(a: float) -> np.ndarray:
+    return pin.utils.rpyToMatrix(0.0, 0.0, a)
+
+
 class WbcNode:
     def __init__(self):
         self.node = n = Node(NODE_NAME)
@@ -82,7 +92,9 @@ class WbcNode:
         self.q_walk = standing_posture(self.robot, self.c['posture'])
         self.s_walk = self.q_walk[7:].copy()
         # planner torso references are world rotations (yaw, pitch) of the upright chest
-        self.R_torso_upright = R_world_torso_upright(self.robot)
+        self.R_torso_upright = R_world_torso_upright(self.robot, self.c['wbc'].frame_torso)
+        # root_link orientation of the walking posture (facing +x); rotated by the heading yaw
+        self.R_base_walk = pin.XYZQUATToSE3(self.q_walk[:7]).rotation
         self.ctrl = list(self.c['wbc'].controlled_joints)
         self.ctrl_idx = self.robot.joint_indices(self.ctrl)
         self.prepare = MinJerkJointInterpolator(PrepareRobotConfig(self.c['prepare_duration']))
@@ -211,7 +223,8 @@ class WbcNode:
             v_world_lsole=np.concatenate([ref.lin['l_sole'][k], ref.ang['l_sole'][k]]),
             T_world_rsole=_se3(ref.pos['r_sole'][k], ref.quat['r_sole'][k]),
             v_world_rsole=np.concatenate([ref.lin['r_sole'][k], ref.ang['r_sole'][k]]),
-            R_world_torso=_se3((0, 0, 0), ref.quat['torso'][k]).rotation @ self.R_torso_upright)
+            R_world_torso=_se3((0, 0, 0), ref.quat['torso'][k]).rotation @ self.R_torso_upright,
+            R_world_base=_rz(_yaw(ref.quat['torso'][k])) @ self.R_base_walk)
         with self.timers.stage('ik'):
             q_meas = self._q_measured(s, base_p, base_q)
             reason = self.ik.set_input(refs, q_meas)

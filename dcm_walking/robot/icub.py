@@ -148,14 +148,14 @@ class IcubModel:
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
 
-def R_world_torso_upright(robot: IcubModel) -> np.ndarray:
+def R_world_torso_upright(robot: IcubModel, frame: str = TORSO) -> np.ndarray:
     """Orientation of the TORSO frame (chest) of the robot upright and facing +x: base yaw pi,
     torso joints at zero. The chest frame's axes are not the world's, so a torso orientation
     reference R (e.g. yaw about z, pitch about y, in world terms) means R @ this."""
     q0 = robot.make_q([0, 0, 0], pin.utils.rpyToMatrix(0.0, 0.0, np.pi), robot.neutral_s())
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q0)
-    return data.oMf[robot.frame_id(TORSO)].rotation.copy()
+    return data.oMf[robot.frame_id(frame)].rotation.copy()
 
 
 @dataclass(frozen=True)

@@ -57,6 +57,8 @@ class WbcConfig:
     foot_k_rot: tuple                  #: K_w diagonal (3), both feet [1/s]
     torso_k_rot: tuple                 #: K_wT diagonal (3) [1/s]
     torso_weight: tuple                #: K_T diagonal (3), cost weight
+    base_k_rot: tuple                  #: K_wB diagonal (3) [1/s], soft root_link orientation
+    base_weight: tuple                 #: K_B diagonal (3), cost weight (0 = task off)
     postural_gain: float               #: K_s (scalar) [1/s], eq. (15)
     postural_weights: tuple            #: Lambda diagonal, one per controlled joint, eq. (14)
     base_regularization: float         #: small weight on the base twist (keeps H > 0)
@@ -102,7 +104,8 @@ class WbcConfig:
             fail('controlled_joints', 'duplicate names')
         for name, positive in (('com_kp', True), ('com_ki', False), ('foot_kp', True),
                                ('foot_ki', False), ('foot_k_rot', True), ('torso_k_rot', True),
-                               ('torso_weight', True)):
+                               ('torso_weight', True), ('base_k_rot', True),
+                               ('base_weight', False)):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (3,) or not np.all(np.isfinite(v)):
                 fail(name, 'must be 3 finite numbers, got %r' % (getattr(self, name),))
@@ -132,6 +135,7 @@ class WbcReferences:
     T_world_rsole: pin.SE3
     v_world_rsole: np.ndarray
     R_world_torso: np.ndarray       #: R_T* (3, 3)
+    R_world_base: Optional[np.ndarray] = None   #: R_B* (3, 3) of root_link; None: task off
 
 
 @dataclass
@@ -256,6 +260,7 @@ class WholeBodyIK:
         self.Kf_p, self.Kf_i = np.asarray(cfg.foot_kp, float), np.asarray(cfg.foot_ki, float)
         self.Kf_w = np.asarray(cfg.foot_k_rot, float)
         self.Kt_w, self.Kt = np.asarray(cfg.torso_k_rot, float), np.asarray(cfg.torso_weight, float)
+        self.Kb_w, self.Kb = np.asarray(cfg.base_k_rot, float), np.asarray(cfg.base_weight, float)
         self.Lam = np.asarray(cfg.postural_weights, float)
         self._setup_qps()
         self._q0: Optional[np.ndarray] = None
@@ -353,6 +358,9 @@ class WholeBodyIK:
         out = {}
         for f in fields(WbcReferences):
             x = getattr(refs, f.name)
+            if f.name == 'R_world_base' and x is None:
+                out[f.name] = None
+                continue
             if f.name.startswith('T_'):
                 a, why = _check_se3(f.name, x)
             elif f.name.startswith('R_'):
@@ -430,6 +438,14 @@ class WholeBodyIK:
         H[6:, 6:] += np.diag(self.Lam)
         g[6:] -= self.Lam * sdot_post
         H[np.arange(6), np.arange(6)] += cfg.base_regularization
+        if refs.R_world_base is not None:
+            # soft root_link (pelvis) orientation: in the mixed representation omega_base is
+            # nu[3:6], so the task Jacobian is the selector of those columns. Without it the
+            # redundancy is resolved by rotating the (free) pelvis by +-0.2 rad while walking.
+            R_b = pin.Quaternion(q[3:7]).toRotationMatrix()
+            v_b = -self.Kb_w * rotation_error(R_b, refs.R_world_base)
+            H[3:6, 3:6] += np.diag(self.Kb)
+            g[3:6] -= self.Kb * v_b
         J_hard = np.vstack([K.J_com, K.J_lsole, K.J_rsole])
         b_hard = np.concatenate([v_com, v_l, v_r])
         self._A[:15] = J_hard
