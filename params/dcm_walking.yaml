@@ -19,6 +19,7 @@ sim_bridge:
     diagnostics_every_ticks: 50     # full timing statistics every N ticks (0.5 s)
     max_sim_time: 0.0               # [s] stop stepping after this (0 = no limit; walk.py ends runs)
     mode: position                  # position | velocity actuators (must match wbc.mode)
+    position_velocity_feedforward: true   # position mode: /joint_command.velocity is the PD's velocity reference
     physics_timestep: 0.002         # [s] MuJoCo step (DESIGN §6: 2 ms implicitfast stands)
     integrator: implicitfast
     position_kp: {legs: 1000.0, torso: 100.0, arms: 100.0, head: 100.0}   # [N m/rad] stiff joint position control

@@ -66,6 +66,7 @@ class BridgeConfig:
     tf_every: int
     diag_every: int
     max_sim_time: float
+    velocity_ff: bool
     sim: SimConfig
 
 
@@ -78,7 +79,8 @@ def read_config(P: Params) -> BridgeConfig:
                 startup_subscribers=P.int('startup_wait_subscribers'),
                 startup_timeout=P.float('startup_timeout_s'),
                 realtime_factor=P.float('realtime_factor'), tf_every=P.int('tf_every_ticks'),
-                diag_every=P.int('diagnostics_every_ticks'), max_sim_time=P.float('max_sim_time'))
+                diag_every=P.int('diagnostics_every_ticks'), max_sim_time=P.float('max_sim_time'),
+                velocity_ff=P.bool('position_velocity_feedforward'))
     model_cfg = ModelConfig(
         robot_name=P.str('robot_name'), timestep=P.float('physics_timestep'),
         integrator=P.str('integrator'), actuation=mode,
@@ -117,6 +119,7 @@ class SimBridge:
         self.lockstep_timeout, self.startup_subscribers = c.lockstep_timeout, c.startup_subscribers
         self.startup_timeout, self.realtime_factor = c.startup_timeout, c.realtime_factor
         self.tf_every, self.diag_every, self.max_sim_time = c.tf_every, c.diag_every, c.max_sim_time
+        self.velocity_ff = c.velocity_ff
         cfg, model_cfg, sensors = c.sim, c.sim.model, c.sim.sensors
         self.sim = IcubSim(cfg)
         self.robot = self.sim.robot
@@ -163,8 +166,14 @@ class SimBridge:
             validation.length(values, len(msg.name), '/joint_command', field),
             validation.finite(values, '/joint_command', field),
             validation.known_names(msg.name, self.robot.joint_names, '/joint_command'))
+        ff = None
+        if reason is None and self.mode == 'position' and self.velocity_ff and len(msg.velocity):
+            ff = list(msg.velocity)
+            reason = validation.first(
+                validation.length(ff, len(msg.name), '/joint_command', 'velocity'),
+                validation.finite(ff, '/joint_command', 'velocity'))
         if reason is None:
-            reason = self.sim.set_command(list(msg.name), values)
+            reason = self.sim.set_command(list(msg.name), values, ff)
             if reason is not None:
                 reason = '/joint_command: ' + reason + '; last valid command held'
         if reason is not None:

@@ -199,11 +199,12 @@ class WbcNode:
                 if t_ns > self.t_prepare0:
                     self.prepare.advance(self.c['control_period'])
                 o = self.prepare.output()
+            ff = None
             if self.mode == 'position':
-                cmd = o.s[self.ctrl_idx]
+                cmd, ff = o.s[self.ctrl_idx], o.sdot[self.ctrl_idx]
             else:
                 cmd = (o.sdot + self.c['velocity_posture_gain'] * (o.s - s))[self.ctrl_idx]
-            self._publish(t_ns, cmd)
+            self._publish(t_ns, cmd, ff)
             if o.done and ref is not None:
                 q0 = self._q_measured(s, base_p, base_q)
                 q0[7:] = o.s if self.mode == 'position' else s
@@ -235,17 +236,18 @@ class WbcNode:
             self.throttle.warn('wbc: input rejected (%s); last command held' % reason)
         elif out.status == 'relaxed':
             self.throttle.warn('wbc: %s' % out.reason, key='relaxed')
+        ff = None
         if self.mode == 'position':
-            cmd = out.s_command[self.ctrl_idx]
+            cmd, ff = out.s_command[self.ctrl_idx], out.sdot_command[self.ctrl_idx]
         else:
             cmd = out.sdot_command[self.ctrl_idx]
-        if not np.all(np.isfinite(cmd)):
+        if not np.all(np.isfinite(cmd)) or (ff is not None and not np.all(np.isfinite(ff))):
             self.throttle.warn('wbc: non-finite command; last command held', key='nan')
-            cmd = self.last_cmd
-        self._publish(t_ns, cmd)
+            cmd, ff = self.last_cmd, None
+        self._publish(t_ns, cmd, ff)
         self._diag(t_ns)
 
-    def _publish(self, t_ns, cmd):
+    def _publish(self, t_ns, cmd, ff=None):
         if cmd is None:
             return
         if not self._matched:
@@ -258,6 +260,8 @@ class WbcNode:
         m.name = self.ctrl
         if self.mode == 'position':
             m.position = self.last_cmd.tolist()
+            if ff is not None:
+                m.velocity = np.asarray(ff, float).tolist()   # feed-forward of the joint PD
         else:
             m.velocity = self.last_cmd.tolist()
         self.p_cmd.publish(m)
