@@ -33,10 +33,10 @@ class StageStats:
 
     def summary_ms(self) -> dict:
         if self._n == 0:
-            return {'count': 0, 'mean': None, 'p99': None, 'max': None}
+            return {'count': 0, 'mean': None, 'median': None, 'p99': None, 'max': None}
         s = self.samples() * 1e3
-        return {'count': int(self._n), 'mean': float(s.mean()), 'p99': float(np.percentile(s, 99)),
-                'max': float(s.max())}
+        return {'count': int(self._n), 'mean': float(s.mean()), 'median': float(np.median(s)),
+                'p99': float(np.percentile(s, 99)), 'max': float(s.max())}
 
 
 class StageTimers:
@@ -64,7 +64,7 @@ class StageTimers:
         """Flattened (key, value-string) pairs for diagnostic_msgs/KeyValue."""
         out = []
         for name, s in self.summary().items():
-            for k in ('count', 'mean', 'p99', 'max'):
+            for k in ('count', 'mean', 'median', 'p99', 'max'):
                 v = s[k]
                 out.append(('%s.%s%s' % (name, k, '' if k == 'count' else '_ms'),
                             'nan' if v is None else ('%d' % v if k == 'count' else '%.4f' % v)))

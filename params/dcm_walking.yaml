@@ -22,15 +22,20 @@ sim_bridge:
     position_velocity_feedforward: true   # position mode: /joint_command.velocity is the PD's velocity reference
     physics_timestep: 0.002         # [s] MuJoCo step (DESIGN §6: 2 ms implicitfast stands)
     integrator: implicitfast
-    position_kp: {legs: 1000.0, torso: 100.0, arms: 100.0, head: 100.0}   # [N m/rad] stiff joint position control
-    position_kv: {legs: 20.0, torso: 5.0, arms: 5.0, head: 5.0}           # [N m s/rad]
+    # Stiff joint position control (the paper's iCub runs stiff position loops). Measured: legs at 1000
+    # lag 10-20 mrad in swing and the stance ankle yields; the torso at 100 sags under the
+    # upper-body weight and swings the CoM. 3000 / 2000 walk 10 s at 0.2 m/s without falling.
+    position_kp: {legs: 3000.0, torso: 2000.0, arms: 300.0, head: 100.0}  # [N m/rad]
+    position_kv: {legs: 30.0, torso: 20.0, arms: 5.0, head: 5.0}          # [N m s/rad]
     velocity_kv: {legs: 50.0, torso: 50.0, arms: 20.0, head: 20.0}        # [N m s/rad] velocity actuators
     armature: 0.02                  # [kg m^2] reflected rotor inertia
     damping: 0.0                    # [N m s/rad]
     frictionloss: 0.0               # [N m]
     contact_friction: [1.0, 0.005, 0.0001]   # sliding, torsional, rolling
-    contact_solref: [0.02, 1.0]     # foot-floor contact time constant [s] and damping ratio
-    foot_condim: 3                  # 3 sliding friction; 4 adds torsional friction (yaw)
+    contact_solref: [0.005, 1.0]    # foot-floor contact time constant [s] and damping ratio (MuJoCo's 0.02
+                                    # default lets the soles sink 3-5 mm and rock: measured ZMP jitters)
+    foot_condim: 4                  # 3 sliding friction; 4 adds torsional friction (without it the stance
+                                    # foot yaw-slips during single support)
     foot_box_size: [0.19, 0.09, 0.01]        # [m] iCub sole 19 x 9 cm (paper Sec. IV)
     body_floor_collision: true      # link meshes touch the floor (fall detection)
     cache_dir: ''                   # compiled model cache; '' = ~/.cache/dcm_walking
@@ -144,7 +149,10 @@ wbc:
     base_k_rot: [10.0, 10.0, 10.0]  # [1/s] soft root_link (pelvis) orientation task (our addition, see params/README)
     base_weight: [100.0, 100.0, 100.0]    # without it the IK rolls/pitches the pelvis by +-0.2 rad while walking
     postural_gain: 5.0              # [1/s] K_s (eq. 15)
-    postural_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    # Lambda (eq. 14), one per controlled joint: legs 1, torso 10, arms 100. Heavier torso/arm weights
+    # keep the upper body still, so the CoM task is met with the legs (arms swinging to move the
+    # CoM shift the ZMP the LIPM does not model).
+    postural_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 10.0, 10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0]
     base_regularization: 1.0e-6
     joint_velocity_limit: 10.0      # [rad/s] (the URDF says 50000 for upper-body joints)
     joint_limit_margin: 0.01        # [rad]

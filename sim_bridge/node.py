@@ -143,6 +143,8 @@ class SimBridge:
         self.k = 0
         self.cmd_stamp_ns = None     # stamp of the last accepted command
         self.missed_ticks = 0
+        self.deadline_misses = 0     # real-time mode: ticks whose step started after its deadline
+        self.stale_commands = 0      # real-time mode: ticks stepped without the command for t_k
         self.rejected_commands = 0
         self.pushes = []             # pending (t_ns, seq, body, force, torque)
         self._push_seq = 0
@@ -267,6 +269,7 @@ class SimBridge:
     def _publish_diag(self, t_ns, full: bool):
         state = 'fallen' if self.fall_time is not None else 'running'
         pairs = [('sim_time_s', '%.3f' % (t_ns / NS)), ('missed_ticks', self.missed_ticks),
+                 ('deadline_misses', self.deadline_misses), ('stale_commands', self.stale_commands),
                  ('rejected_commands', self.rejected_commands),
                  ('mode', self.mode), ('lockstep', str(self.lockstep).lower())]
         if self.fall_time is not None:
@@ -316,6 +319,8 @@ class SimBridge:
                     spin_once(self.node, timeout_sec=min(left, 0.5))
             else:
                 spin_once(self.node, timeout_sec=0.0)
+                if self.cmd_stamp_ns != t_ns:
+                    self.stale_commands += 1
             # pushes due at this tick (latest per body wins)
             while self.pushes and self.pushes[0][0] <= t_ns:
                 _, _, body, f, tq = self.pushes.pop(0)
@@ -325,6 +330,8 @@ class SimBridge:
             self.k += 1
             if not self.lockstep:
                 target = wall0 + self.k * self.dt_ns / NS / self.realtime_factor
+                if time.monotonic() > target:
+                    self.deadline_misses += 1
                 while True:
                     left = target - time.monotonic()
                     if left <= 0:

@@ -167,6 +167,8 @@ def compute_metrics(rd: RunData) -> dict:
     out['fell'] = fall_t is not None
     out['fall_time_s'] = fall_t
     out['missed_ticks'] = int(bridge['missed_ticks']) if 'missed_ticks' in bridge else None
+    for key in ('deadline_misses', 'stale_commands', 'rejected_commands'):
+        out[key] = int(bridge[key]) if key in bridge else None
     # -- steps -------------------------------------------------------------------------------------
     if rd.footsteps:
         t_end = fall_t if fall_t is not None else rd.sim_time_end
@@ -218,7 +220,7 @@ def compute_times(rd: RunData) -> dict:
                 break
         stages = {}
         for k, v in kv.items():
-            if k.endswith('.mean_ms') or k.endswith('.p99_ms') or k.endswith('.max_ms'):
+            if k.endswith(('.mean_ms', '.median_ms', '.p99_ms', '.max_ms')):
                 stage, stat = k.rsplit('.', 1)
                 try:
                     stages.setdefault(stage, {})[stat[:-3]] = float(v)

@@ -1,0 +1,260 @@
+"""Walking benchmarks through the real node graph: Table I (max straight speed) and timing.
+
+    benchmark.py table1 [--sensors ideal|realistic] [--distance 5] [--out DIR]
+    benchmark.py timing [--speed 0.3] [--duration 10] [--out DIR]
+
+table1: for each of the paper's four architectures, the maximum commanded straight forward speed
+at which iCub walks --distance metres without falling, found by a coarse grid of speeds, then a
+bisection between the last success and the first failure down to --resolution. A trial succeeds
+when the robot did not fall, walked at least --distance forward, and its mean speed over the
+walking phase reached --speed-tolerance of the commanded one (so a goal the planner saturates
+does not count as reached). Every trial is a `walk.py` run whose bag stays in the output folder;
+table1.json lists them all.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.normpath(os.path.join(HERE, '..', '..'))
+COMBOS = [('predictive', 'velocity', 0.19), ('predictive', 'position', 0.20),
+          ('instantaneous', 'velocity', 0.22), ('instantaneous', 'position', 0.41)]
+
+
+def _commit() -> str:
+    try:
+        return subprocess.check_output(['git', '-C', REPO, 'rev-parse', '--short', 'HEAD'],
+                                       text=True, stderr=subprocess.DEVNULL).strip()
+    except Exception:  # noqa: BLE001
+        return 'unknown'
+
+
+def run_trial(controller, mode, speed, a, out_dir, name, extra=()) -> dict:
+    """One walk.py run; returns its summary (plus the trial's verdict)."""
+    walk_s = a.distance / speed
+    duration = a.start + walk_s + a.settle
+    cmd = [sys.executable, os.path.join(REPO, 'scripts', 'walk.py'), '--controller', controller,
+           '--mode', mode, '--speed', '%.4f' % speed, '--duration', '%.2f' % duration,
+           '--start', '%.2f' % a.start, '--stop-before-end', '%.2f' % (a.settle - 1.0),
+           '--out', out_dir, '--name', name, '--quiet']
+    if a.sensors:
+        cmd += ['--sensors', a.sensors]
+    if a.params:
+        cmd += ['--params'] + list(a.params)
+    cmd += list(extra)
+    t0 = time.monotonic()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.monotonic() - t0
+    summ_path = os.path.join(out_dir, name, 'summary.json')
+    s = {}
+    if os.path.isfile(summ_path):
+        with open(summ_path) as f:
+            s = json.load(f)
+    ok_run = p.returncode == 0
+    dist = s.get('distance_m') or 0.0
+    mean_v = s.get('mean_speed_mps') or 0.0
+    fell = bool(s.get('fell', True)) if ok_run else True
+    success = ok_run and not fell and dist >= a.distance and mean_v >= a.speed_tolerance * speed
+    return {'controller': controller, 'mode': mode, 'speed_cmd': speed, 'success': success,
+            'fell': fell, 'fall_time_s': s.get('fall_time_s'), 'distance_m': dist,
+            'mean_speed_mps': mean_v, 'rms_dcm_m': s.get('rms_dcm_m'), 'rms_com_m': s.get('rms_com_m'),
+            'rms_zmp_m': s.get('rms_zmp_m'), 'max_foot_position_error_m': s.get('max_foot_position_error_m'),
+            'steps_taken': s.get('steps_taken'), 'walk_exit_code': p.returncode, 'wall_time_s': wall,
+            'run_dir': os.path.join(out_dir, name), 'bag': s.get('bag'),
+            'error': None if ok_run else (p.stderr.strip().splitlines() or [''])[-1]}
+
+
+def table1(a) -> int:
+    out = os.path.abspath(a.out)
+    os.makedirs(out, exist_ok=True)
+    combos = [c for c in COMBOS if not a.only or '%s/%s' % c[:2] in a.only]
+    results = {'date': datetime.date.today().isoformat(), 'commit': _commit(),
+               'sensors': a.sensors or 'params (realistic)', 'distance_m': a.distance,
+               'grid': a.grid, 'resolution': a.resolution, 'rows': [], 'trials': []}
+    progress = _progress()
+    for controller, mode, paper in combos:
+        tag = '%s_%s' % (controller, mode)
+        trials = []
+
+        def trial(v):
+            name = '%s_v%.3f' % (tag, v)
+            if os.path.exists(os.path.join(out, name)):
+                name += '_%d' % int(time.time())
+            r = run_trial(controller, mode, v, a, out, name)
+            trials.append(r)
+            results['trials'].append(r)
+            progress('%s/%s v=%.3f -> %s (dist %.2f m, mean %.3f m/s%s)'
+                     % (controller, mode, v, 'ok' if r['success'] else 'FAIL', r['distance_m'],
+                        r['mean_speed_mps'], ', fell at %.1f s' % r['fall_time_s'] if r['fall_time_s'] else ''))
+            _save(out, results)
+            return r['success']
+
+        best, worst = None, None
+        for v in a.grid:
+            if trial(v):
+                best = v
+            else:
+                worst = v
+                break
+        if best is not None and worst is not None:
+            lo, hi = best, worst
+            while hi - lo > a.resolution + 1e-9:
+                mid = round((lo + hi) / 2, 3)
+                if trial(mid):
+                    lo = mid
+                else:
+                    hi = mid
+            best = lo
+        fails = [t for t in trials if not t['success']]
+        results['rows'].append({'controller': controller, 'mode': mode, 'paper_mps': paper,
+                                'ours_mps': best, 'first_failure_mps': min((t['speed_cmd'] for t in fails), default=None),
+                                'grid_exhausted': worst is None, 'trials': len(trials)})
+        _save(out, results)
+    md = markdown(results)
+    with open(os.path.join(out, 'table1.md'), 'w') as f:
+        f.write(md)
+    print(md)
+    print(os.path.join(out, 'table1.json'))
+    return 0
+
+
+def _save(out, results):
+    with open(os.path.join(out, 'table1.json'), 'w') as f:
+        json.dump(results, f, indent=1)
+
+
+def _progress():
+    def p(msg):
+        print('[%s] %s' % (time.strftime('%H:%M:%S'), msg), flush=True)
+    return p
+
+
+def markdown(results) -> str:
+    lines = ['Table I: maximum straight walking speed (%s sensors, %.1f m without falling; date %s, commit %s)'
+             % (results['sensors'], results['distance_m'], results['date'], results['commit']), '',
+             '| Simplified model control | Whole-body QP control | Paper (m/s) | Ours (m/s) | first failure (m/s) |',
+             '|---|---|---|---|---|']
+    for r in results['rows']:
+        ours = 'none (fails at %.2f)' % r['first_failure_mps'] if r['ours_mps'] is None else (
+            '%.2f%s' % (r['ours_mps'], '+ (grid exhausted)' if r['grid_exhausted'] else ''))
+        ff = '-' if r['first_failure_mps'] is None else '%.2f' % r['first_failure_mps']
+        lines.append('| %s | %s | %.2f | %s | %s |' % (r['controller'].capitalize(), r['mode'].capitalize(),
+                                                       r['paper_mps'], ours, ff))
+    return '\n'.join(lines) + '\n'
+
+
+def timing(a) -> int:
+    out = os.path.abspath(a.out)
+    os.makedirs(out, exist_ok=True)
+    rows = []
+    for controller, mode, _ in COMBOS:
+        for rt in (False, True):
+            name = '%s_%s_%s' % (controller, mode, 'realtime' if rt else 'lockstep')
+            if os.path.exists(os.path.join(out, name)):
+                name += '_%d' % int(time.time())
+            cmd = [sys.executable, os.path.join(REPO, 'scripts', 'walk.py'), '--controller', controller,
+                   '--mode', mode, '--speed', str(a.speed), '--duration', str(a.duration),
+                   '--out', out, '--name', name, '--quiet'] + (['--realtime'] if rt else []) + \
+                  (['--params'] + list(a.params) if a.params else [])
+            p = subprocess.run(cmd, capture_output=True, text=True)
+            try:
+                with open(os.path.join(out, name, 'summary.json')) as f:
+                    s = json.load(f)
+            except OSError:
+                s = {}
+            rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'exit': p.returncode,
+                         'rtf': s.get('rtf'), 'fell': s.get('fell'), 'sim_time_s': s.get('sim_time_s'),
+                         'missed_ticks': s.get('missed_ticks'), 'deadline_misses': s.get('deadline_misses'),
+                         'stale_commands': s.get('stale_commands'), 'compute_ms': s.get('compute_ms') or {}})
+            print('%s/%s %s: rtf %s, fell %s' % (controller, mode, 'real-time' if rt else 'lockstep',
+                                                 s.get('rtf'), s.get('fell')), flush=True)
+    with open(os.path.join(out, 'timing.json'), 'w') as f:
+        json.dump({'date': datetime.date.today().isoformat(), 'commit': _commit(), 'speed': a.speed,
+                   'rows': rows}, f, indent=1)
+    md = timing_markdown(rows, a)
+    with open(os.path.join(out, 'timing.md'), 'w') as f:
+        f.write(md)
+    print(md)
+    return 0
+
+
+def timing_markdown(rows, a) -> str:
+    period_ms = 10.0
+    out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs; budget = share of the %.0f ms control period (date %s, commit %s)'
+           % (a.speed, a.duration, period_ms, datetime.date.today().isoformat(), _commit()), '',
+           '| architecture | node/stage | median | p99 | max | budget (median) |', '|---|---|---|---|---|---|']
+    for r in rows:
+        if r['realtime']:
+            continue
+        arch = '%s/%s' % (r['controller'], r['mode'])
+        for node, stages in sorted(r['compute_ms'].items()):
+            for st, v in sorted(stages.items()):
+                med = v.get('median')
+                out.append('| %s | %s/%s | %s | %s | %s | %s |' % (
+                    arch, node, st, _f(med), _f(v.get('p99')), _f(v.get('max')),
+                    '-' if med is None else '%.1f%%' % (100 * med / period_ms)))
+    out += ['', '| architecture | lockstep RTF | real-time mode: RTF | deadline misses | ticks without fresh command | fell |',
+            '|---|---|---|---|---|---|']
+    by = {}
+    for r in rows:
+        by.setdefault((r['controller'], r['mode']), {})[r['realtime']] = r
+    for (c, m), d in by.items():
+        ls, rt = d.get(False, {}), d.get(True, {})
+        out.append('| %s/%s | %s | %s | %s | %s | %s |' % (c, m, _f(ls.get('rtf')), _f(rt.get('rtf')),
+                                                          rt.get('deadline_misses'), rt.get('stale_commands'),
+                                                          rt.get('fell')))
+    return '\n'.join(out) + '\n'
+
+
+def _f(v):
+    return '-' if v is None else '%.3f' % v
+
+
+def add_common(ap):
+    ap.add_argument('--sensors', choices=('ideal', 'realistic'), default=None,
+                    help='sensor profile (default: the params file, realistic)')
+    ap.add_argument('--params', nargs='+', default=[], metavar='FILE', help='extra parameter files')
+    ap.add_argument('--out', default=None, metavar='DIR', help='output folder')
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='benchmark.py', description='dcm_walking benchmarks',
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog='component benchmarks (no graph): graph, planner, control, ik, sim '
+                                        '(each has its own --help)')
+    sub = ap.add_subparsers(dest='cmd', required=True)
+    t1 = sub.add_parser('table1', help="paper's Table I through the node graph",
+                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_common(t1)
+    t1.add_argument('--distance', type=float, default=5.0, help='metres to walk (default 5)')
+    t1.add_argument('--grid', type=float, nargs='+', default=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8],
+                    help='coarse grid of speeds, increasing (m/s)')
+    t1.add_argument('--resolution', type=float, default=0.01, help='bisection resolution (m/s)')
+    t1.add_argument('--speed-tolerance', type=float, default=0.9,
+                    help='a trial must reach this fraction of the commanded speed (default 0.9)')
+    t1.add_argument('--start', type=float, default=1.0, help='sim time the walk starts (s)')
+    t1.add_argument('--settle', type=float, default=5.0, help='extra sim seconds after the distance (s)')
+    t1.add_argument('--only', nargs='+', default=None, metavar='CONTROLLER/MODE',
+                    help='run only these rows, e.g. instantaneous/position')
+    tm = sub.add_parser('timing', help='per node/stage compute time and real-time factor')
+    add_common(tm)
+    tm.add_argument('--speed', type=float, default=0.3)
+    tm.add_argument('--duration', type=float, default=10.0)
+    a = ap.parse_args(argv)
+    if a.out is None:
+        a.out = os.path.join('runs', 'benchmark_%s_%s' % (a.cmd, datetime.datetime.now().strftime('%Y%m%d-%H%M%S')))
+    if a.cmd == 'table1':
+        if sorted(a.grid) != list(a.grid) or any(v <= 0 for v in a.grid):
+            ap.error('--grid must be positive and increasing')
+        return table1(a)
+    return timing(a)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
