@@ -98,7 +98,8 @@ planner:
         max_step_width: 0.22
         max_yaw_change: 0.31        # [rad]
         first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
-        max_forward_speed: 0.25     # [m/s] goals beyond are saturated (warning)
+        max_forward_speed: 0.45     # [m/s] goals beyond are saturated (warning); the step bounds above
+                                    # cap the reachable speed at max_step_length / min_step_duration = 0.267 m/s
         max_backward_speed: 0.10
         max_lateral_speed: 0.05
         max_yaw_rate: 0.35          # [rad/s]

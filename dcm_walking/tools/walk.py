@@ -207,7 +207,15 @@ def run(a) -> int:
         print('error: node %s died with exit code %s; graph stopped. Last lines of its log:\n%s'
               % (dn, drc, sup.tail(dn)), file=sys.stderr)
         rc = 1
-    summary = summarize(a, scen, bag, wall, monitor, codes, run_dir)
+    if interrupted:
+        status = 'interrupted'
+    elif died is not None:
+        status = 'failed: node %s died (exit code %s)' % died
+    elif rc != 0:
+        status = 'failed: see the error above'
+    else:
+        status = 'ok'
+    summary = summarize(a, scen, bag, wall, monitor, codes, run_dir, status)
     if a.video and os.path.isdir(bag):
         try:
             from sim_bridge.video import render_bag
@@ -229,9 +237,9 @@ def _write_summary(run_dir, summary):
         json.dump(summary, f, indent=1, sort_keys=False)
 
 
-def summarize(a, scen, bag, wall, monitor, codes, run_dir) -> dict:
+def summarize(a, scen, bag, wall, monitor, codes, run_dir, status='ok') -> dict:
     from dcm_walking.analysis.metrics import compute_metrics, load_run
-    s = {'controller': a.controller, 'mode': a.mode, 'scenario': scen.name,
+    s = {'status': status, 'controller': a.controller, 'mode': a.mode, 'scenario': scen.name,
          'speed_cmd': a.speed if not a.scenario else None,
          'yaw_rate_cmd': a.yaw_rate if not a.scenario else None,
          'duration_s': scen.duration, 'realtime': bool(a.realtime), 'sensors': a.sensors or 'params',
@@ -252,7 +260,8 @@ def summarize(a, scen, bag, wall, monitor, codes, run_dir) -> dict:
 def print_summary(s: dict):
     def f(v, fmt='%.3f'):
         return 'null' if v is None else (fmt % v if isinstance(v, float) else str(v))
-    rows = [('architecture', '%s / %s' % (s['controller'], s['mode'])),
+    rows = [('status', str(s.get('status'))),
+            ('architecture', '%s / %s' % (s['controller'], s['mode'])),
             ('sim time / wall time', '%s s / %s s (rtf %s)' % (f(s.get('sim_time_s'), '%.2f'),
                                                              f(s.get('wall_time_s'), '%.1f'),
                                                              f(s.get('rtf'), '%.2f'))),
