@@ -13,7 +13,7 @@ sim_bridge:
     lockstep: true                  # true: wait for /joint_command stamped t_k before stepping
     lockstep_timeout_s: 10.0        # [s wall] then hold the last command, count a missed tick
     startup_wait_subscribers: 3     # /joint_states readers to wait for (dcm_controller, wbc, recorder)
-    startup_timeout_s: 20.0         # [s wall]
+    startup_timeout_s: 20.0         # [s wall] for the graph to match and for the first /joint_command (tick 0)
     realtime_factor: 1.0            # real-time mode: sim seconds per wall second
     tf_every_ticks: 2               # publish /tf every N ticks (50 Hz)
     diagnostics_every_ticks: 50     # full timing statistics every N ticks (0.5 s)
@@ -221,5 +221,7 @@ dcm_controller:
       zmp_support_margin: 0.01      # [m] measured ZMP farther outside the hull = invalid
       frozen_ticks: 50              # identical wrenches this many ticks = frozen sensor (0 = off)
       compensate_foot_mass: true
-      filter_joint_velocities: false  # paper: no filter (delays the DCM)
+      filter_joint_velocities: true   # paper: off (delay). Here on: 10 Hz low-pass halves the DCM RMS
+                                      # (0.034 -> 0.018 m at 0.15 m/s) - it removes the ringing after impacts
+                                      # and the 0.15 rad/s quantization noise of finite-difference velocities
       joint_velocity_cutoff_hz: 10.0

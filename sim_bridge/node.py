@@ -307,14 +307,16 @@ class SimBridge:
                 spin_once(self.node, timeout_sec=0.1)
                 continue
             if self.lockstep:
-                deadline = time.monotonic() + self.lockstep_timeout
+                # the first command also waits for the controllers' start-up (models, first plan)
+                wait_s = self.lockstep_timeout if self.k > 0 else max(self.lockstep_timeout, self.startup_timeout)
+                deadline = time.monotonic() + wait_s
                 while self.cmd_stamp_ns != t_ns:
                     left = deadline - time.monotonic()
                     if left <= 0:
                         self.missed_ticks += 1
                         self.throttle.warn('lockstep: no /joint_command stamped %.3f s within %.1f s;'
                                            ' last command held (missed tick)'
-                                           % (t_ns / NS, self.lockstep_timeout), key='missed')
+                                           % (t_ns / NS, wait_s), key='missed')
                         break
                     spin_once(self.node, timeout_sec=min(left, 0.5))
             else:

@@ -145,7 +145,8 @@ def compute_metrics(rd: RunData) -> dict:
         fwd = d @ heading
         out['distance_m'] = float(fwd[-1])
         out['path_length_m'] = float(np.sum(np.linalg.norm(np.diff(rd.odom_p[:, :2], axis=0), axis=1)))
-        out['yaw_turned_rad'] = float(rd.odom_yaw[-1] - rd.odom_yaw[0])
+        yaw_u = np.unwrap(rd.odom_yaw)  # a turn through +-pi must not wrap
+        out['yaw_turned_rad'] = float(yaw_u[-1] - yaw_u[0])
         t0, t1 = walking_window(rd)
         if t0 is not None and t1 > t0:
             i0 = int(np.searchsorted(rd.odom_t, t0))
