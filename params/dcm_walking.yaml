@@ -13,7 +13,8 @@ sim_bridge:
     lockstep: true                  # true: wait for /joint_command stamped t_k before stepping
     lockstep_timeout_s: 10.0        # [s wall] then hold the last command, count a missed tick
     startup_wait_subscribers: 3     # /joint_states readers to wait for (dcm_controller, wbc, recorder)
-    startup_timeout_s: 20.0         # [s wall] for the graph to match and for the first /joint_command (tick 0)
+    startup_timeout_s: 60.0         # [s wall] for the graph to match and for the first /joint_command (tick 0;
+                                    # 5 processes importing pinocchio on 2 loaded cores can take 20 s)
     realtime_factor: 1.0            # real-time mode: sim seconds per wall second
     tf_every_ticks: 2               # publish /tf every N ticks (50 Hz)
     diagnostics_every_ticks: 50     # full timing statistics every N ticks (0.5 s)
@@ -125,7 +126,7 @@ wbc:
     reference_wait_timeout_s: 5.0   # [s wall] lockstep: proceed without the scheduled reference after this
     diagnostics_every_ticks: 50
     startup_wait_subscribers: 2     # /joint_command readers before the first command (sim_bridge, recorder)
-    startup_timeout_s: 20.0         # [s wall]
+    startup_timeout_s: 60.0         # [s wall] (= sim_bridge.startup_timeout_s)
     mode: position                  # position | velocity (paper Sec. III-C.1); = sim_bridge.mode
     prepare_duration: 0.5           # [s] min-jerk move to the walking posture before walking
     velocity_posture_gain: 10.0     # [1/s] velocity mode: posture feedback during prepare only
@@ -176,7 +177,7 @@ dcm_controller:
     reference_wait_timeout_s: 5.0   # [s wall]
     diagnostics_every_ticks: 50
     startup_wait_subscribers: 2     # /walking/com_command readers before the first output (wbc, recorder)
-    startup_timeout_s: 20.0         # [s wall]
+    startup_timeout_s: 60.0         # [s wall] (= sim_bridge.startup_timeout_s)
     posture:
       foot_width: 0.14              # = sim_bridge.posture.foot_width
     com_height: 0.51                # [m] LIPM height z0 (= posture.com_height); omega = sqrt(g / z0)
@@ -199,7 +200,8 @@ dcm_controller:
       q_terminal: [100.0, 100.0]    # terminal weight (11c)
       max_polygon_edges: 8
       max_iter: 4000
-      time_limit: 0.005             # [s] OSQP time limit; then the instantaneous law is used
+      time_limit: 0.005             # [s] OSQP time limit, real-time mode only (lockstep: max_iter only,
+                                    # so runs stay deterministic); then the instantaneous law is used
       eps_abs: 1.0e-5
       eps_rel: 1.0e-5
       polishing: true

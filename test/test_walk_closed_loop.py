@@ -2,16 +2,16 @@
 architectures of the paper, and turns.
 
 Each run is `scripts/walk.py` as a subprocess (sim_bridge, planner, dcm_controller, wbc and
-recorder as separate processes on Cyclone DDS), lockstep, `ideal` sensors (the noise profile is
-what Table I measures; here the question is whether the architecture closes the loop). The
-bag of every run is analysed with the same code as `scripts/analyze.py`.
+recorder as separate processes on Cyclone DDS), lockstep, with the default `realistic` sensor
+profile (F/T noise and bias, 12-bit encoders with finite-difference velocities, IMU noise;
+seeded, so deterministic). The bag of every run is analysed with the same code as
+`scripts/analyze.py`.
 
-Bounds, from the measurements in README "Closed-loop tests" (ideal sensors, 0.2 m/s):
-- distance >= 0.8 m in 6 s of walking goal (the plan's first 0.6 s is double support);
-- DCM RMS error: the measured DCM is x + xdot/omega from the estimated base and joint
-  velocities; it rings at every foot impact (the real base velocity rings, see ground truth),
-  which dominates the RMS: measured 0.03-0.06 m depending on the architecture. The bound is
-  DCM_RMS_BOUND below; it is larger than the issue's 3 cm target and the README says so.
+Bounds, from measurements (README "Closed-loop tests"):
+- distance >= 0.8 m with 6 s of 0.2 m/s goal (the plan's first 0.6 s is double support);
+- DCM RMS error < 3 cm: measured 1.2-1.8 cm over 20 s walks at 0.15-0.2 m/s; without the
+  10 Hz joint-velocity filter it is 3-9 cm (ringing after each impact), so 3 cm catches a
+  regression of the estimation or of the impact behaviour.
 """
 from __future__ import annotations
 
@@ -27,13 +27,11 @@ WALK = os.path.join(REPO, 'scripts', 'walk.py')
 
 pytestmark = [pytest.mark.graph]
 
-DCM_RMS_BOUND = {('instantaneous', 'position'): 0.05, ('instantaneous', 'velocity'): 0.05,
-                 ('predictive', 'position'): 0.06, ('predictive', 'velocity'): 0.06}
+DCM_RMS_BOUND = 0.03  # [m]
 
 
 def _walk(tmp_path, name, *args, timeout=600):
-    cmd = [sys.executable, WALK, '--out', str(tmp_path), '--name', name, '--quiet',
-           '--sensors', 'ideal'] + list(args)
+    cmd = [sys.executable, WALK, '--out', str(tmp_path), '--name', name, '--quiet'] + list(args)
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=REPO)
     assert p.returncode == 0, 'walk.py failed (%d):\n%s\n%s' % (p.returncode, p.stdout[-3000:], p.stderr[-3000:])
     with open(os.path.join(str(tmp_path), name, 'summary.json')) as f:
@@ -49,7 +47,7 @@ def test_walks_straight_at_0_2(tmp_path, controller, mode):
     assert s['fell'] is False, 'fell at %s s' % s.get('fall_time_s')
     assert s['distance_m'] >= 0.8, s['distance_m']
     assert s['truncated'] is False
-    assert s['rms_dcm_m'] < DCM_RMS_BOUND[(controller, mode)], s['rms_dcm_m']
+    assert s['rms_dcm_m'] < DCM_RMS_BOUND, s['rms_dcm_m']
     assert s['missed_ticks'] == 0
 
 

@@ -60,7 +60,9 @@ def read_config(P: Params) -> dict:
     mpc = DcmMpcConfig(horizon=P.float('mpc.horizon'), knot_dt=P.float('mpc.knot_dt'),
                        q=_pair(P, 'mpc.q'), r=_pair(P, 'mpc.r'), q_terminal=_pair(P, 'mpc.q_terminal'),
                        max_polygon_edges=P.int('mpc.max_polygon_edges'), max_iter=P.int('mpc.max_iter'),
-                       time_limit=P.float('mpc.time_limit'), eps_abs=P.float('mpc.eps_abs'),
+                       # lockstep runs must not depend on the wall clock: only max_iter limits OSQP
+                       time_limit=0.0 if P.bool('lockstep') else P.float('mpc.time_limit'),
+                       eps_abs=P.float('mpc.eps_abs'),
                        eps_rel=P.float('mpc.eps_rel'), polishing=P.bool('mpc.polishing'),
                        warm_starting=P.bool('mpc.warm_starting'),
                        accept_inaccurate=P.bool('mpc.accept_inaccurate'), **common)
