@@ -48,7 +48,9 @@ def read_config(P: Params) -> dict:
     h = P.float('com_height')
     g = P.float('gravity')
     common = dict(dt=dt, com_height=h, gravity=g)
-    c = dict(control_period=dt, lockstep=P.bool('lockstep'), replan_period=P.float('replan_period'),
+    lockstep = P.bool('lockstep')
+    mpc_time_limit = P.float('mpc.time_limit')
+    c = dict(control_period=dt, lockstep=lockstep, replan_period=P.float('replan_period'),
              reference_wait_timeout_s=P.float('reference_wait_timeout_s'),
              robot_name=P.str('robot_name'), diag_every=P.int('diagnostics_every_ticks'),
              startup_wait_subscribers=P.int('startup_wait_subscribers'),
@@ -61,7 +63,7 @@ def read_config(P: Params) -> dict:
                        q=_pair(P, 'mpc.q'), r=_pair(P, 'mpc.r'), q_terminal=_pair(P, 'mpc.q_terminal'),
                        max_polygon_edges=P.int('mpc.max_polygon_edges'), max_iter=P.int('mpc.max_iter'),
                        # lockstep runs must not depend on the wall clock: only max_iter limits OSQP
-                       time_limit=0.0 if P.bool('lockstep') else P.float('mpc.time_limit'),
+                       time_limit=0.0 if lockstep else mpc_time_limit,
                        eps_abs=P.float('mpc.eps_abs'),
                        eps_rel=P.float('mpc.eps_rel'), polishing=P.bool('mpc.polishing'),
                        warm_starting=P.bool('mpc.warm_starting'),
