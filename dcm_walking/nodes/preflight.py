@@ -38,9 +38,26 @@ class _ParamsOnlyNode:
 def check_node(module: str, argv: list):
     """None if the node `module` accepts its parameters in argv, else the one-line error."""
     mod = importlib.import_module(module)
-    node = _ParamsOnlyNode(mod.NODE_NAME, argv)
     try:
+        node = _ParamsOnlyNode(mod.NODE_NAME, argv)   # parses the files: YAML / layout errors
         mod.read_config(Params(node))
     except (ParameterError, ValueError) as e:
         return '%s: %s' % (mod.NODE_NAME, e)
     return None
+
+
+def check_sections(params_files, node_names) -> list:
+    """One error line per node section of the files that applies to none of `node_names` (a
+    misspelt node name would otherwise be ignored silently, with all its keys)."""
+    from dcm_walking.ros._params import _node_matches, load_params_file
+    errors = []
+    for path in params_files:
+        try:
+            pf = load_params_file(path)
+        except ParameterError:
+            continue  # reported by check_node
+        for section in pf.sections:
+            if not any(_node_matches(section, '/' + n) for n in node_names):
+                errors.append('params file %s: node %s: no such node (nodes: %s)'
+                              % (path, section, ', '.join(node_names)))
+    return errors

@@ -14,6 +14,17 @@ import time
 from dataclasses import dataclass, field
 
 
+def _die_with_parent():
+    """prctl(PR_SET_PDEATHSIG, SIGTERM) in the child (Linux; a no-op elsewhere)."""
+    if not sys.platform.startswith('linux'):
+        return
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except OSError:
+        pass
+
+
 @dataclass
 class Child:
     name: str
@@ -36,8 +47,11 @@ class Supervisor:
         log_file = open(log_path, 'wb')
         # Own session: a Ctrl-C at the terminal reaches only the orchestrator, which then stops
         # the nodes in order (recorder last).
+        # On Linux the child also gets SIGTERM when the orchestrator dies (even by SIGKILL), so
+        # no node outlives it.
         proc = subprocess.Popen(argv, env=self.env, stdout=log_file, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True)
+                                stdin=subprocess.DEVNULL, start_new_session=True,
+                                preexec_fn=_die_with_parent)
         ch = Child(name=name, argv=argv, log_path=log_path, proc=proc, log_file=log_file)
         self.children[name] = ch
         return ch

@@ -8,13 +8,15 @@ as its last line.
 
 Exit codes: 0 run completed (fell or not: see summary.json), 1 a node died (named, with its exit
 code; the other nodes are stopped within 2 s and the bag is finalized), 2 bad arguments or a bad
-parameter file (nothing started), 130 interrupted by Ctrl-C (graph stopped, bag finalized).
+parameter file (nothing started), 130 interrupted by Ctrl-C, 143 by SIGTERM (graph stopped, bag finalized; on Linux the
+nodes also die with the orchestrator if it is SIGKILLed).
 """
 from __future__ import annotations
 
 import argparse
 import datetime
 import json
+import signal
 import os
 import sys
 import time
@@ -45,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
                     'al. 2018 (instantaneous|predictive DCM law x position|velocity whole-body QP), '
                     'through the real multi-process ROS 2 node graph.',
         epilog='examples:\n'
-               '  walk.py                                   # 0.3 m/s straight, instantaneous/position\n'
+               '  walk.py                                   # 0.2 m/s straight, instantaneous/position\n'
                '  walk.py --controller predictive --mode velocity --speed 0.2 --duration 15\n'
                '  walk.py --scenario scripts/scenarios/curve.yaml --video\n'
                '  walk.py --params my_gains.yaml            # later files override earlier ones\n'
@@ -54,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='simplified-model DCM law: eq. (7) or the MPC eq. (9)-(12) (default: %(default)s)')
     ap.add_argument('--mode', choices=('position', 'velocity'), default='position',
                     help='whole-body QP output / robot actuation (default: %(default)s)')
-    ap.add_argument('--speed', type=float, default=0.3, metavar='M_PER_S',
+    ap.add_argument('--speed', type=float, default=0.2, metavar='M_PER_S',
                     help='forward speed goal of the default scenario (default: %(default)s)')
     ap.add_argument('--yaw-rate', type=float, default=0.0, metavar='RAD_PER_S',
                     help='yaw rate goal of the default scenario (default: %(default)s)')
@@ -105,7 +107,7 @@ def node_argv(name, files, overrides):
 
 def run(a) -> int:
     from dcm_walking import ros
-    from dcm_walking.nodes.preflight import check_node
+    from dcm_walking.nodes.preflight import check_node, check_sections
     from dcm_walking.tools import scenario as scmod
     from dcm_walking.tools.supervisor import Supervisor
 
@@ -131,7 +133,10 @@ def run(a) -> int:
     ov = {n: {} for n in NODES}
     for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc'):
         ov[n]['lockstep'] = lock
-    ov['sim_bridge']['startup_wait_subscribers'] = 4   # dcm_controller, wbc, recorder, walk.py
+    # start barrier: every /joint_states reader of the contract (planner, dcm_controller, wbc,
+    # recorder) and walk.py; one fewer and a node may miss the state of tick 0 (missed tick)
+    from dcm_walking import contract
+    ov['sim_bridge']['startup_wait_subscribers'] = len(contract.topic('/joint_states').subscribers) + 1
     if a.sensors:
         ov['sim_bridge']['sensors'] = a.sensors
     if a.seed is not None:
@@ -144,6 +149,7 @@ def run(a) -> int:
         err = check_node(mod, ['x'] + argv[1:])
         if err:
             errors.append(err)
+    errors += check_sections(files, list(NODES))
     if errors:
         for e in errors:
             print('error: %s' % e, file=sys.stderr)
@@ -156,6 +162,8 @@ def run(a) -> int:
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain)
     env.setdefault('MUJOCO_GL', 'osmesa')
+    if env['MUJOCO_GL'] == 'osmesa':
+        env.setdefault('PYOPENGL_PLATFORM', 'osmesa')
     env['PYTHONPATH'] = REPO + os.pathsep + env.get('PYTHONPATH', '')
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     print('run %s: domain id %d (send goals with: scripts/send_goal.py --domain %d ...)'
@@ -166,6 +174,12 @@ def run(a) -> int:
     died = None
     interrupted = False
     monitor = None
+    terminated = []
+
+    def _on_sigterm(signum, frame):  # stop the graph like Ctrl-C (bag finalized), exit 143
+        terminated.append(signum)
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         for n in NODES:
             sup.start(n, node_argv(n, files, ov[n]))
@@ -228,7 +242,7 @@ def run(a) -> int:
     print_summary(summary)
     print(run_dir)
     if interrupted:
-        return 130
+        return 143 if terminated else 130
     return rc
 
 
