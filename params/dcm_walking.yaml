@@ -12,7 +12,8 @@ sim_bridge:
     control_period: 0.01            # [s] 100 Hz, as the paper
     lockstep: true                  # true: wait for /joint_command stamped t_k before stepping
     lockstep_timeout_s: 10.0        # [s wall] then hold the last command, count a missed tick
-    startup_wait_subscribers: 3     # /joint_states readers to wait for (dcm_controller, wbc, recorder)
+    startup_wait_subscribers: 4     # /joint_states readers to wait for (planner, dcm_controller, wbc, recorder;
+                                    # walk.py sets it from the contract, + 1 for its monitor)
     startup_timeout_s: 60.0         # [s wall] for the graph to match and for the first /joint_command (tick 0;
                                     # 5 processes importing pinocchio on 2 loaded cores can take 20 s)
     realtime_factor: 1.0            # real-time mode: sim seconds per wall second
