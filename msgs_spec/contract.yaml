@@ -31,7 +31,7 @@ topics:
     type: sensor_msgs/msg/JointState
     qos: sensor_reliable
     publishers: [sim_bridge]
-    subscribers: [dcm_controller, wbc, recorder]
+    subscribers: [planner, dcm_controller, wbc, recorder]
     rate_hz: 100
     units: rad, rad/s, N*m
     fields:
@@ -137,7 +137,7 @@ topics:
     qos: transient_local
     depth: 1
     publishers: [planner]
-    subscribers: [dcm_controller, recorder]
+    subscribers: [recorder]
     rate_hz: 0
     frame: odom
     fields:
@@ -206,7 +206,7 @@ topics:
   /diagnostics:
     type: diagnostic_msgs/msg/DiagnosticArray
     qos: default
-    publishers: [sim_bridge, planner, dcm_controller, wbc, recorder]
+    publishers: [sim_bridge, planner, dcm_controller, wbc]
     subscribers: [recorder]
     rate_hz: 1
     fields:

@@ -303,9 +303,10 @@ class SimBridge:
             self._publish_state(t_ns)
             self._publish_diag(t_ns, full=(self.k % self.diag_every == 0))
             if max_k is not None and self.k >= max_k:
-                # stay alive (the orchestrator stops the graph); keep answering the graph
-                spin_once(self.node, timeout_sec=0.1)
-                continue
+                # stay alive (the orchestrator stops the graph); keep answering the graph, without
+                # publishing the state of this last tick again (consumers would see it twice)
+                while True:
+                    spin_once(self.node, timeout_sec=0.1)
             if self.lockstep:
                 # the first command also waits for the controllers' start-up (models, first plan)
                 wait_s = self.lockstep_timeout if self.k > 0 else max(self.lockstep_timeout, self.startup_timeout)
