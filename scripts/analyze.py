@@ -44,6 +44,11 @@ def main(argv=None) -> int:
               file=sys.stderr)
     m = compute_metrics(rd)
     m.pop('compute_ms', None)
+    # best-effort topics (/clock) may drop samples in any reader: their counts are not
+    # reproducible, so they stay out of the deterministic metrics (summary.json keeps them)
+    from dcm_walking import contract
+    m['message_counts'] = {t: n for t, n in (m.get('message_counts') or {}).items()
+                           if contract.topic(t).qos.reliability == 'reliable'}
     os.makedirs(out, exist_ok=True)
     with open(os.path.join(out, 'metrics.json'), 'w') as f:
         json.dump(m, f, indent=1, sort_keys=True)

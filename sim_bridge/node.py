@@ -297,7 +297,8 @@ class SimBridge:
     def run(self):
         self._wait_for_graph()
         wall0 = time.monotonic()
-        max_k = int(round(self.max_sim_time * NS / self.dt_ns)) if self.max_sim_time > 0 else None
+        # the first tick at or after max_sim_time
+        max_k = -(-int(round(self.max_sim_time * NS)) // self.dt_ns) if self.max_sim_time > 0 else None
         while True:
             t_ns = self.k * self.dt_ns
             self._publish_state(t_ns)

@@ -169,25 +169,65 @@ def test_node_endpoints_match_the_contract(tmp_path):
 
 
 # ------------------------------------------------------------------------------ parameters
-@pytest.mark.parametrize('variant', [None] + VARIANTS,
-                         ids=['base'] + [os.path.basename(v)[:-5] for v in VARIANTS])
-def test_parameters_shared_between_nodes_agree(variant):
-    flat = _merged(PARAMS, *([variant] if variant else []))
+def shared_disagreements(flat: dict) -> list:
+    """One line per value duplicated between node sections (same key, or a CROSS pair) that
+    differs; PER_NODE keys excepted."""
     by_key = {}
     for node, f in flat.items():
         for k, v in f.items():
             by_key.setdefault(k, {})[node] = v
     shared = {k: d for k, d in by_key.items() if len(d) > 1 and k not in PER_NODE}
-    # not vacuous: these are duplicated on purpose (README / params comments)
-    for k in ('control_period', 'lockstep', 'replan_period', 'robot_name', 'mode', 'posture.com_height',
-              'posture.foot_width', 'posture.com_x_offset', 'posture.torso_pitch', 'posture.seed_joints',
-              'posture.seed_values'):
-        assert k in shared, k
     bad = ['%s: %s' % (k, d) for k, d in sorted(shared.items()) if len({repr(v) for v in d.values()}) > 1]
     for (n1, k1), (n2, k2) in CROSS:
         if flat[n1][k1] != flat[n2][k2]:
             bad.append('%s.%s = %r but %s.%s = %r' % (n1, k1, flat[n1][k1], n2, k2, flat[n2][k2]))
+    return bad
+
+
+def variant_problems(base: dict, var: dict) -> list:
+    """One line per node section / key of a variant that the base file does not have, or whose
+    type differs."""
+    out = []
+    for node, f in var.items():
+        if node not in base:
+            out.append('node section %s not in the base file' % node)
+            continue
+        for k, v in f.items():
+            if k not in base[node]:
+                out.append('%s.%s is not a key of the base file' % (node, k))
+            elif type_of_value(v) != type_of_value(base[node][k]):
+                out.append('%s.%s: %r has another type than %r' % (node, k, v, base[node][k]))
+    return out
+
+
+@pytest.mark.parametrize('variant', [None] + VARIANTS,
+                         ids=['base'] + [os.path.basename(v)[:-5] for v in VARIANTS])
+def test_parameters_shared_between_nodes_agree(variant):
+    flat = _merged(PARAMS, *([variant] if variant else []))
+    dup = {k for k in {k for f in flat.values() for k in f}
+           if sum(k in f for f in flat.values()) > 1} - PER_NODE
+    # not vacuous: these are duplicated on purpose (README / params comments)
+    for k in ('control_period', 'lockstep', 'replan_period', 'robot_name', 'mode', 'posture.com_height',
+              'posture.foot_width', 'posture.com_x_offset', 'posture.torso_pitch', 'posture.seed_joints',
+              'posture.seed_values'):
+        assert k in dup, k
+    bad = shared_disagreements(flat)
     assert not bad, 'shared parameters disagree (%s):\n%s' % (variant or PARAMS, '\n'.join(bad))
+
+
+def test_shared_parameter_check_catches_disagreements():
+    flat = _merged(PARAMS)
+    for node, key, value in (('wbc', 'control_period', 0.02), ('planner', 'posture.com_height', 0.52),
+                             ('wbc', 'mode', 'velocity'), ('dcm_controller', 'com_height', 0.5),
+                             ('sim_bridge', 'posture.seed_values', [0.0] * 12)):
+        bad_flat = copy.deepcopy(flat)
+        bad_flat[node][key] = value
+        bad = shared_disagreements(bad_flat)
+        assert bad and any(key in b for b in bad), (node, key, bad)
+    # per-node values may differ
+    ok = copy.deepcopy(flat)
+    ok['wbc']['startup_wait_subscribers'] = 7
+    assert shared_disagreements(ok) == []
 
 
 @pytest.mark.parametrize('variant', VARIANTS, ids=[os.path.basename(v)[:-5] for v in VARIANTS])
@@ -196,16 +236,21 @@ def test_variant_only_overrides_existing_keys(variant):
     base = _flat_sections(_yaml(PARAMS))
     var = _flat_sections(_yaml(variant))
     assert var, variant
-    for node, f in var.items():
-        assert node in base, '%s: node section %s is not in %s' % (variant, node, PARAMS)
-        for k, v in f.items():
-            assert k in base[node], '%s: %s.%s is not a key of %s' % (variant, node, k, PARAMS)
-            assert type_of_value(v) == type_of_value(base[node][k]), (variant, node, k, v, base[node][k])
+    assert variant_problems(base, var) == []
     # and the default file + variant is accepted by every node (the preflight's positive case)
     argv = ['x', '--ros-args', '--params-file', PARAMS, '--params-file', variant,
             '-p', 'recorder:bag_path:=/nonexistent/bag']
     for node, module in GRAPH_NODES.items():
         assert check_node(module, argv) is None, node
+
+
+def test_variant_check_catches_new_keys_and_types():
+    base = _flat_sections(_yaml(PARAMS))
+    bad = {'wbc': {'mode': 'position', 'modee': 'velocity'}, 'dcm_controler': {'controller': 'x'},
+           'sim_bridge': {'mode': 1}}
+    problems = variant_problems(base, bad)
+    assert len(problems) == 3 and any('modee' in p for p in problems) and \
+        any('dcm_controler' in p for p in problems) and any('sim_bridge.mode' in p for p in problems)
 
 
 def _write(tmp_path, name, doc):

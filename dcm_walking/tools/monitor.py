@@ -42,6 +42,7 @@ class RunMonitor:
         self.x0 = None
         self.distance = 0.0
         self.estimation_source = None
+        self.diag_time = {}          # node -> latest /diagnostics stamp [s]
         self.quiet = quiet
         self._wall0 = time.monotonic()
         self._progress = None
@@ -75,7 +76,9 @@ class RunMonitor:
 
     # -- following the run ------------------------------------------------------------------
     def _on_diag(self, msg):
+        t = stamp_to_ns(msg.header.stamp) / NS
         for st in msg.status:
+            self.diag_time[st.name] = max(self.diag_time.get(st.name, t), t)
             kv = {k.key: k.value for k in st.values}
             if st.name == 'sim_bridge' and kv.get('state') == 'fallen' and self.fall_time is None:
                 self.fall_time = float(kv.get('fall_time_s', self.sim_time))
@@ -88,6 +91,22 @@ class RunMonitor:
         if self.x0 is None:
             self.x0 = (p.x, p.y)
         self.distance = math.hypot(p.x - self.x0[0], p.y - self.x0[1])
+
+    def finish_tick(self, t: float, nodes, timeout_s: float, grace_s: float = 0.3) -> bool:
+        """Wait until every node of `nodes` published its /diagnostics of tick t (the end of
+        its work on that tick), then `grace_s` more, so that the last tick is complete in the bag
+        before the graph is stopped. False on timeout."""
+        t_end = time.monotonic() + timeout_s
+        done = False
+        while time.monotonic() < t_end:
+            if all(self.diag_time.get(n, -1.0) >= t - 1e-9 for n in nodes):
+                done = True
+                break
+            spin_once(self.node, timeout_sec=0.05)
+        t_grace = time.monotonic() + grace_s
+        while time.monotonic() < t_grace:
+            spin_once(self.node, timeout_sec=0.05)
+        return done
 
     def spin(self, timeout_s: float):
         spin_once(self.node, timeout_sec=timeout_s)

@@ -137,6 +137,9 @@ def run(a) -> int:
     # recorder) and walk.py; one fewer and a node may miss the state of tick 0 (missed tick)
     from dcm_walking import contract
     ov['sim_bridge']['startup_wait_subscribers'] = len(contract.topic('/joint_states').subscribers) + 1
+    # the bridge holds at the end of the scenario (no tick past it), so the run ends on a tick
+    # that does not depend on wall-clock timing (lockstep runs are reproducible to the last tick)
+    ov['sim_bridge']['max_sim_time'] = float(scen.duration)
     if a.sensors:
         ov['sim_bridge']['sensors'] = a.sensors
     if a.seed is not None:
@@ -197,6 +200,8 @@ def run(a) -> int:
             monitor.spin(0.05)
             died = sup.dead()
             if monitor.sim_time >= scen.duration:
+                # the controllers' outputs of the last tick in the bag before the stop
+                monitor.finish_tick(monitor.sim_time, ('dcm_controller', 'wbc'), timeout_s=10.0)
                 break
             if monitor.fall_time is not None and monitor.sim_time >= monitor.fall_time + a.stop_on_fall:
                 break

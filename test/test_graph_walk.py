@@ -1,0 +1,166 @@
+"""The orchestrator, scripts/walk.py, as a subprocess running the whole node graph in lockstep:
+
+(a) a node process killed mid-run (the planner, SIGKILL): walk.py exits 1 naming the node, the
+    other nodes are stopped and the bag is finalized;
+(b) SIGINT to walk.py (Ctrl-C): exit 130, the graph stopped, the bag finalized;
+(c) a short run writes summary.json (status, fall, distance, speed, tracking errors, node exit
+    codes, ...) and scripts/analyze.py turns the run into metrics.json + compute.json (+ plots);
+(d) determinism: the same short walking run (4 s, 0.2 m/s, instantaneous / position, ideal
+    sensors) made twice gives an identical metrics.json (wall-clock figures are in compute.json).
+"""
+import json
+import os
+import signal
+import time
+
+import pytest
+
+from helpers_graph import (WalkRun, bag_is_complete, mcap_ros2_count, node_pid, rosbags_counts,
+                           run_analyze, run_walk, wait_bag_messages)
+
+from dcm_walking import ros
+
+pytestmark = [pytest.mark.graph,
+              pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')]
+
+SHORT = ['--controller', 'instantaneous', '--mode', 'position', '--sensors', 'ideal']
+WALK_4S = SHORT + ['--speed', '0.2', '--duration', '4', '--start', '0.5', '--stop-before-end', '1.0']
+NODES = ['recorder', 'planner', 'dcm_controller', 'wbc', 'sim_bridge']
+
+
+def _started(w: WalkRun, timeout_s=120.0, ticks=100):
+    """Wait until the graph runs (the bag holds `ticks` /joint_states: sim time >= ticks/100 s)."""
+    ok = wait_bag_messages(w.bag, '/joint_states', ticks, timeout_s, proc=w.proc)
+    w.remember_children()
+    assert ok, 'the graph did not start: rc=%s\n%s' % (w.proc.poll(), w.proc.stderr.read()
+                                                      if w.proc.poll() is not None else '')
+
+
+def _assert_bag_finalized(bag):
+    rep = bag_is_complete(bag)
+    counts = rosbags_counts(bag)
+    per_topic, total = mcap_ros2_count(bag)
+    assert counts == per_topic == {t: n for t, n in rep.topics.items() if n}
+    assert total == sum(counts.values()) == rep.messages_recovered
+    return rep
+
+
+def test_killed_node_makes_walk_exit_1_naming_it(tmp_path):
+    w = WalkRun(tmp_path, 'killed', SHORT + ['--speed', '0.2', '--duration', '30'])
+    try:
+        _started(w)
+        pid = node_pid(w.proc.pid, 'dcm_walking.nodes.planner')
+        t_kill = time.monotonic()
+        os.kill(pid, signal.SIGKILL)
+        rc = w.wait(120)
+        t_exit = time.monotonic() - t_kill
+    finally:
+        w.cleanup()
+    assert rc == 1, (rc, w.stdout[-2000:], w.stderr[-3000:])
+    assert 'node planner died with exit code -9' in w.stderr, w.stderr
+    print('walk.py exited %.1f s after the SIGKILL' % t_exit)
+    assert t_exit < 30
+    s = w.summary()
+    assert s['status'].startswith('failed: node planner died'), s['status']
+    assert s['exit_codes']['planner'] == -signal.SIGKILL
+    assert s['exit_codes']['recorder'] == 0, s['exit_codes']   # stopped with SIGINT: finalized
+    assert all(c is not None for c in s['exit_codes'].values()), s['exit_codes']
+    rep = _assert_bag_finalized(w.bag)
+    assert rep.topics['/joint_states'] >= 100
+
+
+def test_sigint_to_walk_exits_130_with_a_finalized_bag(tmp_path):
+    w = WalkRun(tmp_path, 'interrupted', SHORT + ['--speed', '0.2', '--duration', '30'])
+    try:
+        _started(w)
+        w.proc.send_signal(signal.SIGINT)
+        rc = w.wait(120)
+    finally:
+        w.cleanup()
+    assert rc == 130, (rc, w.stdout[-2000:], w.stderr[-3000:])
+    s = w.summary()
+    assert s['status'] == 'interrupted'
+    assert s['exit_codes'] == {n: 0 for n in NODES}, s['exit_codes']
+    assert s['truncated'] is False
+    rep = _assert_bag_finalized(w.bag)
+    assert rep.topics['/joint_states'] >= 100
+    assert w.stdout.strip().splitlines()[-1] == w.run_dir
+
+
+@pytest.fixture(scope='module')
+def walk_runs(tmp_path_factory):
+    """The same 4 s walking run twice."""
+    out = tmp_path_factory.mktemp('walks')
+    runs = []
+    for name in ('first', 'second'):
+        rc, w = run_walk(out, name, WALK_4S, timeout_s=300)
+        assert rc == 0, (rc, w.stdout[-2000:], w.stderr[-3000:])
+        runs.append(w)
+    return runs
+
+
+SUMMARY_FIELDS = {'status', 'controller', 'mode', 'scenario', 'duration_s', 'wall_time_s', 'exit_codes',
+                  'bag', 'truncated', 'sim_time_s', 'fell', 'fall_time_s', 'distance_m', 'mean_speed_mps',
+                  'steps_taken', 'rms_dcm_m', 'rms_com_m', 'rms_zmp_m', 'max_foot_position_error_m',
+                  'missed_ticks', 'rejected_commands', 'compute_ms', 'rtf'}
+
+
+@pytest.fixture(scope='module')
+def analyses(walk_runs):
+    """scripts/analyze.py on both runs: the first with its plots (the default), the second
+    metrics only; {run name: (CompletedProcess, analysis folder)}."""
+    out = {}
+    for w, extra in zip(walk_runs, ([], ['--no-plots'])):
+        p = run_analyze(w.run_dir, *extra)
+        out[w.name] = (p, os.path.join(w.run_dir, 'analysis'))
+    return out
+
+
+def test_summary_and_analyze(walk_runs, analyses):
+    w = walk_runs[0]
+    s = w.summary()
+    assert SUMMARY_FIELDS <= set(s), SUMMARY_FIELDS - set(s)
+    assert s['status'] == 'ok' and s['exit_codes'] == {n: 0 for n in NODES}
+    assert (s['controller'], s['mode'], s['sensors']) == ('instantaneous', 'position', 'ideal')
+    assert s['fell'] is False and s['fall_time_s'] is None
+    assert s['truncated'] is False and s['missed_ticks'] == 0
+    assert abs(s['sim_time_s'] - 4.0) < 1e-9
+    assert 0.1 < s['distance_m'] < 0.8, s['distance_m']      # 2.5 s of a 0.2 m/s goal
+    assert s['mean_speed_mps'] > 0.05
+    for k in ('rms_dcm_m', 'rms_com_m', 'rms_zmp_m'):
+        assert s[k] is not None and 0 <= s[k] < 0.2, (k, s[k])
+    assert {'sim_bridge', 'wbc', 'dcm_controller', 'planner'} <= set(s['compute_ms'])
+    rep = _assert_bag_finalized(w.bag)
+    # the run ends on its last tick, complete: state and every controller output of t = 4.0 s
+    for topic in ('/joint_states', '/ground_truth/odom', '/walking/measured', '/walking/com_command',
+                  '/joint_command'):
+        assert rep.topics[topic] == 401, (topic, rep.topics[topic])
+    # analyze.py: metrics.json (the same numbers as the summary), compute.json, plots
+    p, out = analyses[w.name]
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert p.stdout.strip().splitlines()[-1] == out
+    with open(os.path.join(out, 'metrics.json')) as f:
+        m = json.load(f)
+    with open(os.path.join(out, 'compute.json')) as f:
+        c = json.load(f)
+    for k in ('fell', 'distance_m', 'mean_speed_mps', 'rms_dcm_m', 'rms_com_m', 'rms_zmp_m',
+              'steps_taken', 'missed_ticks', 'sim_time_s'):
+        assert m[k] == s[k], (k, m[k], s[k])
+    assert 'compute_ms' not in m and not any(k.startswith('wall') for k in m)
+    assert c == s['compute_ms']
+    for png in ('dcm.png', 'com.png', 'zmp.png', 'left_foot.png', 'topdown.png'):
+        assert os.path.getsize(os.path.join(out, png)) > 1000, png
+
+
+def test_two_identical_lockstep_runs_give_identical_metrics(walk_runs, analyses):
+    texts = []
+    for w in walk_runs:
+        p, out = analyses[w.name]
+        assert p.returncode == 0, p.stdout + p.stderr
+        with open(os.path.join(out, 'metrics.json')) as f:
+            texts.append(f.read())
+    a, b = (json.loads(t) for t in texts)
+    diff = {k: (a.get(k), b.get(k)) for k in set(a) | set(b) if a.get(k) != b.get(k)}
+    assert not diff, 'metrics.json differs between two identical lockstep runs: %s' % diff
+    assert texts[0] == texts[1]
+    assert a['distance_m'] > 0.1 and a['fell'] is False     # a real walk, not an empty bag
