@@ -110,7 +110,9 @@ planner:
         com_height: 0.51            # [m] = posture.com_height
         gravity: 9.81
         zmp_offset_x: 0.031         # [m] ZMP reference at mid-foot (sole frame is under the ankle)
-        zmp_offset_y: 0.0
+        zmp_offset_y: -0.02         # [m] ZMP reference 2 cm inward of the sole centre (left sole +y, mirrored):
+                                    # in single support the measured ZMP sits 4 cm outward of the reference and the
+                                    # stance foot rolls on its outer edge; inward ZMP keeps margin (20 s falls -> 5 m walks at 0.2 m/s)
       swing:
         step_height: 0.02           # [m] paper preset
         apex_time_ratio: 0.5
