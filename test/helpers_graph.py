@@ -274,13 +274,16 @@ def node_pid(walk_pid: int, module: str, timeout_s: float = 30.0) -> int:
 class WalkRun:
     """scripts/walk.py as a subprocess; outputs in out_dir/name."""
 
-    def __init__(self, out_dir, name, args, env=None):
+    def __init__(self, out_dir, name, args, env=None, ignore_sigint=False):
+        """ignore_sigint: start walk.py with SIGINT ignored, as a shell script's background job
+        (`walk.py ... &`) is."""
         self.out_dir, self.name = str(out_dir), name
         self.run_dir = os.path.join(self.out_dir, name)
         self.argv = [PY, WALK, '--out', self.out_dir, '--name', name, '--quiet'] + list(args)
+        pre = (lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if ignore_sigint else None
         self.proc = subprocess.Popen(self.argv, env=env or graph_env(), stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
-                                     cwd=ROOT)
+                                     cwd=ROOT, preexec_fn=pre)
         self._children = {}
         self.stdout = self.stderr = None
 
@@ -327,9 +330,9 @@ class WalkRun:
                     pass
 
 
-def run_walk(out_dir, name, args, timeout_s: float = 240.0):
+def run_walk(out_dir, name, args, timeout_s: float = 240.0, ignore_sigint=False):
     """Run walk.py to its end; (returncode, WalkRun)."""
-    w = WalkRun(out_dir, name, args)
+    w = WalkRun(out_dir, name, args, ignore_sigint=ignore_sigint)
     try:
         rc = w.wait(timeout_s)
     finally:

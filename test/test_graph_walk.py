@@ -89,11 +89,12 @@ def test_sigint_to_walk_exits_130_with_a_finalized_bag(tmp_path):
 
 @pytest.fixture(scope='module')
 def walk_runs(tmp_path_factory):
-    """The same 4 s walking run twice."""
+    """The same 4 s walking run twice; the second started as a shell script's background job
+    is (SIGINT ignored, inherited by the nodes unless they re-arm it)."""
     out = tmp_path_factory.mktemp('walks')
     runs = []
-    for name in ('first', 'second'):
-        rc, w = run_walk(out, name, WALK_4S, timeout_s=300)
+    for name, bg in (('first', False), ('second', True)):
+        rc, w = run_walk(out, name, WALK_4S, timeout_s=300, ignore_sigint=bg)
         assert rc == 0, (rc, w.stdout[-2000:], w.stderr[-3000:])
         runs.append(w)
     return runs
@@ -164,3 +165,6 @@ def test_two_identical_lockstep_runs_give_identical_metrics(walk_runs, analyses)
     assert not diff, 'metrics.json differs between two identical lockstep runs: %s' % diff
     assert texts[0] == texts[1]
     assert a['distance_m'] > 0.1 and a['fell'] is False     # a real walk, not an empty bag
+    # the background-job run stopped its nodes as cleanly (SIGINT, not SIGKILL after 1.5 s)
+    s2 = walk_runs[1].summary()
+    assert s2['exit_codes'] == {n: 0 for n in NODES} and s2['truncated'] is False, s2['exit_codes']

@@ -1,8 +1,9 @@
 """Process supervisor for the orchestrator: one process per node, logs per node, clean stop.
 
-Rules (issue #2): if any node dies, the rest are stopped within 2 s (SIGINT, then SIGKILL), the
-recorder last so that the bag is finalized, and the orchestrator exits non-zero naming the node
-and its exit code.
+Rules (issue #2): if any node dies, the rest are stopped (SIGTERM, then SIGKILL after 1.5 s; each
+node of the stop order once the previous one has exited, typically 0.1-0.3 s each), the recorder
+last so that the bag is finalized, and the orchestrator exits non-zero naming the node and its
+exit code.
 """
 from __future__ import annotations
 
@@ -69,19 +70,25 @@ class Supervisor:
         return ch is not None and ch.proc.poll() is None
 
     def stop(self, order=None, timeout_s: float = 1.5) -> dict:
-        """SIGINT every child (those in `order` last, in that order), SIGKILL after timeout_s.
+        """SIGTERM every child, SIGKILL after timeout_s: first those not in `order` (together),
+        then those in `order` one after the other (each once the previous one has exited), so
+        that the recorder, last, records everything and has the CPU to finalize its bag.
+
+        SIGTERM, not SIGINT: the nodes treat both as Ctrl-C, but OSQP (wbc, MPC) catches a SIGINT
+        that arrives during a solve (the node goes on and is SIGKILLed), and a node started with
+        SIGINT ignored (walk.py run as a shell script's background job) never sees it.
 
         Returns {name: returncode}.
         """
         order = [n for n in (order or []) if n in self.children]
         first = [n for n in self.children if n not in order]
-        for group in (first, order):
+        for group in [first] + [[n] for n in order]:
             for n in group:
                 ch = self.children[n]
                 ch.expected_exit = True
                 if ch.proc.poll() is None:
                     try:
-                        ch.proc.send_signal(signal.SIGINT)
+                        ch.proc.send_signal(signal.SIGTERM)
                     except ProcessLookupError:
                         pass
             deadline = time.monotonic() + timeout_s
