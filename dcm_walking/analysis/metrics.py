@@ -117,6 +117,9 @@ def _rms(a: np.ndarray):
     return float(np.sqrt(np.mean(np.sum(a * a, axis=1)))) if a.ndim == 2 else float(np.sqrt(np.mean(a * a)))
 
 
+FALL_MARGIN_S = 1.0  #: [s] distance / speed of a run that fell are taken this long before the fall
+
+
 def walking_window(rd: RunData):
     """(t_start, t_end): from the first non-zero goal to the zero goal after it (or the run end)."""
     t0 = t1 = None
@@ -134,7 +137,16 @@ def walking_window(rd: RunData):
 
 def compute_metrics(rd: RunData) -> dict:
     out: dict = {'truncated': rd.truncated, 'sim_time_s': rd.sim_time_end, 'message_counts': rd.counts}
+    # -- fall --------------------------------------------------------------------------------------
+    bridge = _last_kv(rd, 'sim_bridge')
+    fall_t = None
+    for t, kv in rd.diagnostics.get('sim_bridge', []):
+        if kv.get('state') == 'fallen':
+            fall_t = float(kv.get('fall_time_s', t))
+            break
     # -- distance, speed, yaw ---------------------------------------------------------------------
+    # After a fall only what was walked counts: distance and mean speed are taken FALL_MARGIN_S
+    # before the fall was detected (base below fall_base_height), not from the slide to the floor.
     if rd.odom_t.size:
         from dcm_walking.robot.icub import BASE_YAW_OFFSET
         p0, yaw0 = rd.odom_p[0], rd.odom_yaw[0]
@@ -143,11 +155,16 @@ def compute_metrics(rd: RunData) -> dict:
         heading = np.array([math.cos(yaw0), math.sin(yaw0)])
         d = rd.odom_p[:, :2] - p0[:2]
         fwd = d @ heading
-        out['distance_m'] = float(fwd[-1])
+        i_end = rd.odom_t.size - 1
+        if fall_t is not None:
+            i_end = max(0, min(i_end, int(np.searchsorted(rd.odom_t, fall_t - FALL_MARGIN_S))))
+        out['distance_m'] = float(fwd[i_end])
         out['path_length_m'] = float(np.sum(np.linalg.norm(np.diff(rd.odom_p[:, :2], axis=0), axis=1)))
         yaw_u = np.unwrap(rd.odom_yaw)  # a turn through +-pi must not wrap
-        out['yaw_turned_rad'] = float(yaw_u[-1] - yaw_u[0])
+        out['yaw_turned_rad'] = float(yaw_u[i_end] - yaw_u[0])
         t0, t1 = walking_window(rd)
+        if t0 is not None and fall_t is not None:
+            t1 = min(t1, fall_t - FALL_MARGIN_S)
         if t0 is not None and t1 > t0:
             i0 = int(np.searchsorted(rd.odom_t, t0))
             i1 = min(int(np.searchsorted(rd.odom_t, t1)), rd.odom_t.size - 1)
@@ -158,13 +175,6 @@ def compute_metrics(rd: RunData) -> dict:
         out['base_height_min_m'] = float(rd.odom_p[:, 2].min())
     else:
         out.update(distance_m=None, mean_speed_mps=None, yaw_turned_rad=None)
-    # -- fall --------------------------------------------------------------------------------------
-    bridge = _last_kv(rd, 'sim_bridge')
-    fall_t = None
-    for t, kv in rd.diagnostics.get('sim_bridge', []):
-        if kv.get('state') == 'fallen':
-            fall_t = float(kv.get('fall_time_s', t))
-            break
     out['fell'] = fall_t is not None
     out['fall_time_s'] = fall_t
     out['missed_ticks'] = int(bridge['missed_ticks']) if 'missed_ticks' in bridge else None
