@@ -102,17 +102,17 @@ def table1(a) -> int:
             else:
                 worst = v
                 break
-        if worst is not None:
-            # bisection between the last success (0 if the first grid speed already failed)
-            # and the first failure
-            lo, hi = (best if best is not None else 0.0), worst
+        if best is not None and worst is not None:
+            # bisection between the last success and the first failure (none below the grid:
+            # 5 m at a few cm/s takes minutes of sim time per trial)
+            lo, hi = best, worst
             while hi - lo > a.resolution + 1e-9:
                 mid = round((lo + hi) / 2, 3)
                 if trial(mid):
                     lo = mid
                 else:
                     hi = mid
-            best = lo if lo > 0 else None
+            best = lo
         fails = [t for t in trials if not t['success']]
         results['rows'].append({'controller': controller, 'mode': mode, 'paper_mps': paper,
                                 'ours_mps': best, 'first_failure_mps': min((t['speed_cmd'] for t in fails), default=None),
