@@ -19,7 +19,7 @@ venv: $(VENV)/.installed
 # Default walk: iCub straight at 0.2 m/s (our measured max is below the issue's 0.3, see README Table I),
 # instantaneous DCM law, position-controlled (paper's best row).
 walk: venv
-	$(PY) scripts/walk.py --speed 0.2 --duration 20
+	$(PY) scripts/walk.py --speed 0.2 --duration 20 --stop-before-end 5
 
 # Default test suite (slow tests excluded). pytest's exit code 5 ("no tests ran") is a failure.
 test: venv

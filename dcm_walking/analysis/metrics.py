@@ -55,6 +55,7 @@ def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
     meas_yaw = {n: [] for n in meas_names}
     want = ['/ground_truth/odom', '/walking/measured', '/walking/cmd_vel', '/walking/footsteps',
             '/diagnostics', '/clock']
+    steps_by_key = {}
     for topic, typ, log_ns, data in read_messages(bag_path, topics=want):
         rd.counts[topic] = rd.counts.get(topic, 0) + 1
         if topic == '/clock':
@@ -84,8 +85,17 @@ def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
         elif topic == '/walking/cmd_vel':
             rd.goals.append((_t(m.header.stamp), m.twist.linear.x, m.twist.linear.y, m.twist.angular.z))
         elif topic == '/walking/footsteps':
-            rd.footsteps = [(ps.header.frame_id, _t(ps.header.stamp), ps.pose.position.x,
-                             ps.pose.position.y, _yaw(ps.pose.orientation)) for ps in m.poses]
+            # each message is the current plan from its first kept step on (past steps are
+            # dropped on replanning): it replaces the stored steps from its first impact time on
+            if m.poses:
+                t_first = min(_t(ps.header.stamp) for ps in m.poses)
+                for key in [k for k, f in steps_by_key.items() if f[1] >= t_first - 1e-6]:
+                    del steps_by_key[key]
+            for ps in m.poses:
+                t_imp = _t(ps.header.stamp)
+                steps_by_key[(ps.header.frame_id, round(t_imp, 3))] = (
+                    ps.header.frame_id, t_imp, ps.pose.position.x, ps.pose.position.y,
+                    _yaw(ps.pose.orientation))
         elif topic == '/diagnostics':
             for st in m.status:
                 kv = {k.key: k.value for k in st.values}
@@ -94,6 +104,7 @@ def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
                     rd.diagnostics.setdefault(st.name, []).append((t, kv))
                 else:
                     rd.diagnostics[st.name] = [(t, kv)]
+    rd.footsteps = sorted(steps_by_key.values(), key=lambda f: f[1])
     rd.odom_t = np.array(odom_t)
     rd.odom_p = np.array(odom_p).reshape(-1, 3)
     rd.odom_yaw = np.unwrap(np.array(odom_yaw)) if odom_yaw else np.zeros(0)
@@ -183,7 +194,9 @@ def compute_metrics(rd: RunData) -> dict:
     # -- steps -------------------------------------------------------------------------------------
     if rd.footsteps:
         t_end = fall_t if fall_t is not None else rd.sim_time_end
-        out['steps_taken'] = int(sum(1 for f in rd.footsteps[2:] if f[1] <= t_end))
+        t_walk0 = walking_window(rd)[0]
+        out['steps_taken'] = (int(sum(1 for f in rd.footsteps if t_walk0 < f[1] <= t_end))
+                              if t_walk0 is not None else 0)
     else:
         out['steps_taken'] = None
     # -- tracking ----------------------------------------------------------------------------------
