@@ -187,6 +187,9 @@ dcm_controller:
     gravity: 9.81
     controller: instantaneous       # instantaneous (eq. 7) | predictive (MPC, eq. 9-12); set by the variant
     com_reference_source: planner   # planner (integrated CoM ref) | stable_dcm_model
+    feedback_frame: plan_stance_foot  # odometry | plan_stance_foot: the estimate is mapped onto the plan at the
+                                    # stance foot (estimation/reanchor.py); with odometry the drift between the
+                                    # plan and the estimate looks like a DCM error and iCub falls after 20-45 s
     support_margin: 0.01            # [m] foot rectangle shrink for the MPC ZMP constraints (eq. 10)
     reference_timeout: 0.1          # [s] past the end of the reference window -> safe standing reference
     walking_dcm_velocity_threshold: 0.001   # [m/s] |xidot_ref| above: walking gains of eq. (13)

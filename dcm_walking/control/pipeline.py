@@ -25,6 +25,7 @@ from dcm_walking.control.dcm_mpc import DcmMpcConfig, DcmMpcController
 from dcm_walking.control.lipm import lipm_omega
 from dcm_walking.control.polygon import centroid, halfspaces, support_polygon
 from dcm_walking.control.zmp_com import StableDcmModel, ZmpComConfig, ZmpComController
+from dcm_walking.estimation.reanchor import planar_transform, reanchor
 from dcm_walking.estimation.state_estimator import (EstimatorInput, StateEstimate,
                                                      StateEstimator, StateEstimatorConfig)
 from dcm_walking.estimation.zmp import ZmpValidity
@@ -32,6 +33,9 @@ from dcm_walking.robot import icub
 
 DCM_CONTROLLERS = ('instantaneous', 'predictive')
 COM_REFERENCE_SOURCES = ('planner', 'stable_dcm_model')
+
+
+FEEDBACK_FRAMES = ('odometry', 'plan_stance_foot')
 
 
 @dataclass(frozen=True)
@@ -52,8 +56,12 @@ class PipelineConfig:
     support_margin: float                     #: foot rectangle shrink for ZMP constraints [m]
     reference_timeout: float                  #: hold the last sample this long past the window
     walking_dcm_velocity_threshold: float     #: walking gains if |xidot_ref| > this [m/s]
+    feedback_frame: str                       #: 'odometry' | 'plan_stance_foot' (estimation/reanchor.py)
 
     def __post_init__(self):
+        if self.feedback_frame not in FEEDBACK_FRAMES:
+            raise ValueError('feedback_frame must be one of %s, got %r'
+                             % (FEEDBACK_FRAMES, self.feedback_frame))
         if self.dcm_controller not in DCM_CONTROLLERS:
             raise ValueError('dcm_controller must be one of %s, got %r'
                              % (DCM_CONTROLLERS, self.dcm_controller))
@@ -191,6 +199,7 @@ class DcmControllerPipeline:
         self._initialized = False   # controllers start from the first estimate
         self._standing = None
         self._out = None
+        self._A = None              # estimate -> plan transform (feedback_frame plan_stance_foot)
 
     # -- inputs -----------------------------------------------------------------------------
     def set_reference(self, ref: DcmReference) -> str:
@@ -317,6 +326,9 @@ class DcmControllerPipeline:
         # references
         ref, k = self._current_reference(t)
         stale = ref is None
+        if c.feedback_frame == 'plan_stance_foot':
+            est = self._reanchored(est, ref, k)
+            x, xi = est.p_world_com[:2], est.xi
         if stale:
             if self._standing is None:
                 lp, rp, lc, rc = self._measured_support(est)
@@ -394,6 +406,19 @@ class DcmControllerPipeline:
             mpc_fallback_count=fb_count, mpc_iterations=iters,
             rejected_inputs=self.estimator.rejected_count, timing=timing)
         return True
+
+    def _reanchored(self, est, ref, k):
+        """est in the planner's frame at the stance foot (estimation/reanchor.py). A is
+        updated while the plan has the estimator's stance foot on the ground, else held."""
+        if ref is not None:
+            left = est.base.stance == 'left'
+            in_contact = bool(ref.left_contact[k] if left else ref.right_contact[k])
+            if in_contact:
+                plan = ref.left_foot[k] if left else ref.right_foot[k]
+                self._A = planar_transform(est.base.T_world_stance, plan)
+        if self._A is None:
+            return est
+        return reanchor(est, self._A)
 
     def output(self) -> PipelineOutput:
         if self._out is None:

@@ -60,7 +60,7 @@ def estimator(**overrides) -> StateEstimatorConfig:
 def pipeline(**overrides) -> PipelineConfig:
     d = dict(dt=DT, com_height=COM_HEIGHT, gravity=GRAVITY, dcm_controller='instantaneous',
              instantaneous=instantaneous(), mpc=mpc(), zmp_com=zmp_com(),
-             estimator=estimator(), com_reference_source='planner', support_margin=0.01,
+             estimator=estimator(), com_reference_source='planner', feedback_frame='odometry', support_margin=0.01,
              reference_timeout=0.1, walking_dcm_velocity_threshold=0.001)
     d.update(overrides)
     return PipelineConfig(**d)

@@ -94,6 +94,7 @@ def read_config(P: Params) -> dict:
                         support_margin=P.float('support_margin'),
                         reference_timeout=P.float('reference_timeout'),
                         walking_dcm_velocity_threshold=P.float('walking_dcm_velocity_threshold'),
+                        feedback_frame=P.choice('feedback_frame', ('odometry', 'plan_stance_foot')),
                         **common)
     P.done()
     c['pipeline'] = pc
