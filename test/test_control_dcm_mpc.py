@@ -169,7 +169,7 @@ def test_coarse_knots_prediction_model():
 
 
 def test_fallback_to_instantaneous_law_counts():
-    cfg = presets.mpc(horizon=0.5, max_iter=1, polishing=False)
+    cfg = presets.mpc(horizon=0.5, max_iter=1, polishing=False, time_limit=0.0)  # iteration limit only (no wall clock)
     m = DcmMpcController(cfg, presets.instantaneous())
     inst = DcmInstantaneousController(presets.instantaneous())
     A, b = polygons_to_halfspaces([foot_rectangle(0, 0, 0, 0.0)] * m.N, m.E)
