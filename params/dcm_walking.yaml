@@ -70,6 +70,8 @@ recorder:
     topics: ['*']                   # '*' = every topic of msgs_spec/contract.yaml
     flush_period_s: 1.0             # [s] at most this much is lost on a SIGKILL
     compression: zstd               # zstd | none (per chunk)
+    history_depth: 1000             # reader history per topic (at least the contract's depth): a recorder that
+                                    # falls behind on a loaded machine must not lose reliable samples
 
 planner:
   ros__parameters:

@@ -154,7 +154,14 @@ def test_node_endpoints_match_the_contract(tmp_path):
         for type_name, q in kinds:
             if type_name != s.type:
                 problems.append('%s %s %s: type %s, contract %s' % (node, role, topic, type_name, s.type))
-            if q != want_q:
+            if node == 'recorder' and role == 'sub':
+                # the recorder keeps the contract's QoS but a deeper reader history (it must not
+                # lose samples when it falls behind): same policies, depth >= the contract's
+                same = (q.reliability, q.durability, q.history) == (want_q.reliability, want_q.durability,
+                                                                   want_q.history)
+                if not same or q.depth < want_q.depth:
+                    problems.append('%s %s %s: QoS %s, contract %s' % (node, role, topic, q, want_q))
+            elif q != want_q:
                 problems.append('%s %s %s: QoS %s, contract %s' % (node, role, topic, q, want_q))
     # contract -> code: every graph node the contract names does create that endpoint
     for topic, s in spec.items():

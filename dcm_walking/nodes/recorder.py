@@ -19,7 +19,7 @@ import time
 from dcm_walking import contract
 from dcm_walking.bag import BagWriter
 from dcm_walking.nodes.common import Params, run_main
-from dcm_walking.ros import Node, get_message, qos_from_contract, spin
+from dcm_walking.ros import Node, QoSProfile, get_message, qos_from_contract, spin
 
 
 NODE_NAME = 'recorder'
@@ -30,6 +30,7 @@ def read_config(P: Params):
     topics = P.strs('topics')
     flush = P.float('flush_period_s')
     compression = P.choice('compression', ('zstd', 'none'))
+    depth = P.int('history_depth')
     P.done()
     spec = contract.load()
     if topics == ['*']:
@@ -41,13 +42,15 @@ def read_config(P: Params):
         raise ValueError('parameter bag_path is empty')
     if not flush > 0:
         raise ValueError('flush_period_s must be > 0')
-    return bag_path, topics, flush, compression
+    if depth < 1:
+        raise ValueError('history_depth must be >= 1, got %d' % depth)
+    return bag_path, topics, flush, compression, depth
 
 
 class Recorder:
     def __init__(self):
         self.node = Node('recorder')
-        bag_path, topics, flush, compression = read_config(Params(self.node))
+        bag_path, topics, flush, compression, depth = read_config(Params(self.node))
         spec = contract.load()
         if os.path.exists(bag_path):
             raise ValueError('recorder: bag_path %s exists already; refusing to overwrite' % bag_path)
@@ -56,8 +59,14 @@ class Recorder:
         self._subs = []
         for t in topics:
             self.writer.add_topic(t, spec[t].type, spec[t].qos)
+            # the contract's reliability / durability (so the recorder matches every writer), but a
+            # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
+            # falls behind for a few ticks on a loaded machine loses reliable samples
+            q = qos_from_contract(t)
+            q = QoSProfile(depth=max(q.depth, depth), reliability=q.reliability,
+                           durability=q.durability, history=q.history)
             self._subs.append(self.node.create_subscription(
-                get_message(spec[t].type), t, self._make_cb(t), qos_from_contract(t), raw=True))
+                get_message(spec[t].type), t, self._make_cb(t), q, raw=True))
         self.node.get_logger().info('recording %d topics to %s' % (len(topics), bag_path))
 
     def _make_cb(self, topic):
