@@ -200,6 +200,7 @@ class DcmControllerPipeline:
         self._standing = None
         self._out = None
         self._A = None              # estimate -> plan transform (feedback_frame plan_stance_foot)
+        self._A_switches = None     # the estimator's stance_switches when _A was computed
 
     # -- inputs -----------------------------------------------------------------------------
     def set_reference(self, ref: DcmReference) -> str:
@@ -410,12 +411,15 @@ class DcmControllerPipeline:
     def _reanchored(self, est, ref, k):
         """est in the planner's frame at the stance foot (estimation/reanchor.py). A is
         updated while the plan has the estimator's stance foot on the ground, else held."""
-        if ref is not None:
+        # both soles are fixed during a stance: A is computed once per stance (the first tick the
+        # plan also has that foot on the ground) and reused until the next contact switch
+        switches = est.base.stance_switches
+        if ref is not None and self._A_switches != switches:
             left = est.base.stance == 'left'
-            in_contact = bool(ref.left_contact[k] if left else ref.right_contact[k])
-            if in_contact:
+            if bool(ref.left_contact[k] if left else ref.right_contact[k]):
                 plan = ref.left_foot[k] if left else ref.right_foot[k]
                 self._A = planar_transform(est.base.T_world_stance, plan)
+                self._A_switches = switches
         if self._A is None:
             return est
         return reanchor(est, self._A)

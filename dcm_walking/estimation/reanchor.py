@@ -22,18 +22,17 @@ new support, instead of a slow drift.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pinocchio as pin
 
+from dcm_walking.estimation.legged_odometry import _yaw
 from dcm_walking.estimation.state_estimator import StateEstimate
 
 
 def planar_transform(stance_est: pin.SE3, stance_plan_xyyaw) -> pin.SE3:
     """A with A * (planar part of stance_est) = planned sole pose (x, y, yaw); z untouched."""
-    R = stance_est.rotation
-    yaw_e = math.atan2(R[1, 0], R[0, 0])
+    yaw_e = _yaw(stance_est.rotation)
     x, y, yaw = (float(v) for v in stance_plan_xyyaw)
     T_plan = pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), np.array([x, y, 0.0]))
     T_est = pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw_e),
