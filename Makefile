@@ -16,10 +16,10 @@ $(VENV)/.installed: requirements.txt requirements.lock setup.py
 
 venv: $(VENV)/.installed
 
-# Default walk: iCub straight at 0.2 m/s (our measured max is below the issue's 0.3, see README Table I),
-# instantaneous DCM law, position-controlled (paper's best row).
+# Default walk: iCub straight at 0.3 m/s (the issue's default), instantaneous DCM law,
+# position-controlled (paper's best row); 14 s of walking, then stop and stand.
 walk: venv
-	$(PY) scripts/walk.py --speed 0.2 --duration 20 --stop-before-end 5
+	$(PY) scripts/walk.py --speed 0.3 --duration 20 --stop-before-end 5
 
 # Default test suite (slow tests excluded). pytest's exit code 5 ("no tests ran") is a failure.
 test: venv

@@ -56,10 +56,15 @@ sim_bridge:
       acc: 0.02                     # [m/s^2]
       orientation: 0.003490658503988659          # [rad] 0.2 deg
     posture:
-      com_height: 0.51              # [m] initial / walking CoM height
+      # Gait design for reach (measured, see README 'What limits the speed'): iCub's ankle pitch stops at
+      # -0.611 rad; at 0.51 m with the CoM over mid-foot the stance shin already sits at -0.51 and the
+      # trailing ankle hits the stop once the CoM is 6 cm ahead of it (falls from 0.22 m/s). CoM 1 cm
+      # higher, over the ankle, with the chest pitched 0.3 rad forward, stands at -0.26 and leaves
+      # 0.08 rad of ankle and 0.3 rad of knee at 0.35 m/s (short fast steps, planner below).
+      com_height: 0.52              # [m] initial / walking CoM height
       foot_width: 0.14              # [m] distance between the sole frames
-      com_x_offset: 0.031           # [m] CoM ahead of the sole midpoint: over mid-foot (= plan.dcm.zmp_offset_x)
-      torso_pitch: 0.0              # [rad]
+      com_x_offset: 0.0             # [m] CoM ahead of the sole midpoint: over the ankles (= plan.dcm.zmp_offset_x)
+      torso_pitch: 0.3              # [rad] chest forward lean (= plan.swing.torso_pitch)
       seed_joints: [l_hip_pitch, r_hip_pitch, l_knee, r_knee, l_ankle_pitch, r_ankle_pitch, l_shoulder_pitch, r_shoulder_pitch, l_shoulder_roll, r_shoulder_roll, l_elbow, r_elbow]
       seed_values: [0.54, 0.54, -1.04, -1.04, -0.5, -0.5, -0.16, -0.16, 0.35, 0.35, 0.5, 0.5]
 
@@ -82,36 +87,39 @@ planner:
     reference_duration: 2.6         # [s] covered by each reference: MPC horizon 2 s + replan period + margin
     diagnostics_every_ticks: 50
     posture:                        # initial stance (same values as sim_bridge.posture)
-      com_height: 0.51
+      com_height: 0.52
       foot_width: 0.14
-      com_x_offset: 0.031
+      com_x_offset: 0.0
     plan:
       horizon: 3.0                  # [s] the plan always covers t + horizon (2 s MPC + one step)
       goal_pose_tolerance: 0.02     # [m]
       foot: {foot_front: 0.126, foot_back: 0.064, foot_width: 0.09}   # [m] iCub sole in the sole frame
       footsteps:
-        nominal_step_duration: 0.85 # [s] impact-to-impact (paper preset)
-        min_step_duration: 0.75
-        max_step_duration: 0.95
+        # Short fast steps (the paper preset was 0.85 s / 0.20 m): the CoM gets less far ahead of the
+        # trailing ankle for the same speed (0.14 m in 0.4 s = 0.35 m/s kinematically keeps 0.08 rad
+        # of ankle pitch). 0.16 m / 0.35 s reaches 0.45 m/s on paper but fell at 0.4 m/s in 5 s.
+        nominal_step_duration: 0.5  # [s] impact-to-impact
+        min_step_duration: 0.4
+        max_step_duration: 0.7
         double_support_ratio: 0.3   # DS share of each step
         initial_double_support_duration: 0.6
         final_double_support_duration: 0.8
-        max_step_length: 0.20       # [m] paper preset
+        max_step_length: 0.14       # [m]
         nominal_step_width: 0.14    # [m] = posture.foot_width
         min_step_width: 0.12        # [m] feet never collide (foot 9 cm wide)
         max_step_width: 0.22
         max_yaw_change: 0.31        # [rad]
         first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
-        max_forward_speed: 0.45     # [m/s] goals beyond are saturated (warning); the step bounds above
-                                    # cap the reachable speed at max_step_length / min_step_duration = 0.267 m/s
+        max_forward_speed: 0.35     # [m/s] goals beyond are saturated (warning); = max_step_length / min_step_duration,
+                                    # the fastest the step bounds above can walk
         max_backward_speed: 0.10
         max_lateral_speed: 0.05
         max_yaw_rate: 0.35          # [rad/s]
         duration_candidates: 21
       dcm:
-        com_height: 0.51            # [m] = posture.com_height
+        com_height: 0.52            # [m] = posture.com_height
         gravity: 9.81
-        zmp_offset_x: 0.031         # [m] ZMP reference at mid-foot (sole frame is under the ankle)
+        zmp_offset_x: 0.0           # [m] ZMP reference under the ankle (sole frame; = posture.com_x_offset)
         zmp_offset_y: -0.02         # [m] ZMP reference 2 cm inward of the sole centre (left sole +y, mirrored):
                                     # in single support the measured ZMP sits 4 cm outward of the reference and the
                                     # stance foot rolls on its outer edge; inward ZMP keeps margin (20 s falls -> 5 m walks at 0.2 m/s)
@@ -119,7 +127,7 @@ planner:
         step_height: 0.02           # [m] paper preset
         apex_time_ratio: 0.5
         interpolation: cubic        # cubic (paper) | quintic
-        torso_pitch: 0.0            # [rad]
+        torso_pitch: 0.3            # [rad] = posture.torso_pitch
 
 wbc:
   ros__parameters:
@@ -136,10 +144,10 @@ wbc:
     prepare_duration: 0.5           # [s] min-jerk move to the walking posture before walking
     velocity_posture_gain: 10.0     # [1/s] velocity mode: posture feedback during prepare only
     posture:                        # walking posture (same values as sim_bridge.posture)
-      com_height: 0.51
+      com_height: 0.52
       foot_width: 0.14
-      com_x_offset: 0.031
-      torso_pitch: 0.0
+      com_x_offset: 0.0
+      torso_pitch: 0.3
       seed_joints: [l_hip_pitch, r_hip_pitch, l_knee, r_knee, l_ankle_pitch, r_ankle_pitch, l_shoulder_pitch, r_shoulder_pitch, l_shoulder_roll, r_shoulder_roll, l_elbow, r_elbow]
       seed_values: [0.54, 0.54, -1.04, -1.04, -0.5, -0.5, -0.16, -0.16, 0.35, 0.35, 0.5, 0.5]
     controlled_joints: [l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll, r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll, torso_pitch, torso_roll, torso_yaw, l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow]
@@ -185,7 +193,7 @@ dcm_controller:
     startup_timeout_s: 60.0         # [s wall] (= sim_bridge.startup_timeout_s)
     posture:
       foot_width: 0.14              # = sim_bridge.posture.foot_width
-    com_height: 0.51                # [m] LIPM height z0 (= posture.com_height); omega = sqrt(g / z0)
+    com_height: 0.52                # [m] LIPM height z0 (= posture.com_height); omega = sqrt(g / z0)
     gravity: 9.81
     controller: instantaneous       # instantaneous (eq. 7) | predictive (MPC, eq. 9-12); set by the variant
     com_reference_source: planner   # planner (integrated CoM ref) | stable_dcm_model
@@ -217,7 +225,7 @@ dcm_controller:
       accept_inaccurate: false
     zmp_com:
       walking_k_zmp: [1.0, 1.0]     # 0 < K_zmp < omega (eq. 13); larger oscillates at 100 Hz
-      walking_k_com: [5.0, 5.0]     # K_com > omega (= 4.39 at 0.51 m)
+      walking_k_com: [5.0, 5.0]     # K_com > omega (= 4.34 at 0.52 m)
       standing_k_zmp: [0.5, 0.5]
       standing_k_com: [4.5, 4.5]
       gain_transition_duration: 1.0 # [s] min-jerk blend between the gain sets (paper Sec. IV)

@@ -224,7 +224,7 @@ def test_parameters_shared_between_nodes_agree(variant):
 
 def test_shared_parameter_check_catches_disagreements():
     flat = _merged(PARAMS)
-    for node, key, value in (('wbc', 'control_period', 0.02), ('planner', 'posture.com_height', 0.52),
+    for node, key, value in (('wbc', 'control_period', 0.02), ('planner', 'posture.com_height', 0.55),
                              ('wbc', 'mode', 'velocity'), ('dcm_controller', 'com_height', 0.5),
                              ('sim_bridge', 'posture.seed_values', [0.0] * 12)):
         bad_flat = copy.deepcopy(flat)

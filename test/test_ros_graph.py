@@ -112,3 +112,18 @@ def test_discovery_looks_like_ros2(monkeypatch):
     parts = {p['key']: p for p in g['participants']}
     assert remote <= set(parts)
     assert all(parts[k]['user_data'] == 'enclave=/;' for k in remote)
+
+
+def test_matched_count_retries_when_a_match_arrives_mid_call():
+    """cyclonedds-python's get_matched_* raises IndexError when the match count grows between its
+    two C calls; the backend retries instead of crashing the node at start-up."""
+    from dcm_walking.ros._dds import _matched_count
+    calls = []
+
+    def flaky():
+        calls.append(1)
+        if len(calls) < 3:
+            raise IndexError('invalid index')
+        return [11, 12, 13]
+    assert _matched_count(flaky) == 3
+    assert len(calls) == 3

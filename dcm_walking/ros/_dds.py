@@ -187,7 +187,7 @@ class Publisher:
             raise RuntimeError(f'{self.topic_name}: DDS write failed ({ret})')
 
     def get_subscription_count(self) -> int:
-        return len(self._writer.get_matched_subscriptions())
+        return _matched_count(self._writer.get_matched_subscriptions)
 
     def wait_for_acknowledgments(self, timeout_sec: float = 1.0) -> bool:
         return self._writer.wait_for_acks(int(timeout_sec * 1e9))
@@ -195,6 +195,18 @@ class Publisher:
     def destroy(self):
         self.node._publishers.discard(self)
         self._writer = None
+
+
+def _matched_count(get_matched) -> int:
+    """len(get_matched()), retried when a match arrives during the call: cyclonedds-python sizes
+    its buffer from a first count and then indexes it with the second (IndexError when the count
+    grew in between; seen once at graph start-up in CI-like load)."""
+    for _ in range(20):
+        try:
+            return len(get_matched())
+        except IndexError:
+            continue
+    return len(get_matched())
 
 
 class Subscription:
@@ -216,7 +228,7 @@ class Subscription:
         return self.topic_name
 
     def get_publisher_count(self) -> int:
-        return len(self._reader.get_matched_publications())
+        return _matched_count(self._reader.get_matched_publications)
 
     def _take(self):
         """[(source_timestamp, raw bytes)] of the valid samples waiting."""

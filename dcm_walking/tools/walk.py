@@ -47,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
                     'al. 2018 (instantaneous|predictive DCM law x position|velocity whole-body QP), '
                     'through the real multi-process ROS 2 node graph.',
         epilog='examples:\n'
-               '  walk.py                                   # 0.2 m/s straight, instantaneous/position\n'
+               '  walk.py                                   # 0.3 m/s straight, instantaneous/position\n'
                '  walk.py --controller predictive --mode velocity --speed 0.2 --duration 15\n'
                '  walk.py --scenario scripts/scenarios/curve.yaml --video\n'
                '  walk.py --params my_gains.yaml            # later files override earlier ones\n'
@@ -56,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='simplified-model DCM law: eq. (7) or the MPC eq. (9)-(12) (default: %(default)s)')
     ap.add_argument('--mode', choices=('position', 'velocity'), default='position',
                     help='whole-body QP output / robot actuation (default: %(default)s)')
-    ap.add_argument('--speed', type=float, default=0.2, metavar='M_PER_S',
+    ap.add_argument('--speed', type=float, default=0.3, metavar='M_PER_S',
                     help='forward speed goal of the default scenario (default: %(default)s)')
     ap.add_argument('--yaw-rate', type=float, default=0.0, metavar='RAD_PER_S',
                     help='yaw rate goal of the default scenario (default: %(default)s)')
