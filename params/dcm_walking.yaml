@@ -60,7 +60,7 @@ sim_bridge:
       # -0.611 rad; at 0.51 m with the CoM over mid-foot the stance shin already sits at -0.51 and the
       # trailing ankle hits the stop once the CoM is 6 cm ahead of it (falls from 0.22 m/s). CoM 1 cm
       # higher, over the ankle, with the chest pitched 0.3 rad forward, stands at -0.26 and leaves
-      # 0.08 rad of ankle and 0.3 rad of knee at 0.35 m/s (short fast steps, planner below).
+      # 0.06 rad of ankle and 0.24 rad of knee at 0.4 m/s (short fast steps, planner below).
       com_height: 0.52              # [m] initial / walking CoM height
       foot_width: 0.14              # [m] distance between the sole frames
       com_x_offset: 0.0             # [m] CoM ahead of the sole midpoint: over the ankles (= plan.dcm.zmp_offset_x)
@@ -96,21 +96,22 @@ planner:
       foot: {foot_front: 0.126, foot_back: 0.064, foot_width: 0.09}   # [m] iCub sole in the sole frame
       footsteps:
         # Short fast steps (the paper preset was 0.85 s / 0.20 m): the CoM gets less far ahead of the
-        # trailing ankle for the same speed (0.14 m in 0.4 s = 0.35 m/s kinematically keeps 0.08 rad
-        # of ankle pitch). 0.16 m / 0.35 s reaches 0.45 m/s on paper but fell at 0.4 m/s in 5 s.
-        nominal_step_duration: 0.5  # [s] impact-to-impact
+        # trailing ankle for the same speed (0.16 m in 0.4 s = 0.4 m/s keeps 0.06 rad of ankle pitch
+        # and 0.24 rad of knee, kinematically). 0.16 m / 0.35 s falls at 0.45 m/s after 10 s.
+        nominal_step_duration: 0.45 # [s] impact-to-impact
         min_step_duration: 0.4
         max_step_duration: 0.7
-        double_support_ratio: 0.3   # DS share of each step
+        double_support_ratio: 0.2   # DS share of each step (0.3 -> 0.2: slower swing in the same step time; at
+                                    # 0.3 m/s, 3 seeds each, instantaneous/position 0.265 -> 0.275 m/s mean speed)
         initial_double_support_duration: 0.6
         final_double_support_duration: 0.8
-        max_step_length: 0.14       # [m]
+        max_step_length: 0.16       # [m]
         nominal_step_width: 0.14    # [m] = posture.foot_width
         min_step_width: 0.12        # [m] feet never collide (foot 9 cm wide)
         max_step_width: 0.22
         max_yaw_change: 0.31        # [rad]
         first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
-        max_forward_speed: 0.35     # [m/s] goals beyond are saturated (warning); = max_step_length / min_step_duration,
+        max_forward_speed: 0.40     # [m/s] goals beyond are saturated (warning); = max_step_length / min_step_duration,
                                     # the fastest the step bounds above can walk
         max_backward_speed: 0.10
         max_lateral_speed: 0.05

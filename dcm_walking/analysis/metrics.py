@@ -129,6 +129,9 @@ def _rms(a: np.ndarray):
 
 
 FALL_MARGIN_S = 1.0  #: [s] distance / speed of a run that fell are taken this long before the fall
+#: [s] steady_speed_mps skips this much of the walking window: the start from standing (initial
+#: double support 0.6 s, then the first steps accelerate the CoM) is not walking at speed
+STEADY_SKIP_S = 2.0
 
 
 def walking_window(rd: RunData):
@@ -182,10 +185,14 @@ def compute_metrics(rd: RunData) -> dict:
             if i1 > i0:
                 out['mean_speed_mps'] = float((fwd[i1] - fwd[i0]) / (rd.odom_t[i1] - rd.odom_t[i0]))
                 out['walking_window_s'] = [float(rd.odom_t[i0]), float(rd.odom_t[i1])]
+            i2 = int(np.searchsorted(rd.odom_t, t0 + STEADY_SKIP_S))
+            if i1 > i2:
+                out['steady_speed_mps'] = float((fwd[i1] - fwd[i2]) / (rd.odom_t[i1] - rd.odom_t[i2]))
         out.setdefault('mean_speed_mps', None)
+        out.setdefault('steady_speed_mps', None)
         out['base_height_min_m'] = float(rd.odom_p[:, 2].min())
     else:
-        out.update(distance_m=None, mean_speed_mps=None, yaw_turned_rad=None)
+        out.update(distance_m=None, mean_speed_mps=None, steady_speed_mps=None, yaw_turned_rad=None)
     out['fell'] = fall_t is not None
     out['fall_time_s'] = fall_t
     out['missed_ticks'] = int(bridge['missed_ticks']) if 'missed_ticks' in bridge else None

@@ -6,9 +6,11 @@
 table1: for each of the paper's four architectures, the maximum commanded straight forward speed
 at which iCub walks --distance metres without falling, found by a coarse grid of speeds, then a
 bisection between the last success and the first failure down to --resolution. A trial succeeds
-when the robot did not fall, walked at least --distance forward, and its mean speed over the
-walking phase reached --speed-tolerance of the commanded one (so a goal the planner saturates
-does not count as reached). Every trial is a `walk.py` run whose bag stays in the output folder;
+when the robot did not fall, walked at least --distance forward, and its steady speed (forward
+speed over the walking phase without its first 2 s, the start from standing) reached
+--speed-tolerance of the commanded one (so a goal the planner saturates does not count as
+reached). A trial walks for --distance / (--speed-tolerance x speed) seconds: long enough for the
+distance at the slowest accepted speed. Every trial is a `walk.py` run whose bag stays in the output folder;
 table1.json lists them all.
 """
 from __future__ import annotations
@@ -37,7 +39,7 @@ def _commit() -> str:
 
 def run_trial(controller, mode, speed, a, out_dir, name, extra=()) -> dict:
     """One walk.py run; returns its summary (plus the trial's verdict)."""
-    walk_s = a.distance / speed
+    walk_s = a.distance / (a.speed_tolerance * speed)
     duration = a.start + walk_s + a.settle
     cmd = [sys.executable, os.path.join(REPO, 'scripts', 'walk.py'), '--controller', controller,
            '--mode', mode, '--speed', '%.4f' % speed, '--duration', '%.2f' % duration,
@@ -59,11 +61,12 @@ def run_trial(controller, mode, speed, a, out_dir, name, extra=()) -> dict:
     ok_run = p.returncode == 0
     dist = s.get('distance_m') or 0.0
     mean_v = s.get('mean_speed_mps') or 0.0
+    steady_v = s.get('steady_speed_mps') or 0.0
     fell = bool(s.get('fell', True)) if ok_run else True
-    success = ok_run and not fell and dist >= a.distance and mean_v >= a.speed_tolerance * speed
+    success = ok_run and not fell and dist >= a.distance and steady_v >= a.speed_tolerance * speed
     return {'controller': controller, 'mode': mode, 'speed_cmd': speed, 'success': success,
             'fell': fell, 'fall_time_s': s.get('fall_time_s'), 'distance_m': dist,
-            'mean_speed_mps': mean_v, 'rms_dcm_m': s.get('rms_dcm_m'), 'rms_com_m': s.get('rms_com_m'),
+            'mean_speed_mps': mean_v, 'steady_speed_mps': steady_v, 'rms_dcm_m': s.get('rms_dcm_m'), 'rms_com_m': s.get('rms_com_m'),
             'rms_zmp_m': s.get('rms_zmp_m'), 'max_foot_position_error_m': s.get('max_foot_position_error_m'),
             'steps_taken': s.get('steps_taken'), 'walk_exit_code': p.returncode, 'wall_time_s': wall,
             'run_dir': os.path.join(out_dir, name), 'bag': s.get('bag'),
@@ -89,9 +92,9 @@ def table1(a) -> int:
             r = run_trial(controller, mode, v, a, out, name)
             trials.append(r)
             results['trials'].append(r)
-            progress('%s/%s v=%.3f -> %s (dist %.2f m, mean %.3f m/s%s)'
+            progress('%s/%s v=%.3f -> %s (dist %.2f m, steady %.3f m/s%s)'
                      % (controller, mode, v, 'ok' if r['success'] else 'FAIL', r['distance_m'],
-                        r['mean_speed_mps'], ', fell at %.1f s' % r['fall_time_s'] if r['fall_time_s'] else ''))
+                        r['steady_speed_mps'], ', fell at %.1f s' % r['fall_time_s'] if r['fall_time_s'] else ''))
             _save(out, results)
             return r['success']
 
@@ -239,7 +242,7 @@ def main(argv=None) -> int:
                     help='coarse grid of speeds, increasing (m/s)')
     t1.add_argument('--resolution', type=float, default=0.01, help='bisection resolution (m/s)')
     t1.add_argument('--speed-tolerance', type=float, default=0.9,
-                    help='a trial must reach this fraction of the commanded speed (default 0.9)')
+                    help='a trial\'s steady speed (walking phase without its first 2 s) must reach this fraction of the commanded speed (default 0.9)')
     t1.add_argument('--start', type=float, default=1.0, help='sim time the walk starts (s)')
     t1.add_argument('--settle', type=float, default=5.0, help='extra sim seconds after the distance (s)')
     t1.add_argument('--only', nargs='+', default=None, metavar='CONTROLLER/MODE',

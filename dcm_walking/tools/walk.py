@@ -286,6 +286,7 @@ def print_summary(s: dict):
                                                              f(s.get('rtf'), '%.2f'))),
             ('distance (forward)', '%s m' % f(s.get('distance_m'))),
             ('mean speed (walking)', '%s m/s (goal %s)' % (f(s.get('mean_speed_mps')), f(s.get('speed_cmd')))),
+            ('steady speed', '%s m/s (walking without its first 2 s)' % f(s.get('steady_speed_mps'))),
             ('fell', '%s%s' % (s.get('fell'), '' if not s.get('fell') else ' at %s s' % f(s.get('fall_time_s'), '%.2f'))),
             ('steps taken', f(s.get('steps_taken'))),
             ('RMS error DCM / CoM / ZMP', '%s / %s / %s m' % (f(s.get('rms_dcm_m'), '%.4f'),
