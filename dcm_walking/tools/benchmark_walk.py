@@ -146,9 +146,9 @@ def markdown(results) -> str:
              '| Simplified model control | Whole-body QP control | Paper (m/s) | Ours (m/s) | first failure (m/s) |',
              '|---|---|---|---|---|']
     for r in results['rows']:
-        ours = 'none (fails at %.2f)' % r['first_failure_mps'] if r['ours_mps'] is None else (
-            '%.2f%s' % (r['ours_mps'], '+ (grid exhausted)' if r['grid_exhausted'] else ''))
-        ff = '-' if r['first_failure_mps'] is None else '%.2f' % r['first_failure_mps']
+        ours = 'none (fails at %.3f)' % r['first_failure_mps'] if r['ours_mps'] is None else (
+            '%.3f%s' % (r['ours_mps'], '+ (grid exhausted)' if r['grid_exhausted'] else ''))
+        ff = '-' if r['first_failure_mps'] is None else '%.3f' % r['first_failure_mps']
         lines.append('| %s | %s | %.2f | %s | %s |' % (r['controller'].capitalize(), r['mode'].capitalize(),
                                                        r['paper_mps'], ours, ff))
     return '\n'.join(lines) + '\n'
