@@ -30,7 +30,7 @@ for k in range(M - 1):
     stat[o.status] = stat.get(o.status, 0) + 1
     x, _, xi = lipm_step(x, xi, o.r_zmp_ref, m.omega, W.dt)
     if k % 50 == 0: xi = xi + rng.normal(0, 0.02, 2)      # impacts
-print(extra, 'ticks', M - 1, 'fallbacks', m.fallback_count, 'retries', m.retry_count, stat)
+print(extra, 'ticks', M - 1, 'fallbacks', m.fallback_count, stat)
 # feasibility check of a failing tick
 from scipy.optimize import linprog
 x, xi = W.com[0].copy(), W.xi[0].copy(); m2 = DcmMpcController(cfg, presets.instantaneous()); p2 = knot_builder(cfg, m2); m2.reset(W.zmp[0])
