@@ -38,15 +38,18 @@ rng = np.random.default_rng(0)
 for k in range(M - 1):
     xk, A, b = p2.knot_constraints(ref, k)
     before = m2.fallback_count
-    m2.set_input(xi + rng.normal(0, 0.01, 2), xk, W.xi_dot[k], A, b); m2.advance(); o = m2.output()
+    r_prev = m2.r_prev if m2.r_prev is not None else W.zmp[0]
+    xin = xi + rng.normal(0, 0.01, 2)
+    m2.set_input(xin, xk, W.xi_dot[k], A, b); m2.advance(); o = m2.output()
     if m2.fallback_count > before:
         bad = []
         for j in range(A.shape[0]):
             fin = np.isfinite(b[j])
             res = linprog(np.zeros(2), A_ub=A[j][fin], b_ub=b[j][fin], bounds=[(None, None)] * 2)
             if res.status != 0: bad.append(j)
-        m3 = DcmMpcController(cfg, presets.instantaneous()); m3.reset(m2.r_prev if m2.r_prev is not None else W.zmp[0])
-        m3.set_input(xi, xk, W.xi_dot[k], A, b); m3.advance()
-        print('tick', k, 'empty knots', len(bad), 'xi err', np.round(xi - xk[0], 3), 'cold solve:', m3.output().status)
+        m3 = DcmMpcController(cfg, presets.instantaneous()); m3.reset(r_prev)
+        m3.set_input(xin, xk, W.xi_dot[k], A, b); m3.advance()
+        print('tick', k, 'empty knots', len(bad), 'xi err', np.round(xin - xk[0], 3),
+              'fresh solver, same input:', m3.output().status)
     x, _, xi = lipm_step(x, xi, o.r_zmp_ref, m2.omega, W.dt)
     if k % 50 == 0: xi = xi + rng.normal(0, 0.02, 2)
