@@ -257,6 +257,10 @@ def main(argv=None) -> int:
     if a.cmd == 'table1':
         if sorted(a.grid) != list(a.grid) or any(v <= 0 for v in a.grid):
             ap.error('--grid must be positive and increasing')
+        if not 0.0 < a.speed_tolerance <= 1.0:
+            ap.error('--speed-tolerance must be in (0, 1], not %g' % a.speed_tolerance)
+        if a.distance <= 0.0 or a.resolution <= 0.0:
+            ap.error('--distance and --resolution must be positive')
         return table1(a)
     return timing(a)
 
