@@ -60,7 +60,7 @@ sim_bridge:
       # -0.611 rad; at 0.51 m with the CoM over mid-foot the stance shin already sits at -0.51 and the
       # trailing ankle hits the stop once the CoM is 6 cm ahead of it (falls from 0.22 m/s). CoM 1 cm
       # higher, over the ankle, with the chest pitched 0.3 rad forward, stands at -0.26 and leaves
-      # 0.06 rad of ankle and 0.29 rad of knee at 0.45 m/s (short fast steps, planner below).
+      # 0.056 rad of ankle and 0.32 rad of knee at 0.5 m/s (short fast steps, planner below).
       com_height: 0.52              # [m] initial / walking CoM height
       foot_width: 0.14              # [m] distance between the sole frames
       com_x_offset: 0.0             # [m] CoM ahead of the sole midpoint: over the ankles (= plan.dcm.zmp_offset_x)
@@ -96,11 +96,12 @@ planner:
       foot: {foot_front: 0.126, foot_back: 0.064, foot_width: 0.09}   # [m] iCub sole in the sole frame
       footsteps:
         # Short fast steps (the paper preset was 0.85 s / 0.20 m): the CoM gets less far ahead of the
-        # trailing ankle for the same speed (0.16 m in 0.35 s = 0.457 m/s keeps 0.06 rad of ankle
-        # pitch and 0.29 rad of knee, kinematically: scripts/gait_reach.py). Longer steps (0.18 m)
-        # fell at 0.45 m/s within 4 s; a CoM at 0.53 m (knee nearly straight) within 5 s.
+        # trailing ankle for the same speed (0.16 m in 0.32 s = 0.5 m/s keeps 0.056 rad of ankle
+        # pitch and 0.32 rad of knee, kinematically: scripts/gait_reach.py). Longer steps (0.18 m)
+        # fell at 0.45 m/s (position mode within 4 s; predictive/velocity after 11 s); a CoM at
+        # 0.53 m (knee nearly straight) within 5 s.
         nominal_step_duration: 0.45 # [s] impact-to-impact
-        min_step_duration: 0.35
+        min_step_duration: 0.32
         max_step_duration: 0.7
         double_support_ratio: 0.2   # DS share of each step (0.3 -> 0.2: slower swing in the same step time; at
                                     # 0.3 m/s, 3 seeds each, instantaneous/position 0.265 -> 0.275 m/s mean speed)
@@ -112,7 +113,7 @@ planner:
         max_step_width: 0.22
         max_yaw_change: 0.31        # [rad]
         first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
-        max_forward_speed: 0.45     # [m/s] goals beyond are saturated (warning); below max_step_length / min_step_duration = 0.457,
+        max_forward_speed: 0.50     # [m/s] goals beyond are saturated (warning); = max_step_length / min_step_duration,
                                     # the fastest the step bounds above can walk
         max_backward_speed: 0.10
         max_lateral_speed: 0.05
