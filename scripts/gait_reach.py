@@ -55,6 +55,12 @@ def main(argv=None) -> int:
         print('error: %s' % e, file=sys.stderr)
         return 2
     robot = IcubModel(cw['robot_name'])
+    v_max = cp['planner'].footsteps.max_forward_speed
+    for v in a.speeds:
+        if v > v_max + 1e-12:
+            print('warning: %.2f m/s is above planner plan.footsteps.max_forward_speed = %.2f m/s; '
+                  'the planner saturates that goal, so the row shows %.2f m/s' % (v, v_max, v_max),
+                  file=sys.stderr)
     results = []
     print('| speed (m/s) | %s | max foot err (m) | max CoM err (m) | infeasible ticks |'
           % ' | '.join('%s low/up (rad)' % j for j in ('hip_pitch', 'hip_roll', 'knee', 'ankle_pitch', 'ankle_roll')))

@@ -60,6 +60,9 @@ def test_gait_reach_cli(tmp_path):
                         '--duration', '3', '--json', str(out)], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert '| 0.20 |' in p.stdout and out.exists()
+    fast = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'gait_reach.py'), '--speeds', '0.9',
+                           '--duration', '2'], capture_output=True, text=True, timeout=300)
+    assert fast.returncode == 0 and 'above planner plan.footsteps.max_forward_speed' in fast.stderr
     bad = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'gait_reach.py'), '--params',
                           str(tmp_path / 'missing.yaml')], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and 'missing.yaml' in bad.stderr
