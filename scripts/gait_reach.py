@@ -37,11 +37,10 @@ def main(argv=None) -> int:
     for v in a.speeds:
         if not (0.0 < v < 2.0):
             ap.error('speeds must be in (0, 2) m/s, not %g' % v)
-    from dcm_walking.analysis.reach import kinematic_walk
-    from dcm_walking.nodes import planner as planner_node, wbc as wbc_node
-    from dcm_walking.nodes.common import Params
-    from dcm_walking.nodes.preflight import _ParamsOnlyNode
+    from dcm_walking.analysis.reach import DEFAULT_JOINTS, kinematic_walk
+    from dcm_walking.nodes.preflight import read_node_config
     from dcm_walking.robot.icub import IcubModel
+    from dcm_walking.ros._params import ParameterError
     argv_ros = ['gait_reach', '--ros-args', '--params-file', DEFAULT_PARAMS]
     for f in a.params:
         if not os.path.isfile(f):
@@ -49,9 +48,9 @@ def main(argv=None) -> int:
             return 2
         argv_ros += ['--params-file', f]
     try:
-        cw = wbc_node.read_config(Params(_ParamsOnlyNode('wbc', argv_ros)))
-        cp = planner_node.read_config(Params(_ParamsOnlyNode('planner', argv_ros)))
-    except Exception as e:  # noqa: BLE001  parameter errors name file, node and key
+        cw = read_node_config('dcm_walking.nodes.wbc', argv_ros)
+        cp = read_node_config('dcm_walking.nodes.planner', argv_ros)
+    except (ParameterError, ValueError) as e:   # they name file, node and key
         print('error: %s' % e, file=sys.stderr)
         return 2
     robot = IcubModel(cw['robot_name'])
@@ -63,8 +62,8 @@ def main(argv=None) -> int:
                   file=sys.stderr)
     results = []
     print('| speed (m/s) | %s | max foot err (m) | max CoM err (m) | infeasible ticks |'
-          % ' | '.join('%s low/up (rad)' % j for j in ('hip_pitch', 'hip_roll', 'knee', 'ankle_pitch', 'ankle_roll')))
-    print('|---' * 9 + '|')
+          % ' | '.join('%s low/up (rad)' % j[2:] for j in DEFAULT_JOINTS))
+    print('|---' * (len(DEFAULT_JOINTS) + 4) + '|')
     for v in a.speeds:
         r = kinematic_walk(robot, cw['wbc'], cw['posture'], cp['planner'], cp['foot_width'],
                            cp['com_x_offset'], v, a.duration)

@@ -11,9 +11,7 @@ import sys
 import pytest
 
 from dcm_walking.analysis.reach import kinematic_walk
-from dcm_walking.nodes import planner as planner_node, wbc as wbc_node
-from dcm_walking.nodes.common import Params
-from dcm_walking.nodes.preflight import _ParamsOnlyNode
+from dcm_walking.nodes.preflight import read_node_config
 from dcm_walking.robot.icub import IcubModel
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
@@ -31,8 +29,8 @@ def _walk(robot, speed, *overlays, duration=6.0):
     argv = ['t', '--ros-args', '--params-file', PARAMS]
     for f in overlays:
         argv += ['--params-file', f]
-    cw = wbc_node.read_config(Params(_ParamsOnlyNode('wbc', argv)))
-    cp = planner_node.read_config(Params(_ParamsOnlyNode('planner', argv)))
+    cw = read_node_config('dcm_walking.nodes.wbc', argv)
+    cp = read_node_config('dcm_walking.nodes.planner', argv)
     return kinematic_walk(robot, cw['wbc'], cw['posture'], cp['planner'], cp['foot_width'],
                           cp['com_x_offset'], speed, duration)
 

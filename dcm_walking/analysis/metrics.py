@@ -182,12 +182,14 @@ def compute_metrics(rd: RunData) -> dict:
         if t0 is not None and t1 > t0:
             i0 = int(np.searchsorted(rd.odom_t, t0))
             i1 = min(int(np.searchsorted(rd.odom_t, t1)), rd.odom_t.size - 1)
+            def speed(ia):   # forward speed between samples ia and i1
+                return float((fwd[i1] - fwd[ia]) / (rd.odom_t[i1] - rd.odom_t[ia]))
             if i1 > i0:
-                out['mean_speed_mps'] = float((fwd[i1] - fwd[i0]) / (rd.odom_t[i1] - rd.odom_t[i0]))
+                out['mean_speed_mps'] = speed(i0)
                 out['walking_window_s'] = [float(rd.odom_t[i0]), float(rd.odom_t[i1])]
             i2 = int(np.searchsorted(rd.odom_t, t0 + STEADY_SKIP_S))
             if i1 > i2:
-                out['steady_speed_mps'] = float((fwd[i1] - fwd[i2]) / (rd.odom_t[i1] - rd.odom_t[i2]))
+                out['steady_speed_mps'] = speed(i2)
         out.setdefault('mean_speed_mps', None)
         out.setdefault('steady_speed_mps', None)
         out['base_height_min_m'] = float(rd.odom_p[:, 2].min())

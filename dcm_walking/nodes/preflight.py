@@ -35,14 +35,20 @@ class _ParamsOnlyNode:
         self._params.check_complete()
 
 
+def read_node_config(module: str, argv: list):
+    """The validated config of the node `module` (its own `read_config`) from the parameters in
+    argv (ROS arguments: --ros-args --params-file F ...). Raises ParameterError / ValueError."""
+    mod = importlib.import_module(module)
+    node = _ParamsOnlyNode(mod.NODE_NAME, argv)   # parses the files: YAML / layout errors
+    return mod.read_config(Params(node))
+
+
 def check_node(module: str, argv: list):
     """None if the node `module` accepts its parameters in argv, else the one-line error."""
-    mod = importlib.import_module(module)
     try:
-        node = _ParamsOnlyNode(mod.NODE_NAME, argv)   # parses the files: YAML / layout errors
-        mod.read_config(Params(node))
+        read_node_config(module, argv)
     except (ParameterError, ValueError) as e:
-        return '%s: %s' % (mod.NODE_NAME, e)
+        return '%s: %s' % (importlib.import_module(module).NODE_NAME, e)
     return None
 
 

@@ -1,19 +1,19 @@
 # open-loop: planner -> IK (position mode, CoM target = planned CoM) -> MuJoCo; no DCM feedback
-import sys; sys.path.insert(0,'/work/main')
+import os, sys; ROOT=os.path.join(os.path.dirname(os.path.abspath(__file__)),'..','..'); sys.path.insert(0,ROOT)
 import numpy as np, pinocchio as pin, yaml, math
 from dcm_walking.robot.icub import IcubModel, R_world_torso_upright, standing_posture
 from dcm_walking.nodes.common import Params
-from dcm_walking.nodes.preflight import _ParamsOnlyNode
+from dcm_walking.nodes.preflight import read_node_config
 from dcm_walking.nodes import wbc as W, planner as PL
 import sim_bridge.node as SB
 from sim_bridge.sim import IcubSim
 extra=[a for a in sys.argv[1:] if a.endswith('.yaml')]
 speed=float([a for a in sys.argv[1:] if not a.endswith('.yaml')][0]) if len(sys.argv)>1 and not sys.argv[1].endswith('.yaml') else 0.2
-argv=['x','--ros-args','--params-file','/work/main/params/dcm_walking.yaml']
+argv=['x','--ros-args','--params-file',os.path.join(ROOT,'params','dcm_walking.yaml')]
 for e in extra: argv+=['--params-file',e]
-cw=W.read_config(Params(_ParamsOnlyNode('wbc',argv)))
-cp=PL.read_config(Params(_ParamsOnlyNode('planner',argv)))
-cs=SB.read_config(Params(_ParamsOnlyNode('sim_bridge',argv+['-p','sensors:=ideal'])))
+cw=read_node_config('dcm_walking.nodes.wbc',argv)
+cp=read_node_config('dcm_walking.nodes.planner',argv)
+cs=read_node_config('sim_bridge.node',argv+['-p','sensors:=ideal'])
 robot=IcubModel(); sim=IcubSim(cs.sim, robot)
 from dcm_walking.wbc import WholeBodyIK, WbcReferences
 ik=WholeBodyIK(robot, cw['wbc']); q0=standing_posture(robot, cw['posture']); ik.reset(q0)
