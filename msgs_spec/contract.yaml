@@ -8,6 +8,8 @@
 # A topic entry: type (ROS 2 interface name), qos, depth (optional, overrides the profile's),
 # publishers / subscribers (node names), rate_hz (nominal, 0 = on event), frame, units,
 # fields (what each field means when a standard type carries our data).
+# A subscriber may keep a deeper reader history than the depth given here (same policies):
+# the recorder and the planner's /imu/data reader must not lose a sample when they fall behind.
 version: 1
 qos_profiles:
   default:         {reliability: reliable,    durability: volatile,        history: keep_last, depth: 10}
@@ -64,7 +66,7 @@ topics:
     type: sensor_msgs/msg/Imu
     qos: sensor_reliable
     publishers: [sim_bridge]
-    subscribers: [dcm_controller, recorder]
+    subscribers: [planner, dcm_controller, recorder]
     rate_hz: 100
     frame: root_link_imu_frame
     units: rad/s, m/s^2

@@ -38,6 +38,13 @@ sim_bridge:
                                     # default lets the soles sink 3-5 mm and rock: measured ZMP jitters)
     foot_condim: 4                  # 3 sliding friction; 4 adds torsional friction (without it the stance
                                     # foot yaw-slips during single support)
+    # MuJoCo's friction is a soft constraint: below the Coulomb limit a loaded contact still creeps. With
+    # the default pyramidal cone (impratio 1) iCub's stance soles turned 0.07-0.10 rad in yaw and slid
+    # 1 cm back per stance at 0.35 m/s (the robot veered 0.5 rad over 5 m). An elliptic cone with
+    # impratio 10 (MuJoCo's recommendation against slip) makes the friction 10x stiffer than the normal
+    # force: 0.01 rad per stance. The Coulomb limit itself is unchanged.
+    friction_cone: elliptic         # pyramidal | elliptic
+    impratio: 10.0                  # friction-to-normal impedance ratio (>= 1; > 1 needs elliptic)
     foot_box_size: [0.19, 0.09, 0.01]        # [m] iCub sole 19 x 9 cm (paper Sec. IV)
     body_floor_collision: true      # link meshes touch the floor (fall detection)
     cache_dir: ''                   # compiled model cache; '' = ~/.cache/dcm_walking
@@ -86,6 +93,16 @@ planner:
     replan_period: 0.5              # [s] sim time between published references (consumers wait for them)
     reference_duration: 2.6         # [s] covered by each reference: MPC horizon 2 s + replan period + margin
     diagnostics_every_ticks: 50
+    robot_name: iCubGazeboV2_7      # for the IMU mounting (heading hold)
+    heading:
+      # Heading hold from the IMU (planning/heading.py; our addition, the paper's planner is open loop in
+      # yaw): the odometry cannot see a stance foot turning on the floor, so the plan turns with it.
+      enabled: true
+      gain: 0.5                     # [1/s] yaw-rate correction per rad of heading error; the loop delay (filter,
+                                    # replan period, next touch-down) is 1-1.5 s, stable below ~1 /s
+      max_correction: 0.15          # [rad/s] (the planner's max_yaw_rate is 0.35)
+      max_error: 0.3                # [rad] anti-windup: the heading reference stays this close to the measured one
+      filter_time_constant: 0.5     # [s] low-pass of the IMU heading (the pelvis sways in yaw with every step)
     posture:                        # initial stance (same values as sim_bridge.posture)
       com_height: 0.52
       foot_width: 0.14

@@ -36,6 +36,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -104,6 +105,8 @@ class ModelConfig:
     contact_friction: tuple         #: (sliding, torsional, rolling) of the foot boxes and floor
     contact_solref: tuple           #: foot-floor contact (timeconst [s], dampratio); MuJoCo default (0.02, 1)
     foot_condim: int                #: 3 (sliding only), 4 (+ torsional) or 6 (+ rolling) friction
+    friction_cone: str              #: 'pyramidal' (MuJoCo default) | 'elliptic'
+    impratio: float                 #: friction-to-normal constraint impedance ratio (>= 1; > 1 elliptic only)
     foot_box_size: tuple            #: (length x, width y, thickness z) [m]
     foot_box_x_min: float           #: rear edge of the box in the sole frame [m]
     body_floor_collision: bool      #: other links' collision meshes collide with the floor
@@ -119,10 +122,21 @@ class ModelConfig:
             raise ValueError('timestep must be > 0')
         if self.foot_condim not in (3, 4, 6):
             raise ValueError('foot_condim must be 3, 4 or 6, not %r' % (self.foot_condim,))
+        if self.friction_cone not in _CONES:
+            raise ValueError('friction_cone must be one of %s, not %r'
+                             % (', '.join(_CONES), self.friction_cone))
+        if not (math.isfinite(self.impratio) and self.impratio >= 1.0):
+            raise ValueError('impratio must be >= 1, got %r' % (self.impratio,))
+        if self.impratio > 1.0 and self.friction_cone != 'elliptic':
+            raise ValueError('impratio > 1 needs friction_cone elliptic (MuJoCo applies it to elliptic '
+                             'cones; with pyramidal cones it destabilizes the contacts: measured, iCub '
+                             'falls after 5 s)')
         if len(self.contact_solref) != 2 or not self.contact_solref[0] >= 2 * self.timestep:
             raise ValueError('contact_solref must be (timeconst >= 2 * timestep, dampratio), got %r'
                              % (self.contact_solref,))
 
+
+_CONES = {'pyramidal': mujoco.mjtCone.mjCONE_PYRAMIDAL, 'elliptic': mujoco.mjtCone.mjCONE_ELLIPTIC}
 
 _INTEGRATORS = {'euler': mujoco.mjtIntegrator.mjINT_EULER,
                 'rk4': mujoco.mjtIntegrator.mjINT_RK4,
@@ -140,6 +154,7 @@ def default_model_config(**overrides) -> ModelConfig:
         velocity_kv=GroupGains(legs=50.0, torso=50.0, arms=20.0, head=20.0),
         armature=0.02, damping=0.0, frictionloss=0.0,
         contact_friction=(1.0, 0.005, 0.0001), contact_solref=(0.02, 1.0), foot_condim=3,
+        friction_cone='pyramidal', impratio=1.0,
         foot_box_size=(0.19, 0.09, 0.01), foot_box_x_min=icub.FOOT_X_MIN,
         body_floor_collision=True, cache_dir='')
     cfg.update(overrides)
@@ -184,6 +199,8 @@ def build_spec(cfg: ModelConfig) -> mujoco.MjSpec:
     spec.modelname = 'icub_' + cfg.robot_name
     spec.option.timestep = cfg.timestep
     spec.option.integrator = _INTEGRATORS[cfg.integrator]
+    spec.option.cone = _CONES[cfg.friction_cone]
+    spec.option.impratio = float(cfg.impratio)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
 

@@ -102,3 +102,15 @@ def test_cache_key(tmp_path):
     assert os.path.exists(p)
     m2 = build_model(cfg)   # from the cache
     assert m2.nq == m1.nq and np.array_equal(m2.body_mass, m1.body_mass)
+
+
+def test_friction_cone_options(tmp_path):
+    m = build_model(default_model_config(cache_dir=str(tmp_path), friction_cone='elliptic', impratio=10.0))
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and m.opt.impratio == 10.0
+    urdf = _prepared_urdf('iCubGazeboV2_7')
+    assert (cache_path(default_model_config(cache_dir=str(tmp_path), friction_cone='elliptic'), urdf)
+            != cache_path(default_model_config(cache_dir=str(tmp_path)), urdf))
+    for bad in (dict(friction_cone='cone'), dict(impratio=0.5), dict(impratio=float('nan')),
+                dict(impratio=10.0)):   # > 1 with the pyramidal cone: refused
+        with pytest.raises(ValueError):
+            default_model_config(**bad)

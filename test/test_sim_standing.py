@@ -204,3 +204,36 @@ def test_one_tick_delay(robot):
         np.testing.assert_array_equal(sb.imu_gyro, prev.imu_gyro)
         np.testing.assert_array_equal(sb.base_pose, sa.base_pose)   # ground truth not delayed
         prev = sa
+
+
+def test_friction_cone_stops_creep(robot):
+    """MuJoCo's soft friction lets a loaded contact creep below the Coulomb limit. A 5 N m yaw
+    torque on the pelvis (about a fifth of what the soles' friction can hold) turns the standing
+    feet steadily with the pyramidal cone; the params' elliptic cone with impratio 10 cuts that
+    creep more than tenfold (measured 0.021 vs 0.0013 rad/s)."""
+    import os
+    import yaml
+    here = os.path.dirname(os.path.abspath(__file__))
+    with open(os.path.join(here, '..', 'params', 'dcm_walking.yaml')) as f:
+        p = yaml.safe_load(f)['sim_bridge']['ros__parameters']
+    contact = dict(foot_condim=p['foot_condim'], contact_solref=tuple(p['contact_solref']),
+                   contact_friction=tuple(p['contact_friction']))
+
+    def creep_rate(cone, impratio):
+        sim = IcubSim(default_sim_config(friction_cone=cone, impratio=impratio, **contact), robot=robot)
+        st0 = sim.state()
+        sim.set_command(st0.joint_names, st0.joint_positions)
+        _hold(sim, 0.5)
+        sim.apply_wrench('root_link', [0.0, 0.0, 0.0], [0.0, 0.0, 5.0])
+        _hold(sim, 1.0)   # leg compliance settles
+        q = sim.data.xquat[sim.model.body('l_foot').id]
+        y1 = pin.rpy.matrixToRpy(pin.Quaternion(*q).toRotationMatrix())[2]
+        _hold(sim, 2.0)
+        assert not sim.state().fallen
+        q = sim.data.xquat[sim.model.body('l_foot').id]
+        return (pin.rpy.matrixToRpy(pin.Quaternion(*q).toRotationMatrix())[2] - y1) / 2.0
+
+    soft = creep_rate('pyramidal', 1.0)
+    ours = creep_rate(p['friction_cone'], p['impratio'])
+    assert soft > 0.01                      # the artefact is there with MuJoCo's defaults
+    assert abs(ours) < soft / 10.0

@@ -73,10 +73,21 @@ def pub(node, msg_type, topic: str):
     return node.create_publisher(msg_type, topic, qos_from_contract(topic))
 
 
-def sub(node, msg_type, topic: str, callback, raw: bool = False):
+def deep_qos(topic: str, min_depth: int):
+    """The contract's QoS of `topic` (reliability, durability: matches every writer) with a reader
+    history of at least `min_depth`: a reader that falls behind for a few ticks on a loaded
+    machine must not lose reliable samples it needs."""
+    from dcm_walking.ros import QoSProfile
+    q = qos_from_contract(topic)
+    return QoSProfile(depth=max(q.depth, int(min_depth)), reliability=q.reliability,
+                      durability=q.durability, history=q.history)
+
+
+def sub(node, msg_type, topic: str, callback, raw: bool = False, min_depth: int = 0):
+    """Subscription on a contract topic with the contract's QoS (reader depth >= min_depth)."""
     spec = contract.topic(topic)
     _check_type(msg_type, spec)
-    return node.create_subscription(msg_type, topic, callback, qos_from_contract(topic), raw=raw)
+    return node.create_subscription(msg_type, topic, callback, deep_qos(topic, min_depth), raw=raw)
 
 
 def _check_type(msg_type, spec) -> None:

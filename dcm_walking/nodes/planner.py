@@ -9,6 +9,12 @@ parameters and, in lockstep mode, wait for the reference stamped t before they c
 A goal stamped t_apply takes effect at the first replan tick >= t_apply (and then, as the
 planning library defines it, at the next touch-down), so it never changes a reference that was
 already published. Goals with a zero stamp apply at the next replan tick.
+
+Heading hold (planning/heading.py, ``heading.enabled``): the planner also reads /imu/data (every
+sample, deep reader history) and adds a yaw-rate correction to the goal. In lockstep a replan
+tick t waits until the IMU sample stamped t is in (the bridge publishes it with /joint_states t
+and holds the tick until the reference t is out), so the correction is the same on every run. If
+that sample never comes (lost), the replan runs at the next /joint_states with a warning.
 """
 from __future__ import annotations
 
@@ -16,15 +22,19 @@ import math
 import sys
 
 import numpy as np
+import pinocchio as pin
 
 from dcm_walking import contract, validation
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, run_main, set_quat_xyzw,
-                                      set_stamp, stamp_to_ns, sub)
+from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, quat_xyzw, run_main,
+                                      set_quat_xyzw, set_stamp, stamp_to_ns, sub)
 from dcm_walking.planning import PAPER_PRESET, PlannerConfig, WalkingPlanner
 from dcm_walking.planning.geometry import yaw_to_quat_xyzw
+from dcm_walking.planning.heading import (GoalSender, HeadingConfig, HeadingFeedback,
+                                          heading_from_rotation)
+from dcm_walking.planning.footsteps import VelocityGoal
 from dcm_walking.planning.walking_planner import InitialState, SolePose
 from dcm_walking.ros import Node, spin
-from dcm_walking.ros.msg import (DiagnosticArray, JointState, MultiDOFJointTrajectory,
+from dcm_walking.ros.msg import (DiagnosticArray, Imu, JointState, MultiDOFJointTrajectory,
                                  MultiDOFJointTrajectoryPoint, Path, PoseStamped, Transform,
                                  Twist, TwistStamped)
 from dcm_walking.timing import StageTimers
@@ -61,7 +71,12 @@ def read_config(P: Params) -> dict:
         com_x_offset=P.float('posture.com_x_offset'),
         com_height=P.float('posture.com_height'),
         diag_every=P.int('diagnostics_every_ticks'),
-        planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')))
+        robot_name=P.str('robot_name'),
+        planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')),
+        heading=HeadingConfig(enabled=P.bool('heading.enabled'), gain=P.float('heading.gain'),
+                              max_correction=P.float('heading.max_correction'),
+                              max_error=P.float('heading.max_error'),
+                              filter_time_constant=P.float('heading.filter_time_constant')))
     P.done()
     dt_ns = int(round(c['control_period'] * NS))
     rp_ns = int(round(c['replan_period'] * NS))
@@ -157,7 +172,23 @@ class PlannerNode:
         self.last_tick_ns = -1
         self.next_replan_ns = 0
         self.n_ref = int(round(self.c['reference_duration'] * NS / self.c['dt_ns'])) + 1
-        self.goal = (0.0, 0.0, 0.0)
+        self.goal = (0.0, 0.0, 0.0)        # the user's goal (after saturation)
+        self.heading = HeadingFeedback(self.c['heading'])
+        self.sender = GoalSender(self.planner, self.heading)
+        self.imu_ns = -1                   # stamp of the last /imu/data sample taken in
+        self.deferred = []                 # replan ticks waiting for their IMU sample (lockstep)
+        if self.c['heading'].enabled:
+            from dcm_walking.robot.icub import BASE, BASE_YAW_OFFSET, IMU, IcubModel
+            import math as _m
+            m = IcubModel(self.c['robot_name']).model
+            R_base_imu = (m.frames[m.getFrameId(BASE)].placement.inverse()
+                          * m.frames[m.getFrameId(IMU)].placement).rotation
+            # the robot's forward axis in the IMU frame (root_link's x points backward on iCub)
+            self.forward_in_imu = R_base_imu.T @ np.array([_m.cos(BASE_YAW_OFFSET), _m.sin(BASE_YAW_OFFSET), 0.0])
+            # every sample counts (low-pass): a reader history deeper than the ticks between two
+            # replans, so none is dropped while a replan is being computed
+            sub(n, Imu, '/imu/data', self._on_imu,
+                min_depth=2 * (self.c['replan_ns'] // self.c['dt_ns']) + 10)
         n.get_logger().info('planner ready: replan every %.2f s, reference %d samples'
                             % (self.c['replan_period'], self.n_ref))
 
@@ -174,6 +205,25 @@ class PlannerNode:
         self.goals.append((t_ns, self._seq) + v)
         self.goals.sort()
 
+    def _on_imu(self, msg):
+        t_ns = stamp_to_ns(msg.header.stamp)
+        if t_ns <= self.imu_ns:
+            return
+        self.imu_ns = t_ns
+        q = quat_xyzw(msg.orientation)
+        reason = validation.finite(q, '/imu/data', 'orientation')
+        if reason is None and not 0.5 < float(np.linalg.norm(q)) < 1.5:
+            reason = '/imu/data: orientation is not a unit quaternion (norm %.3g)' % np.linalg.norm(q)
+        if reason is not None:
+            self.throttle.warn(reason + '; sample skipped (heading held)')
+        else:
+            R = pin.Quaternion(q[3], q[0], q[1], q[2]).normalized().matrix()
+            try:
+                self.heading.add_measurement(t_ns / NS, heading_from_rotation(R, self.forward_in_imu))
+            except ValueError as e:
+                self.throttle.warn('/imu/data: %s; sample skipped (heading held)' % e)
+        self._run_deferred(self.imu_ns)
+
     def _on_tick(self, msg):
         t_ns = stamp_to_ns(msg.header.stamp)
         if t_ns <= self.last_tick_ns:
@@ -185,22 +235,45 @@ class PlannerNode:
             self.next_replan_ns += self.c['replan_ns']
             if tr < t_ns and not self.c['lockstep']:
                 continue  # real-time mode: a missed replan tick is simply skipped
-            self._replan(tr)
+            self.deferred.append(tr)
+        if self.c['heading'].enabled and self.c['lockstep']:
+            # a replan that walks waits for its IMU sample; a later tick means that sample was lost
+            late = [tr for tr in self.deferred if self.imu_ns < tr < t_ns]
+            if late:
+                self.throttle.warn('/imu/data: no sample stamped %.3f s by the next /joint_states; '
+                                   'replanning with the heading measured so far' % (late[-1] / NS))
+            self._run_deferred(max([self.imu_ns] + late))
+        else:
+            self._run_deferred(None)
         if k % self.c['diag_every'] == 0:
             self._publish_diag(t_ns, full=True)
+
+    def _run_deferred(self, upto_ns):
+        """Replan the deferred ticks in order: those stamped <= upto_ns (None: all), and those whose
+        goal is zero (standing or stopping: the heading is not used, no need to wait for it; so
+        tick 0 never waits for an IMU reader that the start barrier does not count)."""
+        while self.deferred and (upto_ns is None or self.deferred[0] <= upto_ns
+                                 or not HeadingFeedback.is_walking_goal(*self._goal_at(self.deferred[0]))):
+            self._replan(self.deferred.pop(0))
+
+    def _goal_at(self, t_ns: int):
+        """The user's goal in force at replan tick t_ns (before saturation)."""
+        due = [g for g in self.goals if g[0] <= t_ns]
+        return due[-1][2:] if due else self.goal
 
     def _replan(self, t_ns: int):
         t = t_ns / NS
         with self.timers.stage('replan'):
             while self.goals and self.goals[0][0] <= t_ns:
                 _, _, vx, vy, wz = self.goals.pop(0)
-                g = self.planner.set_goal(vx, wz, vy, t)
-                applied = (g.forward, g.lateral, g.yaw_rate) if hasattr(g, 'forward') else (vx, vy, wz)
+                g, _ = self.planner.footstep_planner.saturate(VelocityGoal(vx, wz, vy))
+                applied = (g.forward, g.lateral, g.yaw_rate)
                 if any(abs(a - b) > 1e-12 for a, b in zip(applied, (vx, vy, wz))):
                     self.node.get_logger().warn(
                         '/walking/cmd_vel: goal (vx=%.3f, vy=%.3f, wz=%.3f) outside the limits; '
                         'saturated to (%.3f, %.3f, %.3f)' % ((vx, vy, wz) + tuple(applied)))
                 self.goal = applied
+            self.sender.update(t, self.goal)   # + the heading correction (planning/heading.py)
             self.planner.advance(t)
             self.planner.ensure_horizon(t)
         with self.timers.stage('sample'):
@@ -225,6 +298,11 @@ class PlannerNode:
     def _publish_diag(self, t_ns, full):
         pairs = [('goal_vx', '%.3f' % self.goal[0]), ('goal_vy', '%.3f' % self.goal[1]),
                  ('goal_wz', '%.3f' % self.goal[2])]
+        if self.c['heading'].enabled:
+            h = self.heading
+            pairs += [('heading_rad', '%.4f' % h.heading if h.heading is not None else 'none'),
+                      ('heading_error_rad', '%.4f' % h.last_error),
+                      ('heading_correction_radps', '%.4f' % h.last_correction)]
         st = self.timers.stats.get('replan')
         if st is not None and st.count:
             pairs.append(('replan.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))

@@ -18,8 +18,8 @@ import time
 
 from dcm_walking import contract
 from dcm_walking.bag import BagWriter
-from dcm_walking.nodes.common import Params, run_main
-from dcm_walking.ros import Node, QoSProfile, get_message, qos_from_contract, spin
+from dcm_walking.nodes.common import Params, deep_qos, run_main
+from dcm_walking.ros import Node, get_message, spin
 
 
 NODE_NAME = 'recorder'
@@ -59,14 +59,10 @@ class Recorder:
         self._subs = []
         for t in topics:
             self.writer.add_topic(t, spec[t].type, spec[t].qos)
-            # the contract's reliability / durability (so the recorder matches every writer), but a
             # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
             # falls behind for a few ticks on a loaded machine loses reliable samples
-            q = qos_from_contract(t)
-            q = QoSProfile(depth=max(q.depth, depth), reliability=q.reliability,
-                           durability=q.durability, history=q.history)
             self._subs.append(self.node.create_subscription(
-                get_message(spec[t].type), t, self._make_cb(t), q, raw=True))
+                get_message(spec[t].type), t, self._make_cb(t), deep_qos(t, depth), raw=True))
         self.node.get_logger().info('recording %d topics to %s' % (len(topics), bag_path))
 
     def _make_cb(self, topic):

@@ -423,6 +423,12 @@ class WalkingPlanner:
     def dcm_trajectory(self) -> PiecewiseDcm:
         return self._dcm
 
+    def is_starting(self, t: float) -> bool:
+        """True in the initial double support of a start from standing (no step begun yet): a goal
+        merged now restarts that double support from t (see ``_merge_time``)."""
+        self._check()
+        return any(w0 - 1e-12 <= t < w1 for w0, w1 in self._start_windows)
+
     @property
     def t_now(self) -> float:
         return self._t_now
