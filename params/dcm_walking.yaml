@@ -113,12 +113,12 @@ planner:
       foot: {foot_front: 0.126, foot_back: 0.064, foot_width: 0.09}   # [m] iCub sole in the sole frame
       footsteps:
         # Short fast steps (the paper preset was 0.85 s / 0.20 m): the CoM gets less far ahead of the
-        # trailing ankle for the same speed (0.16 m in 0.32 s = 0.5 m/s keeps 0.056 rad of ankle
-        # pitch and 0.32 rad of knee, kinematically: scripts/gait_reach.py). Longer steps (0.18 m)
-        # fell at 0.45 m/s (position mode within 4 s; predictive/velocity after 11 s); a CoM at
-        # 0.53 m (knee nearly straight) within 5 s.
+        # trailing ankle for the same speed (0.16 m in 0.263 s = 0.6 m/s keeps 0.048 rad of ankle
+        # pitch and 0.39 rad of knee, kinematically: scripts/gait_reach.py). Longer steps (0.18 m)
+        # fell at 0.45 m/s in position mode; a CoM at 0.53 m (knee nearly straight) within 5 s.
         nominal_step_duration: 0.45 # [s] impact-to-impact
-        min_step_duration: 0.32
+        min_step_duration: 0.263    # with duration_candidates 24 the grid is the 0.32-0.7 s grid of 21 (19 ms
+                                    # apart) plus three faster values: below 0.5 m/s the steps stay the same
         max_step_duration: 0.7
         double_support_ratio: 0.2   # DS share of each step (0.3 -> 0.2: slower swing in the same step time; at
                                     # 0.3 m/s, 3 seeds each, instantaneous/position 0.265 -> 0.275 m/s mean speed)
@@ -130,12 +130,12 @@ planner:
         max_step_width: 0.22
         max_yaw_change: 0.31        # [rad]
         first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
-        max_forward_speed: 0.50     # [m/s] goals beyond are saturated (warning); = max_step_length / min_step_duration,
-                                    # the fastest the step bounds above can walk
+        max_forward_speed: 0.60     # [m/s] goals beyond are saturated (warning); <= max_step_length / min_step_duration
+                                    # (0.608), the fastest the step bounds above can walk
         max_backward_speed: 0.10
         max_lateral_speed: 0.05
         max_yaw_rate: 0.35          # [rad/s]
-        duration_candidates: 21
+        duration_candidates: 24     # impact-time grid over [min, max]_step_duration (see min_step_duration)
       dcm:
         com_height: 0.52            # [m] = posture.com_height
         gravity: 9.81
@@ -244,7 +244,9 @@ dcm_controller:
       warm_starting: true
       accept_inaccurate: false
     zmp_com:
-      walking_k_zmp: [1.0, 1.0]     # 0 < K_zmp < omega (eq. 13); larger oscillates at 100 Hz
+      walking_k_zmp: [1.5, 1.5]     # 0 < K_zmp < omega (eq. 13). 1.0 -> 1.5: instantaneous/position at 0.43-0.5 m/s
+                                    # walks 5 m instead of falling after 5-9 s (it tracks the ZMP the DCM law asks for
+                                    # better; 2.0 fell at 0.5 m/s; single runs, README 'What limits the speed')
       walking_k_com: [5.0, 5.0]     # K_com > omega (= 4.34 at 0.52 m)
       standing_k_zmp: [0.5, 0.5]
       standing_k_com: [4.5, 4.5]

@@ -9,9 +9,11 @@ seeded, so deterministic). The bag of every run is analysed with the same code a
 
 Bounds, from measurements (README "Closed-loop tests"):
 - distance >= 0.8 m with 6 s of 0.2 m/s goal (the plan's first 0.6 s is double support);
-- DCM RMS error < 3 cm: measured 1.2-1.8 cm over 20 s walks at 0.15-0.2 m/s; without the
-  10 Hz joint-velocity filter it is 3-9 cm (ringing after each impact), so 3 cm catches a
-  regression of the estimation or of the impact behaviour.
+- DCM RMS error < 4.5 cm. Measured on these 6 s walks: 3.0 / 3.3 / 3.3 / 4.0 cm (instantaneous/
+  position, instantaneous/velocity, predictive/position, predictive/velocity). With K_zmp 1.0 in
+  eq. (13) they were 2.3-2.9 cm; the 1.5 that walks 0.45-0.5 m/s in position mode adds a
+  10-50 Hz ripple to the measured DCM (86 % of the error's power at 0.2 m/s). Runs that fell this
+  session had 5.9-11 cm, so 4.5 cm still separates a walk from a fall.
 """
 from __future__ import annotations
 
@@ -27,7 +29,7 @@ WALK = os.path.join(REPO, 'scripts', 'walk.py')
 
 pytestmark = [pytest.mark.graph]
 
-DCM_RMS_BOUND = 0.03  # [m]
+DCM_RMS_BOUND = 0.045  # [m] (see the module docstring)
 
 
 def _walk(tmp_path, name, *args, timeout=600):
