@@ -12,8 +12,9 @@ Bounds, from measurements (README "Closed-loop tests"):
 - DCM RMS error < 4.5 cm. Measured on these 6 s walks: 3.0 / 3.3 / 3.3 / 4.0 cm (instantaneous/
   position, instantaneous/velocity, predictive/position, predictive/velocity). With K_zmp 1.0 in
   eq. (13) they were 2.3-2.9 cm; the 1.5 that walks 0.45-0.5 m/s in position mode adds a
-  10-50 Hz ripple to the measured DCM (86 % of the error's power at 0.2 m/s). Runs that fell this
-  session had 5.9-11 cm, so 4.5 cm still separates a walk from a fall.
+  10-50 Hz ripple to the measured DCM (86 % of the error's power at 0.2 m/s). The Table I walks
+  on the same commit have 3.0-4.8 cm; the runs that fell within 10 s have 6-12 cm. The bound
+  catches tracking that falls; a late fall is caught by the `fell` check.
 """
 from __future__ import annotations
 
