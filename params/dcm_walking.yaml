@@ -38,13 +38,11 @@ sim_bridge:
                                     # default lets the soles sink 3-5 mm and rock: measured ZMP jitters)
     foot_condim: 4                  # 3 sliding friction; 4 adds torsional friction (without it the stance
                                     # foot yaw-slips during single support)
-    # MuJoCo's friction is a soft constraint: below the Coulomb limit a loaded contact still creeps. With
-    # the default pyramidal cone (impratio 1) iCub's stance soles turned 0.07-0.10 rad in yaw and slid
-    # 1 cm back per stance at 0.35 m/s (the robot veered 0.5 rad over 5 m). An elliptic cone with
-    # impratio 10 (MuJoCo's recommendation against slip) makes the friction 10x stiffer than the normal
-    # force: 0.01 rad per stance. The Coulomb limit itself is unchanged.
-    friction_cone: elliptic         # pyramidal | elliptic
-    impratio: 10.0                  # friction-to-normal impedance ratio (>= 1; > 1 needs elliptic)
+    friction_cone: elliptic         # pyramidal | elliptic. MuJoCo's friction is soft: below the Coulomb limit a loaded
+                                    # contact still creeps; with the pyramidal cone (impratio 1) the stance soles turned
+                                    # 0.07-0.10 rad in yaw and slid 1 cm back per stance at 0.35 m/s; elliptic +
+                                    # impratio 10 (MuJoCo's advice against slip): 0.01 rad. Coulomb limit unchanged
+    impratio: 10.0                  # friction-to-normal constraint impedance ratio (>= 1; > 1 needs elliptic)
     foot_box_size: [0.19, 0.09, 0.01]        # [m] iCub sole 19 x 9 cm (paper Sec. IV)
     body_floor_collision: true      # link meshes touch the floor (fall detection)
     cache_dir: ''                   # compiled model cache; '' = ~/.cache/dcm_walking
@@ -97,7 +95,7 @@ planner:
     heading:
       # Heading hold from the IMU (planning/heading.py; our addition, the paper's planner is open loop in
       # yaw): the odometry cannot see a stance foot turning on the floor, so the plan turns with it.
-      enabled: true
+      enabled: true                 # false = the paper's planner, open loop in yaw
       gain: 0.5                     # [1/s] yaw-rate correction per rad of heading error; the loop delay (filter,
                                     # replan period, next touch-down) is 1-1.5 s, stable below ~1 /s
       max_correction: 0.15          # [rad/s] (the planner's max_yaw_rate is 0.35)

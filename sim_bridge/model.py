@@ -122,9 +122,9 @@ class ModelConfig:
             raise ValueError('timestep must be > 0')
         if self.foot_condim not in (3, 4, 6):
             raise ValueError('foot_condim must be 3, 4 or 6, not %r' % (self.foot_condim,))
-        if self.friction_cone not in _CONES:
+        if self.friction_cone not in CONES:
             raise ValueError('friction_cone must be one of %s, not %r'
-                             % (', '.join(_CONES), self.friction_cone))
+                             % (', '.join(CONES), self.friction_cone))
         if not (math.isfinite(self.impratio) and self.impratio >= 1.0):
             raise ValueError('impratio must be >= 1, got %r' % (self.impratio,))
         if self.impratio > 1.0 and self.friction_cone != 'elliptic':
@@ -136,7 +136,7 @@ class ModelConfig:
                              % (self.contact_solref,))
 
 
-_CONES = {'pyramidal': mujoco.mjtCone.mjCONE_PYRAMIDAL, 'elliptic': mujoco.mjtCone.mjCONE_ELLIPTIC}
+CONES = {'pyramidal': mujoco.mjtCone.mjCONE_PYRAMIDAL, 'elliptic': mujoco.mjtCone.mjCONE_ELLIPTIC}
 
 _INTEGRATORS = {'euler': mujoco.mjtIntegrator.mjINT_EULER,
                 'rk4': mujoco.mjtIntegrator.mjINT_RK4,
@@ -199,7 +199,7 @@ def build_spec(cfg: ModelConfig) -> mujoco.MjSpec:
     spec.modelname = 'icub_' + cfg.robot_name
     spec.option.timestep = cfg.timestep
     spec.option.integrator = _INTEGRATORS[cfg.integrator]
-    spec.option.cone = _CONES[cfg.friction_cone]
+    spec.option.cone = CONES[cfg.friction_cone]
     spec.option.impratio = float(cfg.impratio)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960

@@ -30,7 +30,7 @@ from dcm_walking.ros.msg import (Clock, Imu, JointState, Odometry, String, TFMes
                                  TransformStamped, WrenchStamped)
 from dcm_walking.timing import StageTimers
 
-from .model import GroupGains, ModelConfig
+from .model import CONES, GroupGains, ModelConfig
 from .sim import IcubSim, SensorConfig, SimConfig
 
 NODE_NAME = 'sim_bridge'
@@ -89,7 +89,7 @@ def read_config(P: Params) -> BridgeConfig:
         damping=P.float('damping'), frictionloss=P.float('frictionloss'),
         contact_friction=tuple(P.floats('contact_friction')),
         contact_solref=tuple(P.floats('contact_solref')), foot_condim=P.int('foot_condim'),
-        friction_cone=P.choice('friction_cone', ('pyramidal', 'elliptic')),
+        friction_cone=P.choice('friction_cone', tuple(CONES)),
         impratio=P.float('impratio'),
         foot_box_size=tuple(P.floats('foot_box_size')), foot_box_x_min=icub.FOOT_X_MIN,
         body_floor_collision=P.bool('body_floor_collision'), cache_dir=P.str('cache_dir'))

@@ -154,10 +154,9 @@ def test_node_endpoints_match_the_contract(tmp_path):
         for type_name, q in kinds:
             if type_name != s.type:
                 problems.append('%s %s %s: type %s, contract %s' % (node, role, topic, type_name, s.type))
-            if role == 'sub':
-                # a reader may keep a deeper history than the contract's (the recorder, the
-                # planner's IMU reader: they must not lose samples when they fall behind): same
-                # policies, depth >= the contract's
+            if role == 'sub' and (node == 'recorder' or (node, topic) == ('planner', '/imu/data')):
+                # these readers keep a deeper history than the contract's (they must not lose
+                # samples when they fall behind): same policies, depth >= the contract's
                 same = (q.reliability, q.durability, q.history) == (want_q.reliability, want_q.durability,
                                                                    want_q.history)
                 if not same or q.depth < want_q.depth:

@@ -34,6 +34,7 @@ def test_correction_law_and_saturation():
     assert (vx, vy) == (0.3, 0.0) and wz == pytest.approx(-0.5 * 0.1)
     h.add_measurement(1.0, 0.2 + 0.29)             # 0.29 rad: -0.145 rad/s
     assert h.goal(1.0, 0.3, 0.0, 0.2)[2] == pytest.approx(0.2 - 0.145)
+    h.set_rate(1.0, 0.2)                           # the plan turns from t = 1
     # the commanded yaw rate (0.2 rad/s from t = 1) advances the reference: turning as asked is
     # no error, the 0.29 rad stay
     for k in range(1, 51):
@@ -46,6 +47,7 @@ def test_anti_windup_and_bound():
     h = HeadingFeedback(cfg())
     h.add_measurement(0.0, 0.0)
     h.goal(0.0, 0.0, 0.0, 0.3)
+    h.set_rate(0.0, 0.3)
     # the robot does not turn at all for 10 s: the reference stays within max_error of it
     for k in range(1, 21):
         h.add_measurement(0.5 * k, 0.0)
@@ -92,9 +94,17 @@ def test_unwrap_and_low_pass():
     r = HeadingFeedback(cfg(filter_time_constant=2.0))
     r.add_measurement(0.0, 0.0)
     r.goal(0.0, 0.0, 0.0, 0.3)
+    r.set_rate(0.8, 0.3)        # the plan starts turning at 0.8 s (initial double support)
     for k in range(1, 301):
-        r.add_measurement(0.01 * k, 0.3 * 0.01 * k)
+        r.add_measurement(0.01 * k, 0.3 * max(0.0, 0.01 * k - 0.8))
     assert abs(r.error) < 1e-12 and r.goal(3.0, 0.0, 0.0, 0.3)[2] == pytest.approx(0.3)
+    # had the reference turned from the command (t = 0), that lag would read as a 0.24 rad error
+    late = HeadingFeedback(cfg())
+    late.add_measurement(0.0, 0.0)
+    late.goal(0.0, 0.0, 0.0, 0.3)
+    late.set_rate(0.0, 0.3)
+    late.add_measurement(0.8, 0.0)
+    assert late.error == pytest.approx(-0.24)
 
 
 def test_heading_from_rotation():
@@ -106,7 +116,8 @@ def test_heading_from_rotation():
         heading_from_rotation(np.eye(3), [0.0, 0.0, 1.0])
 
 
-def _walk_with_slip(enabled: bool, slip_per_step: float, t_end: float = 30.0):
+def _walk_with_slip(enabled: bool, slip_per_step: float, t_end: float = 30.0, yaw_rate: float = 0.0,
+                    t_stop: float = None):
     """The planner as the node runs it (replan every 0.5 s), driving a 'robot' that follows the plan
     exactly except that each new stance foot turns by slip_per_step on the floor: the world heading
     is the plan's heading plus the slip accumulated so far (invisible to the plan)."""
@@ -115,19 +126,20 @@ def _walk_with_slip(enabled: bool, slip_per_step: float, t_end: float = 30.0):
     p.initialize(InitialState(0.0, SolePose(0.0, 0.07, 0.0, 0.0), SolePose(0.0, -0.07, 0.0, 0.0), (0.0, 0.0)))
     h = HeadingFeedback(cfg(enabled=enabled, filter_time_constant=0.5))
     sender = GoalSender(p, h)
-    impacts, dt, heading, goals = [], 0.01, [], []
+    dt, heading, goals = 0.01, [], []
+    t_stop = t_end if t_stop is None else t_stop
     for k in range(int(round(t_end / dt)) + 1):
         t = k * dt
-        slip = slip_per_step * sum(1 for ti in impacts if ti <= t)
-        psi_world = float(p.state_at(t).yaw_world_torso) + slip
+        landed = sum(1 for f in p.footsteps() if f.lift_off_time is not None and f.impact_time <= t)
+        psi_world = float(p.state_at(t).yaw_world_torso) + slip_per_step * landed
         h.add_measurement(t, psi_world)
         heading.append(psi_world)
         if k % 50 == 0:
-            goals.append(sender.update(t, (0.2, 0.0, 0.0) if t >= 1.0 else (0.0, 0.0, 0.0)))
+            walking = 1.0 <= t < t_stop
+            goals.append(sender.update(t, (0.2, 0.0, yaw_rate) if walking else (0.0, 0.0, 0.0)))
             p.advance(t)
             p.ensure_horizon(t)
-            impacts = sorted({f.impact_time for f in p.footsteps() if f.lift_off_time is not None} | set(impacts))
-    n_steps = sum(1 for ti in impacts if ti <= t_end)
+    n_steps = sum(1 for f in p.footsteps() if f.lift_off_time is not None and f.impact_time <= t_end)
     return np.array(heading), goals, n_steps
 
 
@@ -145,3 +157,16 @@ def test_closed_loop_holds_heading_against_yaw_slip():
     # and it turns against the slip: negative yaw-rate corrections, within the bound
     wz = np.array([g[2] for g in goals])
     assert np.all(wz >= -0.15 - 1e-12) and np.mean(wz[-20:]) < -0.5 * drift
+
+
+def test_commanded_turn_is_not_an_error():
+    """No slip, a 0.2 rad/s turn for 8 s then stop: the hold must not add to the turn (its
+    reference starts turning when the plan does, not when the command arrives)."""
+    open_loop, _, _ = _walk_with_slip(False, 0.0, t_end=14.0, yaw_rate=0.2, t_stop=9.0)
+    closed, goals, _ = _walk_with_slip(True, 0.0, t_end=14.0, yaw_rate=0.2, t_stop=9.0)
+    assert open_loop[-1] == pytest.approx(1.6, rel=0.15)
+    # measured: 1.765 vs 1.700 rad (the plan's torso yaw turns in steps, during the swings only);
+    # with the reference turning from the command it was 1.880
+    assert abs(closed[-1] - open_loop[-1]) < 0.08
+    corr = np.array([g[2] for g in goals if g[0] != 0.0]) - 0.2
+    assert np.max(np.abs(corr)) < 0.04          # measured 0.031 (0.08 with the old reference)

@@ -218,3 +218,23 @@ def test_forget_before_the_first_step_changes_nothing(t_forget):
     assert len(p.footsteps()) <= n_steps
     for name in FIELDS:
         assert np.array_equal(getattr(before, name), getattr(after, name)), name
+
+
+def test_is_starting_covers_the_initial_double_support_only():
+    """is_starting(t): true from a start's merge point to its first lift-off, false while
+    stepping, while stopping and standing (the heading hold must not re-merge there)."""
+    p = new_planner()
+    assert not p.is_starting(0.0)
+    p.set_goal(0.2, 0.0, 0.0, 1.0)
+    tick(p, 1.0)
+    first_lift = min(f.lift_off_time for f in p.footsteps() if f.lift_off_time is not None)
+    assert first_lift > 1.0
+    assert p.is_starting(1.0) and p.is_starting(first_lift - 0.01)
+    assert not p.is_starting(first_lift) and not p.is_starting(first_lift + 1.0)
+    # a new goal inside the window restarts it from there (the merge point is t itself)
+    p.set_goal(0.25, 0.0, 0.0, 1.2)
+    tick(p, 1.2)
+    assert p.merge_times[-1] == pytest.approx(1.2)
+    lift2 = min(f.lift_off_time for f in p.footsteps() if f.lift_off_time is not None)
+    assert lift2 == pytest.approx(first_lift + 0.2)
+    assert p.is_starting(1.19) and p.is_starting(lift2 - 0.01) and not p.is_starting(lift2)

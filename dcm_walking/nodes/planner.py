@@ -12,9 +12,11 @@ already published. Goals with a zero stamp apply at the next replan tick.
 
 Heading hold (planning/heading.py, ``heading.enabled``): the planner also reads /imu/data (every
 sample, deep reader history) and adds a yaw-rate correction to the goal. In lockstep a replan
-tick t waits until the IMU sample stamped t is in (the bridge publishes it with /joint_states t
-and holds the tick until the reference t is out), so the correction is the same on every run. If
-that sample never comes (lost), the replan runs at the next /joint_states with a warning.
+tick t whose goal walks waits until the IMU sample stamped t is in (the bridge publishes it with
+/joint_states t and holds the tick until the reference t is out), so the correction is the same
+on every run. If that sample never comes (lost), nothing moves until the consumers' reference
+wait times out (reference_wait_timeout_s) and the bridge's lockstep_timeout_s passes (a missed
+tick); the replan then runs at the next /joint_states, with a warning.
 """
 from __future__ import annotations
 
@@ -165,8 +167,6 @@ class PlannerNode:
         self.p_ref = pub(n, MultiDOFJointTrajectory, '/walking/reference')
         self.p_steps = pub(n, Path, '/walking/footsteps')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
-        sub(n, JointState, '/joint_states', self._on_tick)
-        sub(n, TwistStamped, '/walking/cmd_vel', self._on_goal)
         self.goals = []           # (t_apply_ns, seq, vx, vy, wz) not yet handed to the library
         self._seq = 0
         self.last_tick_ns = -1
@@ -179,16 +179,20 @@ class PlannerNode:
         self.deferred = []                 # replan ticks waiting for their IMU sample (lockstep)
         if self.c['heading'].enabled:
             from dcm_walking.robot.icub import BASE, BASE_YAW_OFFSET, IMU, IcubModel
-            import math as _m
             m = IcubModel(self.c['robot_name']).model
             R_base_imu = (m.frames[m.getFrameId(BASE)].placement.inverse()
                           * m.frames[m.getFrameId(IMU)].placement).rotation
             # the robot's forward axis in the IMU frame (root_link's x points backward on iCub)
-            self.forward_in_imu = R_base_imu.T @ np.array([_m.cos(BASE_YAW_OFFSET), _m.sin(BASE_YAW_OFFSET), 0.0])
+            self.forward_in_imu = R_base_imu.T @ np.array([math.cos(BASE_YAW_OFFSET),
+                                                           math.sin(BASE_YAW_OFFSET), 0.0])
             # every sample counts (low-pass): a reader history deeper than the ticks between two
-            # replans, so none is dropped while a replan is being computed
+            # replans, so none is dropped while a replan is being computed. Created before the
+            # /joint_states reader, which the bridge's start barrier counts: a walk that starts
+            # at t = 0 waits for IMU sample 0, which must not go out before this reader matched.
             sub(n, Imu, '/imu/data', self._on_imu,
                 min_depth=2 * (self.c['replan_ns'] // self.c['dt_ns']) + 10)
+        sub(n, JointState, '/joint_states', self._on_tick)
+        sub(n, TwistStamped, '/walking/cmd_vel', self._on_goal)
         n.get_logger().info('planner ready: replan every %.2f s, reference %d samples'
                             % (self.c['replan_period'], self.n_ref))
 
@@ -250,8 +254,8 @@ class PlannerNode:
 
     def _run_deferred(self, upto_ns):
         """Replan the deferred ticks in order: those stamped <= upto_ns (None: all), and those whose
-        goal is zero (standing or stopping: the heading is not used, no need to wait for it; so
-        tick 0 never waits for an IMU reader that the start barrier does not count)."""
+        goal is zero (standing or stopping: the heading is not used, no need to wait for it; so a
+        run whose walk starts after t = 0 never waits for IMU sample 0)."""
         while self.deferred and (upto_ns is None or self.deferred[0] <= upto_ns
                                  or not HeadingFeedback.is_walking_goal(*self._goal_at(self.deferred[0]))):
             self._replan(self.deferred.pop(0))

@@ -59,6 +59,7 @@ class Recorder:
         self._subs = []
         for t in topics:
             self.writer.add_topic(t, spec[t].type, spec[t].qos)
+            # the contract's reliability / durability (so the recorder matches every writer), but a
             # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
             # falls behind for a few ticks on a loaded machine loses reliable samples
             self._subs.append(self.node.create_subscription(

@@ -14,7 +14,7 @@ to the goal handed to the unicycle planner:
 
 where the error ``psi - psi_ref`` (``psi`` the measured heading) is low-passed (time constant tau)
 because the pelvis sways in yaw with every step; ``psi_ref`` advances at the commanded yaw rate
-sample by sample, so a commanded turn is no error. ``psi_ref`` stays within ``max_error`` of ``psi`` (anti-windup: a robot that
+sample by sample from the time the plan starts turning, so a commanded turn is no error. ``psi_ref`` stays within ``max_error`` of ``psi`` (anti-windup: a robot that
 cannot turn as fast as asked is not asked to catch up afterwards). A zero goal (stop) passes
 unchanged and resets the reference: the next walk holds the heading it starts with.
 
@@ -54,9 +54,6 @@ class HeadingConfig:
         if not (isinstance(tau, (int, float)) and math.isfinite(tau) and tau >= 0.0):
             raise ValueError(f"heading.filter_time_constant must be >= 0, got {tau!r}")
 
-    @classmethod
-    def from_dict(cls, d: dict) -> "HeadingConfig":
-        return cls(**d)
 
 
 def heading_from_rotation(R_world_frame: np.ndarray, forward_in_frame: np.ndarray) -> float:
@@ -80,7 +77,7 @@ class HeadingFeedback:
         self._t: Optional[float] = None       # time of the last measurement
         self._raw: Optional[float] = None     # last heading, unwrapped
         self._psi_ref: Optional[float] = None  # None: not walking
-        self._wz = 0.0                        # commanded yaw rate in force (advances psi_ref)
+        self._rates: list = []                # [(t_from, wz)]: the commanded yaw rate that advances psi_ref
         self._err = 0.0                       # low-passed psi - psi_ref
         self.last_error = 0.0
         self.last_correction = 0.0
@@ -116,12 +113,32 @@ class HeadingFeedback:
         c = self.config
         # the reference turns at the commanded rate, sample by sample, and the ERROR is low-passed:
         # filtering the heading itself would lag a commanded turn by wz * tau and read as an error
-        self._psi_ref += self._wz * dt
+        self._psi_ref += self._turned(t - dt, t)
         self._psi_ref = self._raw + float(np.clip(self._psi_ref - self._raw, -c.max_error, c.max_error))
         e = self._raw - self._psi_ref
         tau = c.filter_time_constant
         a = 1.0 if tau == 0.0 else 1.0 - math.exp(-dt / tau)
         self._err += a * (e - self._err)
+
+    def set_rate(self, t_from: float, yaw_rate: float) -> None:
+        """The reference turns at yaw_rate from t_from on: the time the plan starts turning with the
+        commanded rate (GoalSender: the first lift-off after the goal's merge point). Advancing it
+        from the command's arrival instead would read the plan's start-up lag (the initial double
+        support, the step under way) as a heading error, and every commanded turn would overshoot."""
+        if self._psi_ref is None:
+            return
+        t_from = max(float(t_from), self._rates[-1][0] if self._rates else -math.inf)
+        self._rates = [r for r in self._rates if r[0] < t_from] + [(t_from, float(yaw_rate))]
+
+    def _turned(self, t0: float, t1: float) -> float:
+        """Integral of the scheduled yaw rate over [t0, t1]."""
+        out = 0.0
+        for k, (ta, wz) in enumerate(self._rates):
+            tb = self._rates[k + 1][0] if k + 1 < len(self._rates) else math.inf
+            lo, hi = max(t0, ta), min(t1, tb)
+            if hi > lo:
+                out += wz * (hi - lo)
+        return out
 
     @staticmethod
     def is_walking_goal(forward: float, lateral: float, yaw_rate: float) -> bool:
@@ -133,13 +150,14 @@ class HeadingFeedback:
         walking = self.is_walking_goal(forward, lateral, yaw_rate)
         if not walking or not self.config.enabled or self._raw is None:
             self._psi_ref = None
-            self._err = self._wz = 0.0
+            self._err = 0.0
+            self._rates = []
             self.last_error = self.last_correction = 0.0
             return forward, lateral, yaw_rate
         c = self.config
         if self._psi_ref is None:      # a walk starts: hold the heading it starts with
             self._psi_ref, self._err = self._raw, 0.0
-        self._wz = float(yaw_rate)
+            self._rates = [(float(t), 0.0)]
         corr = float(np.clip(-c.gain * self._err, -c.max_correction, c.max_correction))
         self.last_error, self.last_correction = self._err, corr
         return forward, lateral, yaw_rate + corr
@@ -163,6 +181,13 @@ class GoalSender:
         user_goal = tuple(float(v) for v in user_goal)
         goal = self.heading.goal(t, *user_goal)
         if goal != self.sent and (user_goal != self.sent_user or not self.planner.is_starting(t)):
+            user_changed = self.sent_user is None or user_goal[2] != self.sent_user[2]
             self.planner.set_goal(goal[0], goal[2], goal[1], t)
+            self.planner.advance(t)   # merge it now (the node advances to t right after anyway)
             self.sent, self.sent_user = goal, user_goal
+            if user_changed:   # the plan starts turning at the first lift-off after the merge
+                t_m = self.planner.merge_times[-1] if self.planner.merge_times else t
+                lifts = [f.lift_off_time for f in self.planner.footsteps()
+                         if f.lift_off_time is not None and f.lift_off_time >= t_m - 1e-9]
+                self.heading.set_rate(min(lifts) if lifts else t, user_goal[2])
         return self.sent if self.sent is not None else user_goal

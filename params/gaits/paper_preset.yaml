@@ -4,6 +4,8 @@
 #   scripts/gait_reach.py --params params/gaits/paper_preset.yaml      # ankle pitch on its stop from 0.2 m/s
 #   scripts/walk.py --params params/gaits/paper_preset.yaml --speed 0.2
 # Measured with it (commit 2878cd9, Table I, realistic sensors): 0.219 / 0.168 / 0.237 / 0.213 m/s.
+# Only the gait: gains (K_zmp of eq. 13 was 1.0 then), the heading hold and the simulator's contact
+# (pyramidal friction cone then) stay as in params/dcm_walking.yaml.
 sim_bridge:
   ros__parameters:
     posture: {com_height: 0.51, com_x_offset: 0.031, torso_pitch: 0.0}
@@ -18,6 +20,7 @@ planner:
         double_support_ratio: 0.3
         max_step_length: 0.20
         max_forward_speed: 0.267
+        duration_candidates: 21
       dcm: {com_height: 0.51, zmp_offset_x: 0.031}
       swing: {torso_pitch: 0.0}
 wbc:
