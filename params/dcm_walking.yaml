@@ -14,6 +14,8 @@ sim_bridge:
     lockstep_timeout_s: 10.0        # [s wall] then hold the last command, count a missed tick
     startup_wait_subscribers: 4     # /joint_states readers to wait for (planner, dcm_controller, wbc, recorder;
                                     # walk.py sets it from the contract, + 1 for its monitor)
+    startup_wait_imu_subscribers: 2 # /imu/data readers to wait for (planner with the heading hold, recorder; walk.py
+                                    # sets it from the nodes' parameters)
     startup_timeout_s: 60.0         # [s wall] for the graph to match and for the first /joint_command (tick 0;
                                     # 5 processes importing pinocchio on 2 loaded cores can take 20 s)
     realtime_factor: 1.0            # real-time mode: sim seconds per wall second

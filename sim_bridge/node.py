@@ -61,6 +61,7 @@ class BridgeConfig:
     mode: str
     lockstep_timeout: float
     startup_subscribers: int
+    startup_imu_subscribers: int
     startup_timeout: float
     realtime_factor: float
     tf_every: int
@@ -77,6 +78,7 @@ def read_config(P: Params) -> BridgeConfig:
     mode = P.choice('mode', ('position', 'velocity'))
     rest = dict(lockstep_timeout=P.float('lockstep_timeout_s'),
                 startup_subscribers=P.int('startup_wait_subscribers'),
+                startup_imu_subscribers=P.int('startup_wait_imu_subscribers'),
                 startup_timeout=P.float('startup_timeout_s'),
                 realtime_factor=P.float('realtime_factor'), tf_every=P.int('tf_every_ticks'),
                 diag_every=P.int('diagnostics_every_ticks'), max_sim_time=P.float('max_sim_time'),
@@ -119,6 +121,7 @@ class SimBridge:
         c = read_config(Params(n))
         self.dt_ns, self.lockstep, mode = c.dt_ns, c.lockstep, c.mode
         self.lockstep_timeout, self.startup_subscribers = c.lockstep_timeout, c.startup_subscribers
+        self.startup_imu_subscribers = c.startup_imu_subscribers
         self.startup_timeout, self.realtime_factor = c.startup_timeout, c.realtime_factor
         self.tf_every, self.diag_every, self.max_sim_time = c.tf_every, c.diag_every, c.max_sim_time
         self.velocity_ff = c.velocity_ff
@@ -285,14 +288,18 @@ class SimBridge:
 
     # -- main loop ----------------------------------------------------------------------------
     def _wait_for_graph(self):
-        """Start barrier: the expected subscribers of /joint_states and a /joint_command writer."""
+        """Start barrier: the expected readers of /joint_states and of /imu/data (a lockstep planner
+        with the heading hold waits for IMU sample 0 when a walk starts at t = 0)."""
         t_end = time.monotonic() + self.startup_timeout
         while time.monotonic() < t_end:
             spin_once(self.node, timeout_sec=0.05)
-            if (self.p_js.get_subscription_count() >= self.startup_subscribers):
+            if (self.p_js.get_subscription_count() >= self.startup_subscribers
+                    and self.p_imu.get_subscription_count() >= self.startup_imu_subscribers):
                 return True
-        self.node.get_logger().warn('startup: only %d of %d subscribers of /joint_states after %.1f s'
+        self.node.get_logger().warn('startup: only %d of %d subscribers of /joint_states and %d of %d of '
+                                    '/imu/data after %.1f s'
                                     % (self.p_js.get_subscription_count(), self.startup_subscribers,
+                                       self.p_imu.get_subscription_count(), self.startup_imu_subscribers,
                                        self.startup_timeout))
         return False
 

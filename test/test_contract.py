@@ -340,3 +340,18 @@ def test_generated_docs_are_up_to_date():
     p = subprocess.run([PY, '-m', 'dcm_walking.tools.gen_docs', '--check'], env=graph_env(), cwd=ROOT,
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_start_barrier_counts_the_imu_readers_of_the_run():
+    """walk.py sets sim_bridge.startup_wait_imu_subscribers from the nodes' own parameters: the
+    recorder (records every topic), the planner with the heading hold, the dcm_controller with IMU
+    roll/pitch; the bridge waits for all of them before tick 0."""
+    from dcm_walking.tools import walk
+    files = [PARAMS, os.path.join(VARIANTS_DIR, 'instantaneous_position.yaml')]
+    ov = {n: {} for n in walk.NODES}
+    assert walk.imu_readers(files, ov) == 2
+    ov['planner']['heading.enabled'] = False
+    assert walk.imu_readers(files, ov) == 1
+    ov['dcm_controller']['estimation.use_imu_roll_pitch'] = True
+    ov['recorder']['topics'] = ['/joint_states']
+    assert walk.imu_readers(files, ov) == 1

@@ -180,6 +180,7 @@ def run_bridge(tmp_dir, robot, record=True) -> BridgeRun:
     bridge = NodeProc('sim_bridge', GRAPH_NODES['sim_bridge'], env, os.path.join(logs, 'sim_bridge.log'),
                       overrides={'lockstep': True, 'sensors': 'ideal',
                                  'startup_wait_subscribers': 2 if record else 1,
+                                 'startup_wait_imu_subscribers': 1 if record else 0,
                                  'max_sim_time': T_END, 'lockstep_timeout_s': 5.0})
     t0 = time.monotonic()
     try:

@@ -158,6 +158,7 @@ def run(a) -> int:
             print('error: %s' % e, file=sys.stderr)
         print('error: nothing started (fix the parameter files above)', file=sys.stderr)
         return 2
+    ov['sim_bridge']['startup_wait_imu_subscribers'] = imu_readers(files, ov)
     os.makedirs(run_dir)
     with open(os.path.join(run_dir, 'command.json'), 'w') as f:
         json.dump({'argv': sys.argv, 'params_files': files, 'overrides': ov}, f, indent=1)
@@ -303,6 +304,20 @@ def print_summary(s: dict):
             print('%-*s  mean %s  p99 %s  max %s ms' % (width, 'compute %s/%s' % (node, stage),
                                                         f(v.get('mean')), f(v.get('p99')), f(v.get('max'))))
     print('-' * 60)
+
+
+def imu_readers(files, ov) -> int:
+    """How many nodes of this run read /imu/data (from their own parameters): the recorder if it
+    records it, the planner with the heading hold, the dcm_controller with IMU roll/pitch. The
+    bridge's start barrier waits for all of them (a walk starting at t = 0 waits for IMU sample 0)."""
+    from dcm_walking.nodes.preflight import read_node_config
+
+    def cfg(n):
+        return read_node_config(NODES[n], ['x'] + node_argv(n, files, ov[n])[3:])
+    n = int(cfg('planner')['heading'].enabled)
+    n += int(cfg('dcm_controller')['pipeline'].estimator.odometry.use_imu_roll_pitch)
+    n += int('/imu/data' in cfg('recorder')[1])
+    return n
 
 
 def main(argv=None) -> int:
