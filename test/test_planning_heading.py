@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from dcm_walking.planning import PAPER_PRESET, InitialState, PlannerConfig, SolePose, WalkingPlanner
-from dcm_walking.planning.heading import (GoalSender, HeadingConfig, HeadingFeedback,
-                                          heading_from_rotation)
+from dcm_walking.estimation.imu_heading import heading_from_rotation
+from dcm_walking.planning.heading import GoalSender, HeadingConfig, HeadingFeedback
 
 
 def cfg(**kw):
@@ -170,3 +170,24 @@ def test_commanded_turn_is_not_an_error():
     assert abs(closed[-1] - open_loop[-1]) < 0.08
     corr = np.array([g[2] for g in goals if g[0] != 0.0]) - 0.2
     assert np.max(np.abs(corr)) < 0.04          # measured 0.031 (0.08 with the old reference)
+
+
+def test_imu_heading_from_the_urdf_mounting():
+    """iCub's IMU is mounted rotated on root_link, whose x axis points backward: a base yawed by
+    a has the heading a + pi, whatever the IMU's own axes (roll and pitch of Rz Ry Rx leave the forward axis's yaw), and
+    bad quaternions are refused."""
+    import pinocchio as pin
+    from dcm_walking.estimation.imu_heading import ImuHeading
+    from dcm_walking.robot.icub import BASE, IMU, IcubModel
+    robot = IcubModel('iCubGazeboV2_7')
+    m = robot.model
+    R_base_imu = (m.frames[m.getFrameId(BASE)].placement.inverse() * m.frames[m.getFrameId(IMU)].placement).rotation
+    ih = ImuHeading(robot)
+    for a in (0.0, 0.4, -2.5):
+        R_world_imu = pin.utils.rpyToMatrix(0.05, -0.1, a) @ R_base_imu     # slight roll / pitch too
+        q = pin.Quaternion(R_world_imu)
+        psi = ih.heading([q.x, q.y, q.z, q.w])
+        assert math.remainder(psi - (a + math.pi), 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+    for bad in ([math.nan, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 3.0]):
+        with pytest.raises(ValueError):
+            ih.heading(bad)

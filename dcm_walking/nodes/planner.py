@@ -24,15 +24,13 @@ import math
 import sys
 
 import numpy as np
-import pinocchio as pin
 
 from dcm_walking import contract, validation
 from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, quat_xyzw, run_main,
                                       set_quat_xyzw, set_stamp, stamp_to_ns, sub)
 from dcm_walking.planning import PAPER_PRESET, PlannerConfig, WalkingPlanner
 from dcm_walking.planning.geometry import yaw_to_quat_xyzw
-from dcm_walking.planning.heading import (GoalSender, HeadingConfig, HeadingFeedback,
-                                          heading_from_rotation)
+from dcm_walking.planning.heading import GoalSender, HeadingConfig, HeadingFeedback
 from dcm_walking.planning.footsteps import VelocityGoal
 from dcm_walking.planning.walking_planner import InitialState, SolePose
 from dcm_walking.ros import Node, spin
@@ -178,13 +176,9 @@ class PlannerNode:
         self.imu_ns = -1                   # stamp of the last /imu/data sample taken in
         self.deferred = []                 # replan ticks waiting for their IMU sample (lockstep)
         if self.c['heading'].enabled:
-            from dcm_walking.robot.icub import BASE, BASE_YAW_OFFSET, IMU, IcubModel
-            m = IcubModel(self.c['robot_name']).model
-            R_base_imu = (m.frames[m.getFrameId(BASE)].placement.inverse()
-                          * m.frames[m.getFrameId(IMU)].placement).rotation
-            # the robot's forward axis in the IMU frame (root_link's x points backward on iCub)
-            self.forward_in_imu = R_base_imu.T @ np.array([math.cos(BASE_YAW_OFFSET),
-                                                           math.sin(BASE_YAW_OFFSET), 0.0])
+            from dcm_walking.estimation.imu_heading import ImuHeading
+            from dcm_walking.robot.icub import IcubModel
+            self.imu_heading = ImuHeading(IcubModel(self.c['robot_name']))
             # every sample counts (low-pass): a reader history deeper than the ticks between two
             # replans, so none is dropped while a replan is being computed. Created before the
             # /joint_states reader, which the bridge's start barrier counts: a walk that starts
@@ -214,18 +208,10 @@ class PlannerNode:
         if t_ns <= self.imu_ns:
             return
         self.imu_ns = t_ns
-        q = quat_xyzw(msg.orientation)
-        reason = validation.finite(q, '/imu/data', 'orientation')
-        if reason is None and not 0.5 < float(np.linalg.norm(q)) < 1.5:
-            reason = '/imu/data: orientation is not a unit quaternion (norm %.3g)' % np.linalg.norm(q)
-        if reason is not None:
-            self.throttle.warn(reason + '; sample skipped (heading held)')
-        else:
-            R = pin.Quaternion(q[3], q[0], q[1], q[2]).normalized().matrix()
-            try:
-                self.heading.add_measurement(t_ns / NS, heading_from_rotation(R, self.forward_in_imu))
-            except ValueError as e:
-                self.throttle.warn('/imu/data: %s; sample skipped (heading held)' % e)
+        try:
+            self.heading.add_measurement(t_ns / NS, self.imu_heading.heading(quat_xyzw(msg.orientation)))
+        except ValueError as e:
+            self.throttle.warn('/imu/data: %s; sample skipped (heading held)' % e)
         self._run_deferred(self.imu_ns)
 
     def _on_tick(self, msg):
@@ -278,8 +264,7 @@ class PlannerNode:
                         'saturated to (%.3f, %.3f, %.3f)' % ((vx, vy, wz) + tuple(applied)))
                 self.goal = applied
             self.sender.update(t, self.goal)   # + the heading correction (planning/heading.py)
-            self.planner.advance(t)
-            self.planner.ensure_horizon(t)
+            self.planner.advance(t)            # also extends the plan to cover t + horizon
         with self.timers.stage('sample'):
             sample = self.planner.sample(t, self.n_ref, self.c['dt_ns'] / NS)
             ref = reference_message(sample, t_ns, self.c['dt_ns'])

@@ -32,7 +32,7 @@ import numpy as np
 
 from .geometry import wrap_angle
 
-__all__ = ["GoalSender", "HeadingConfig", "HeadingFeedback", "heading_from_rotation"]
+__all__ = ["GoalSender", "HeadingConfig", "HeadingFeedback"]
 
 
 @dataclass(frozen=True)
@@ -54,14 +54,6 @@ class HeadingConfig:
         if not (isinstance(tau, (int, float)) and math.isfinite(tau) and tau >= 0.0):
             raise ValueError(f"heading.filter_time_constant must be >= 0, got {tau!r}")
 
-
-
-def heading_from_rotation(R_world_frame: np.ndarray, forward_in_frame: np.ndarray) -> float:
-    """World yaw of a body's forward axis (given in the body frame), projected on the floor."""
-    f = np.asarray(R_world_frame, float) @ np.asarray(forward_in_frame, float)
-    if math.hypot(f[0], f[1]) < 1e-6:
-        raise ValueError("heading_from_rotation: forward axis is vertical")
-    return math.atan2(f[1], f[0])
 
 
 class HeadingFeedback:
@@ -114,6 +106,8 @@ class HeadingFeedback:
         # the reference turns at the commanded rate, sample by sample, and the ERROR is low-passed:
         # filtering the heading itself would lag a commanded turn by wz * tau and read as an error
         self._psi_ref += self._turned(t - dt, t)
+        while len(self._rates) > 1 and self._rates[1][0] <= t:
+            self._rates.pop(0)   # rates that ended before t are integrated already
         self._psi_ref = self._raw + float(np.clip(self._psi_ref - self._raw, -c.max_error, c.max_error))
         e = self._raw - self._psi_ref
         tau = c.filter_time_constant
