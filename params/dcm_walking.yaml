@@ -248,6 +248,12 @@ dcm_controller:
                                     # walks 5 m instead of falling after 5-9 s (it tracks the ZMP the DCM law asks for
                                     # better; 2.0 fell at 0.5 m/s; single runs, README 'What limits the speed')
       walking_k_com: [5.0, 5.0]     # K_com > omega (= 4.34 at 0.52 m)
+      slow_walking_k_zmp: [1.0, 1.0]  # K_zmp when the plan walks at <= k_zmp_speed_range[0]: 1.5 adds a
+                                      # 10-50 Hz ripple to the DCM at 0.2 m/s (RMS 3.0-4.0 cm; 2.2-2.8 cm with 1.0)
+      k_zmp_speed_range: [0.25, 0.35] # [m/s] K_zmp goes linearly from slow_walking_k_zmp to walking_k_zmp
+                                      # over this planned speed (the paper's Exp. 2: speed needs a high K_zmp,
+                                      # a high K_zmp raises the oscillations)
+      k_zmp_speed_window: 2.0         # [s] planned speed = the DCM reference's mean speed over this window
       standing_k_zmp: [0.5, 0.5]
       standing_k_com: [4.5, 4.5]
       gain_transition_duration: 1.0 # [s] min-jerk blend between the gain sets (paper Sec. IV)

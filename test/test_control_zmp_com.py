@@ -6,7 +6,8 @@ from dcm_walking.control import presets
 from dcm_walking.control.dcm_instantaneous import DcmInstantaneousController
 from dcm_walking.control.lipm import min_jerk
 from dcm_walking.control.synthetic import straight_walk
-from dcm_walking.control.zmp_com import GainSchedule, StableDcmModel, ZmpComController
+from dcm_walking.control.zmp_com import (GainSchedule, StableDcmModel, ZmpComController, planned_speed,
+                                         speed_scheduled_k_zmp)
 
 OMEGA = np.sqrt(presets.GRAVITY / presets.COM_HEIGHT)   # 4.302
 
@@ -14,7 +15,7 @@ OMEGA = np.sqrt(presets.GRAVITY / presets.COM_HEIGHT)   # 4.302
 @pytest.mark.parametrize('field,value,bound', [
     ('walking_k_zmp', (1.0, 4.5), 'omega'), ('walking_k_zmp', (0.0, 1.0), 'omega'),
     ('standing_k_zmp', (-1.0, 1.0), 'omega'), ('walking_k_com', (4.0, 6.0), 'omega'),
-    ('standing_k_com', (6.0, 4.3), 'omega')])
+    ('standing_k_com', (6.0, 4.3), 'omega'), ('slow_walking_k_zmp', (1.0, 4.4), 'omega')])
 def test_gain_conditions_raise_naming_the_gain(field, value, bound):
     with pytest.raises(ValueError) as e:
         presets.zmp_com(**{field: value})
@@ -166,6 +167,48 @@ def test_zmp_com_schedule_in_controller():
     zc.set_phase(True)
     zc.advance()
     np.testing.assert_allclose(zc.output().k_zmp, [1.0, 1.0])
+
+
+def test_speed_scheduled_k_zmp_is_linear_between_the_speed_bounds():
+    c = presets.zmp_com(walking_k_zmp=(1.5, 2.0), slow_walking_k_zmp=(1.0, 1.0), k_zmp_speed_range=(0.25, 0.35))
+    for v, k in ((0.0, [1.0, 1.0]), (0.25, [1.0, 1.0]), (0.30, [1.25, 1.5]), (0.35, [1.5, 2.0]), (0.6, [1.5, 2.0])):
+        np.testing.assert_allclose(speed_scheduled_k_zmp(c, v), k, atol=1e-12)
+    for bad in ((0.3, 0.3), (0.4, 0.3), (-0.1, 0.3)):
+        with pytest.raises(ValueError, match='k_zmp_speed_range'):
+            presets.zmp_com(k_zmp_speed_range=bad)
+    with pytest.raises(ValueError, match='k_zmp_speed_window'):
+        presets.zmp_com(k_zmp_speed_window=0.0)
+
+
+def test_planned_speed_is_the_mean_reference_speed_over_the_window():
+    dt = 0.01
+    t = np.arange(0, 3.0 + dt / 2, dt)
+    # 0.3 m/s forward with a lateral sway of period 1 s (two steps): over a whole period the sway cancels
+    xi = np.column_stack([0.3 * t, 0.03 * np.sin(2 * np.pi * t)])
+    assert planned_speed(xi, 0, dt, 2.0) == pytest.approx(0.3, rel=1e-9)
+    assert planned_speed(xi, 150, dt, 2.0) == pytest.approx(0.3, rel=1e-9)    # window clipped to 1.5 s
+    assert planned_speed(xi, len(t) - 1, dt, 2.0) == 0.0                       # nothing ahead
+    standing = np.zeros((300, 2))
+    assert planned_speed(standing, 0, dt, 2.0) == 0.0
+
+
+def test_controller_walking_gain_follows_the_planned_speed():
+    c = presets.zmp_com(gain_transition_duration=0.0, walking_k_zmp=(1.5, 1.5), slow_walking_k_zmp=(1.0, 1.0))
+    zc = ZmpComController(c)
+    zc.reset([0, 0], walking=True)
+    for v, k in ((0.2, 1.0), (0.3, 1.25), (0.5, 1.5), (float('nan'), 1.5), (0.0, 1.0)):
+        zc.set_planned_speed(v)
+        zc.set_input([0.01, 0], [0, 0], [0, 0], [0, 0], [0, 0])
+        zc.advance()
+        np.testing.assert_allclose(zc.output().k_zmp, [k, k])
+        # eq. (13) with that gain: xdot* = -K_zmp (r_ref - r)
+        np.testing.assert_allclose(zc.output().xdot_star, [-0.01 * k, 0.0])
+    # standing gains are not scheduled
+    zc.set_phase(False)
+    zc.set_planned_speed(0.5)
+    zc.set_input([0, 0], [0, 0], [0, 0], [0, 0], [0, 0])
+    zc.advance()
+    np.testing.assert_allclose(zc.output().k_zmp, [0.5, 0.5])
 
 
 def test_stable_dcm_model():

@@ -9,12 +9,12 @@ seeded, so deterministic). The bag of every run is analysed with the same code a
 
 Bounds, from measurements (README "Closed-loop tests"):
 - distance >= 0.8 m with 6 s of 0.2 m/s goal (the plan's first 0.6 s is double support);
-- DCM RMS error < 4.5 cm. Measured on these 6 s walks: 3.0 / 3.3 / 3.3 / 4.0 cm (instantaneous/
-  position, instantaneous/velocity, predictive/position, predictive/velocity). With K_zmp 1.0 in
-  eq. (13) they were 2.3-2.9 cm; the 1.5 that walks 0.45-0.5 m/s in position mode adds a
-  10-50 Hz ripple to the measured DCM (86 % of the error's power at 0.2 m/s). The Table I walks
-  on the same commit have 3.0-4.8 cm; the runs that fell within 10 s have 6-12 cm. The bound
-  catches tracking that falls; a late fall is caught by the `fell` check.
+- DCM RMS error < 3 cm, the issue's bound. Measured on these 6 s walks: 2.24 / 2.62 / 2.25 /
+  2.80 cm (instantaneous/position, instantaneous/velocity, predictive/position,
+  predictive/velocity; lockstep, so the same on every run of a commit). The worst is 7 % under
+  the bound. At 0.2 m/s the plan is below zmp_com.k_zmp_speed_range, so eq. (13) runs with
+  slow_walking_k_zmp 1.0. The fast K_zmp 1.5 gives 3.0-4.0 cm here: a 10-50 Hz ripple. The runs
+  that fell within 10 s had 6-12 cm. A late fall is caught by the `fell` check.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ WALK = os.path.join(REPO, 'scripts', 'walk.py')
 
 pytestmark = [pytest.mark.graph]
 
-DCM_RMS_BOUND = 0.045  # [m] (see the module docstring)
+DCM_RMS_BOUND = 0.030  # [m] (see the module docstring)
 
 
 def _walk(tmp_path, name, *args, timeout=600):

@@ -24,7 +24,7 @@ from dcm_walking.control.dcm_instantaneous import (DcmInstantaneousConfig,
 from dcm_walking.control.dcm_mpc import DcmMpcConfig, DcmMpcController
 from dcm_walking.control.lipm import lipm_omega
 from dcm_walking.control.polygon import centroid, halfspaces, support_polygon
-from dcm_walking.control.zmp_com import StableDcmModel, ZmpComConfig, ZmpComController
+from dcm_walking.control.zmp_com import StableDcmModel, ZmpComConfig, ZmpComController, planned_speed
 from dcm_walking.estimation.reanchor import planar_transform, reanchor
 from dcm_walking.estimation.state_estimator import (EstimatorInput, StateEstimate,
                                                      StateEstimator, StateEstimatorConfig)
@@ -389,6 +389,8 @@ class DcmControllerPipeline:
             com_ref, com_dot_ref = com_planned, com_dot_planned
         walking = (not stale and float(np.linalg.norm(xi_dot_ref))
                    > c.walking_dcm_velocity_threshold)
+        if not stale:
+            self.zmp_com.set_planned_speed(planned_speed(ref.xi, k, ref.dt, c.zmp_com.k_zmp_speed_window))
         self.zmp_com.set_phase(walking)
         r_meas = est.zmp.p_world_zmp if zmp_ok else r_zmp_ref
         self.zmp_com.set_input(r_zmp_ref, r_meas, com_ref, com_dot_ref, x)

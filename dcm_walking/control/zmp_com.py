@@ -8,6 +8,13 @@ Gains are scheduled between a standing and a walking set; each switch starts a m
 blend (s = 10 tau^3 - 15 tau^4 + 6 tau^5) from the gains in use at that instant to the new set,
 so the gains are C2 in time whenever a blend runs to completion.
 
+The walking K_zmp is further scheduled on the planned walking speed v (set_planned_speed; the
+pipeline takes the DCM reference's mean speed over a window of the plan):
+K_zmp = slow_walking_k_zmp for v <= v_lo, walking_k_zmp for v >= v_hi, linear in between
+(k_zmp_speed_range = (v_lo, v_hi)). The paper (Sec. IV-B, Exp. 2) meets both sides of this:
+fast walking needs a high K_zmp to track the fast ZMP variations, and a high K_zmp raises the
+robot's oscillations. The schedule gives each its gain.
+
 Also here: StableDcmModel, the CoM reference obtained by integrating the stable part of the LIPM
 (3), xdot_ref = omega (xi_ref - x_ref), as walking-controllers does; an alternative to the
 planner's CoM reference.
@@ -28,7 +35,8 @@ class ZmpComConfig:
 
     Suggested (omega = 4.30 at z0 = 0.53): dt 0.01, com_height 0.53, gravity 9.81,
     walking_k_zmp (1.0, 1.0), walking_k_com (5.0, 5.0), standing_k_zmp (0.5, 0.5),
-    standing_k_com (4.5, 4.5), gain_transition_duration 1.0.
+    standing_k_com (4.5, 4.5), gain_transition_duration 1.0, slow_walking_k_zmp = walking_k_zmp
+    (no speed schedule), k_zmp_speed_range (0.25, 0.35), k_zmp_speed_window 2.0.
     Caution: the measured ZMP reacts to the derivative of the commanded CoM velocity; at
     100 Hz with a stiff whole-body layer (CoM velocity lag tau), K_zmp / (tau omega^2) must stay
     below ~1 or the sampled loop oscillates (tests: tau 0.05 s, K_zmp 1).
@@ -41,6 +49,9 @@ class ZmpComConfig:
     standing_k_zmp: Tuple[float, float]    #: K_zmp while standing, 0 < k < omega [1/s]
     standing_k_com: Tuple[float, float]    #: K_com while standing, k > omega [1/s]
     gain_transition_duration: float        #: min-jerk blend time between the sets [s]; 0 = step
+    slow_walking_k_zmp: Tuple[float, float]  #: K_zmp while walking at planned speed <= v_lo [1/s]
+    k_zmp_speed_range: Tuple[float, float]   #: (v_lo, v_hi): walking_k_zmp from v_hi on [m/s]
+    k_zmp_speed_window: float              #: planned speed = mean DCM reference speed over this [s]
 
     def __post_init__(self):
         validate_zmp_com(self)
@@ -54,7 +65,7 @@ def validate_zmp_com(c: ZmpComConfig) -> None:
     if not (np.isfinite(c.dt) and c.dt > 0):
         raise ValueError('dt must be > 0, got %r' % (c.dt,))
     w = lipm_omega(c.com_height, c.gravity)
-    for name in ('walking_k_zmp', 'standing_k_zmp'):
+    for name in ('walking_k_zmp', 'standing_k_zmp', 'slow_walking_k_zmp'):
         k = as_vec2(name, getattr(c, name))
         if np.any(k <= 0.0) or np.any(k >= w):
             raise ValueError('%s must satisfy 0 < %s < omega = %.4f (eq. (13)), got %s'
@@ -67,6 +78,29 @@ def validate_zmp_com(c: ZmpComConfig) -> None:
     if not (np.isfinite(c.gain_transition_duration) and c.gain_transition_duration >= 0):
         raise ValueError('gain_transition_duration must be >= 0, got %r'
                          % (c.gain_transition_duration,))
+    v = as_vec2('k_zmp_speed_range', c.k_zmp_speed_range)
+    if not (v[0] >= 0.0 and v[1] > v[0]):
+        raise ValueError('k_zmp_speed_range must be (v_lo, v_hi) with 0 <= v_lo < v_hi, got %s' % (v,))
+    if not (np.isfinite(c.k_zmp_speed_window) and c.k_zmp_speed_window > 0):
+        raise ValueError('k_zmp_speed_window must be > 0, got %r' % (c.k_zmp_speed_window,))
+
+
+def planned_speed(xi_ref: np.ndarray, k: int, dt: float, window: float) -> float:
+    """Mean speed of the DCM reference (M, 2) from sample k over `window` seconds (clipped to the
+    samples there are; 0 with fewer than two): |xi[k + n] - xi[k]| / (n dt)."""
+    n = min(int(round(window / dt)), len(xi_ref) - 1 - int(k))
+    if n < 1:
+        return 0.0
+    return float(np.linalg.norm(np.asarray(xi_ref[k + n]) - np.asarray(xi_ref[k])) / (n * dt))
+
+
+def speed_scheduled_k_zmp(c: ZmpComConfig, v: float) -> np.ndarray:
+    """Walking K_zmp at planned speed v: slow_walking_k_zmp up to v_lo, walking_k_zmp from v_hi,
+    linear in between (see the module docstring)."""
+    v_lo, v_hi = (float(x) for x in c.k_zmp_speed_range)
+    s = float(np.clip((float(v) - v_lo) / (v_hi - v_lo), 0.0, 1.0))
+    k_slow = as_vec2('slow_walking_k_zmp', c.slow_walking_k_zmp)
+    return k_slow + s * (as_vec2('walking_k_zmp', c.walking_k_zmp) - k_slow)
 
 
 @dataclass
@@ -88,6 +122,11 @@ class GainSchedule:
         self.duration = float(duration)
         self.dt = float(dt)
         self.reset(walking_now)
+
+    def set_walking_gains(self, walking: np.ndarray) -> None:
+        """Change the walking set (a blend in progress goes on towards the new set; once done,
+        the gains follow the set)."""
+        self._sets[True] = np.asarray(walking, float)
 
     def reset(self, walking: bool) -> None:
         self.walking = bool(walking)
@@ -132,8 +171,11 @@ class ZmpComController:
                              as_vec2('standing_k_com', config.standing_k_com)])
         walking = np.stack([as_vec2('walking_k_zmp', config.walking_k_zmp),
                             as_vec2('walking_k_com', config.walking_k_com)])
+        self._walking_k_com = walking[1].copy()
         self._schedule = GainSchedule(standing, walking, config.gain_transition_duration,
                                       config.dt, walking_now=False)
+        self.planned_speed = None
+        self.set_planned_speed(0.0)
         self._x_star = None
         self._inp = None
         self._out = None
@@ -145,6 +187,14 @@ class ZmpComController:
 
     def set_phase(self, walking: bool) -> None:
         self._schedule.set_phase(walking)
+
+    def set_planned_speed(self, v: float) -> None:
+        """Planned walking speed [m/s] for the walking K_zmp schedule (non-finite: ignored)."""
+        if not np.isfinite(v):
+            return
+        self.planned_speed = float(v)
+        self._schedule.set_walking_gains(np.stack([speed_scheduled_k_zmp(self.config, v),
+                                                   self._walking_k_com]))
 
     @property
     def walking(self) -> bool:

@@ -1,6 +1,7 @@
 """Small helpers shared by the thin node wrappers (parameters, stamps, diagnostics, warnings)."""
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 
@@ -181,6 +182,7 @@ def run_main(make, run, args=None) -> int:
     exception propagates with its traceback (non-zero exit), so the orchestrator stops the graph.
     """
     from dcm_walking import ros
+    faulthandler.enable()   # a crash in C code (MuJoCo, DDS, OSQP) leaves a Python traceback in the log
     install_sigterm()
     try:
         ros.init(args=sys.argv if args is None else args)

@@ -72,7 +72,10 @@ def read_config(P: Params) -> dict:
                       walking_k_com=_pair(P, 'zmp_com.walking_k_com'),
                       standing_k_zmp=_pair(P, 'zmp_com.standing_k_zmp'),
                       standing_k_com=_pair(P, 'zmp_com.standing_k_com'),
-                      gain_transition_duration=P.float('zmp_com.gain_transition_duration'), **common)
+                      gain_transition_duration=P.float('zmp_com.gain_transition_duration'),
+                      slow_walking_k_zmp=_pair(P, 'zmp_com.slow_walking_k_zmp'),
+                      k_zmp_speed_range=_pair(P, 'zmp_com.k_zmp_speed_range'),
+                      k_zmp_speed_window=P.float('zmp_com.k_zmp_speed_window'), **common)
     est = StateEstimatorConfig(
         odometry=LeggedOdometryConfig(
             base_source=P.choice('estimation.base_source', ('legged_odometry', 'ground_truth')),
@@ -342,6 +345,8 @@ class DcmControllerNode:
                  ('base_source', self.c['pipeline'].estimator.odometry.base_source),
                  ('zmp_validity', out.estimate.zmp.validity.value),
                  ('gain_blend', '%.3f' % out.gain_blend),
+                 ('k_zmp', '%.3f %.3f' % (out.k_zmp[0], out.k_zmp[1])),
+                 ('planned_speed_mps', '%.3f' % self.pipe.zmp_com.planned_speed),
                  ('mpc_status', out.mpc_status), ('mpc_fallback_count', out.mpc_fallback_count),
                  ('rejected_inputs', out.rejected_inputs),
                  ('reference_timeouts', self.gate.reference_timeouts)]
