@@ -127,3 +127,43 @@ def test_matched_count_retries_when_a_match_arrives_mid_call():
         return [11, 12, 13]
     assert _matched_count(flaky) == 3
     assert len(calls) == 3
+
+
+SHUTDOWN_PROBE = r'''
+import os, sys, time
+from dcm_walking import ros
+from dcm_walking.ros.msg import JointState
+threads = lambda: len(os.listdir('/proc/self/task'))
+base = threads()
+ros.init(args=[])
+node = ros.Node('probe')                      # held to the end, like a node object in run_main
+pub = node.create_publisher(JointState, '/probe', 10)
+sub = node.create_subscription(JointState, '/probe', lambda m: None, 10)
+for _ in range(5):
+    pub.publish(JointState())
+    ros.spin_once(node, timeout_sec=0.05)
+alive = threads()
+ros.shutdown()
+time.sleep(0.2)
+print(base, alive, threads())
+'''
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='counts threads in /proc')
+@pytest.mark.parametrize('config', ['ours', 'user_cyclonedds_uri'])
+def test_shutdown_stops_the_dds_threads_while_nodes_still_exist(config):
+    """shutdown() deletes the participant in Cyclone even though node objects still hold its
+    readers and writers: Cyclone's receive and housekeeping threads are joined before the
+    interpreter finalizes (a thread still receiving at exit can SIGSEGV the process, cyclonedds
+    issue 1937). With a user's CYCLONEDDS_URI there is no Domain object of ours whose deletion
+    would do it."""
+    from dcm_walking.ros._dds import LOOPBACK_XML
+    env = subprocess_env(random.randint(100, 200))
+    if config == 'user_cyclonedds_uri':
+        env['CYCLONEDDS_URI'] = LOOPBACK_XML.format(max_index=40)
+    p = subprocess.run([sys.executable, '-c', SHUTDOWN_PROBE], env=env, capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stderr
+    base, alive, after = (int(x) for x in p.stdout.split())
+    assert alive > base, (base, alive)      # Cyclone runs its threads while the node lives
+    assert after == base, (base, alive, after)

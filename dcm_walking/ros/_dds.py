@@ -147,6 +147,16 @@ def shutdown(context=None):
         _ctx.executors.clear()
         _ctx.default_executor = None
         _ctx._topics.clear()
+        # Delete the participant and the domain in Cyclone now, not when the last Python object
+        # that refers to them is collected: readers, writers and waitsets still held by node
+        # objects would otherwise keep them (and Cyclone's receive threads) alive into the
+        # interpreter's finalization, where a thread that is still receiving can crash the process
+        # (SIGSEGV at exit; cyclonedds issue 1937). dds_delete of the participant deletes its
+        # children and joins the domain's threads; the Python objects' own dds_delete later gets
+        # a stale handle and does nothing.
+        for ent in (_ctx._participant, _ctx._domain):
+            if ent is not None:
+                ent._delete(ent._ref)
         _ctx._participant = None
         _ctx._domain = None
         _ctx.initialized = False
