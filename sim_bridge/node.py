@@ -25,7 +25,7 @@ from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, run_
                                       set_stamp, set_vec, stamp_to_ns, sub)
 from dcm_walking.robot import icub
 from dcm_walking.robot.icub import StandingPostureConfig
-from dcm_walking.ros import Node, spin_once
+from dcm_walking.ros import Node, ok, spin_once
 from dcm_walking.ros.msg import (Clock, Imu, JointState, Odometry, String, TFMessage,
                                  TransformStamped, WrenchStamped)
 from dcm_walking.timing import StageTimers
@@ -291,11 +291,13 @@ class SimBridge:
         """Start barrier: the expected readers of /joint_states and of /imu/data (a lockstep planner
         with the heading hold waits for IMU sample 0 when a walk starts at t = 0)."""
         t_end = time.monotonic() + self.startup_timeout
-        while time.monotonic() < t_end:
+        while time.monotonic() < t_end and ok():
             spin_once(self.node, timeout_sec=0.05)
             if (self.p_js.get_subscription_count() >= self.startup_subscribers
                     and self.p_imu.get_subscription_count() >= self.startup_imu_subscribers):
                 return True
+        if not ok():
+            return False
         self.node.get_logger().warn('startup: only %d of %d subscribers of /joint_states and %d of %d of '
                                     '/imu/data after %.1f s'
                                     % (self.p_js.get_subscription_count(), self.startup_subscribers,
@@ -308,20 +310,23 @@ class SimBridge:
         wall0 = time.monotonic()
         # the first tick at or after max_sim_time
         max_k = -(-int(round(self.max_sim_time * NS)) // self.dt_ns) if self.max_sim_time > 0 else None
-        while True:
+        while ok():       # a stop request (SIGTERM, Ctrl-C) ends the loop between ticks
             t_ns = self.k * self.dt_ns
             self._publish_state(t_ns)
             self._publish_diag(t_ns, full=(self.k % self.diag_every == 0))
             if max_k is not None and self.k >= max_k:
                 # stay alive (the orchestrator stops the graph); keep answering the graph, without
                 # publishing the state of this last tick again (consumers would see it twice)
-                while True:
+                while ok():
                     spin_once(self.node, timeout_sec=0.1)
+                return
             if self.lockstep:
                 # the first command also waits for the controllers' start-up (models, first plan)
                 wait_s = self.lockstep_timeout if self.k > 0 else max(self.lockstep_timeout, self.startup_timeout)
                 deadline = time.monotonic() + wait_s
                 while self.cmd_stamp_ns != t_ns:
+                    if not ok():
+                        return
                     left = deadline - time.monotonic()
                     if left <= 0:
                         self.missed_ticks += 1
@@ -345,7 +350,7 @@ class SimBridge:
                 target = wall0 + self.k * self.dt_ns / NS / self.realtime_factor
                 if time.monotonic() > target:
                     self.deadline_misses += 1
-                while True:
+                while ok():
                     left = target - time.monotonic()
                     if left <= 0:
                         break

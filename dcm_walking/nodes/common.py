@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import faulthandler
-import signal
 import sys
 
 import numpy as np
@@ -103,8 +102,11 @@ def wait_matched(node, publisher, n: int, timeout_s: float, topic: str) -> bool:
     threads). Used once, before a node's first lockstep output, so that a volatile message of the
     first tick is not published before its reader exists."""
     import time
+    from dcm_walking import ros
     t_end = time.monotonic() + timeout_s
     while publisher.get_subscription_count() < n:
+        if not ros.ok():       # stop requested during start-up
+            return False
         if time.monotonic() > t_end:
             node.get_logger().warn('%s: only %d of %d subscribers after %.1f s; going on'
                                    % (topic, publisher.get_subscription_count(), n, timeout_s))
@@ -152,13 +154,6 @@ def diag_msg(name: str, t_ns: int, state: str, level: int, pairs) -> DiagnosticA
     return arr
 
 
-def install_sigterm():
-    """SIGTERM behaves like Ctrl-C (KeyboardInterrupt), so nodes shut down the same way."""
-    def _h(signum, frame):
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, _h)
-
-
 def vec(msg_vec3) -> np.ndarray:
     return np.array([msg_vec3.x, msg_vec3.y, msg_vec3.z])
 
@@ -178,12 +173,14 @@ def quat_xyzw(q) -> np.ndarray:
 def run_main(make, run, args=None) -> int:
     """Standard node main: init the graph layer, `make()` the node (a configuration error -- bad
     params file, unknown key, wrong type, gains outside the paper's bounds -- prints one line and
-    returns 2, nothing started), then `run(obj)` until Ctrl-C / SIGTERM (returns 0). Any other
-    exception propagates with its traceback (non-zero exit), so the orchestrator stops the graph.
+    returns 2, nothing started), then `run(obj)` until Ctrl-C / SIGTERM (returns 0). `run` must
+    return once ros.ok() is False (the signals only request the stop; they raise nothing). Any
+    other exception propagates with its traceback (non-zero exit), so the orchestrator stops the
+    graph.
     """
     from dcm_walking import ros
     faulthandler.enable()   # a crash in C code (MuJoCo, DDS, OSQP) leaves a Python traceback in the log
-    install_sigterm()
+    ros.install_stop_signals()   # SIGTERM / Ctrl-C: ros.ok() turns False, run() returns
     try:
         ros.init(args=sys.argv if args is None else args)
     except ros.ParameterError as e:

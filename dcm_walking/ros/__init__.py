@@ -14,11 +14,11 @@ from ._common import (Duration, Logger, MAX_DOMAIN_ID, PROFILES, QoSProfile, Tim
                       qos_from_contract, qos_profile)
 from ._params import ParameterError, ParameterNotDeclaredError, ParameterType, Parameter
 
-__all__ = ['BACKEND', 'init', 'shutdown', 'ok', 'spin', 'spin_once', 'SingleThreadedExecutor', 'Node',
+__all__ = ['BACKEND', 'init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'SingleThreadedExecutor', 'Node',
            'QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES', 'Time', 'Duration', 'Logger',
            'ParameterError', 'ParameterNotDeclaredError', 'ParameterType', 'Parameter',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize', 'type_hash',
-           'dump_declarations', 'declarations_markdown', 'run_node']
+           'dump_declarations', 'declarations_markdown', 'run_node', 'install_stop_signals']
 
 
 def _choose_backend() -> str:
@@ -40,9 +40,9 @@ BACKEND = _choose_backend()
 
 if BACKEND == 'rclpy':
     from ._rclpy import (Node, SingleThreadedExecutor, deserialize, get_message, init, ok,
-                         serialize, shutdown, spin, spin_once, type_hash)
+                         request_shutdown, serialize, shutdown, spin, spin_once, type_hash)
 else:
-    from ._dds import Node, SingleThreadedExecutor, init, ok, shutdown, spin, spin_once
+    from ._dds import Node, SingleThreadedExecutor, init, ok, request_shutdown, shutdown, spin, spin_once
     from ._msggen import deserialize, get_message, serialize, type_hash
 
 
@@ -58,11 +58,27 @@ def declarations_markdown(node) -> str:
     return _m(node.get_name(), dump_declarations(node))
 
 
+def install_stop_signals() -> None:
+    """SIGTERM and SIGINT (Ctrl-C) ask for a clean stop with request_shutdown(): ok() turns False
+    and spin() returns; nothing is raised in the middle of the node's code or of a middleware
+    call (see _dds.request_shutdown). A SIGINT ignored at start (a shell script's background
+    job) stays ignored."""
+    import signal as _signal
+
+    def _on_signal(signum, frame):
+        request_shutdown()
+    _signal.signal(_signal.SIGTERM, _on_signal)
+    if _signal.getsignal(_signal.SIGINT) is not _signal.SIG_IGN:
+        _signal.signal(_signal.SIGINT, _on_signal)
+
+
 def run_node(make_node, args=None) -> int:
-    """The standard main() of a dcm_walking node: init, make_node(), spin until Ctrl-C/shutdown.
+    """The standard main() of a dcm_walking node: init, make_node(), spin until Ctrl-C/SIGTERM
+    (install_stop_signals) or shutdown.
 
     A ParameterError (bad params file, unknown key, wrong type, missing value) prints its one-line
     message to stderr and returns 2. Use as ``sys.exit(run_node(MyNode))``."""
+    install_stop_signals()
     try:
         init(args=args)
     except ParameterError as e:
@@ -83,6 +99,5 @@ def run_node(make_node, args=None) -> int:
                 node.destroy_node()
             except Exception:  # pragma: no cover
                 pass
-        if ok():
-            shutdown()
+        shutdown()
     return 0

@@ -26,7 +26,7 @@ from . import _msggen
 from ._common import Duration, Logger, QoSProfile, Time, as_qos, qos_profile
 from ._params import ParameterError, ParameterStore, RosArgs, parse_ros_args, Parameter
 
-__all__ = ['init', 'shutdown', 'ok', 'spin', 'spin_once', 'Node', 'SingleThreadedExecutor',
+__all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'Node', 'SingleThreadedExecutor',
            'loopback_config', 'dds_qos', 'ros_topic_to_dds']
 
 _ANY = SampleState.Any | ViewState.Any | InstanceState.Any
@@ -89,6 +89,7 @@ class _Context:
         self.lock = threading.RLock()
         self.initialized = False
         self.is_shutdown = False
+        self.stop_requested = False    # request_shutdown() (a signal handler): ok() is False
         self.args = RosArgs()
         self.argv = []
         self._domain = None
@@ -134,7 +135,21 @@ def init(args=None, context=None, domain_id=None):
 
 
 def ok(context=None) -> bool:
-    return _ctx.initialized and not _ctx.is_shutdown
+    return _ctx.initialized and not _ctx.is_shutdown and not _ctx.stop_requested
+
+
+def request_shutdown(context=None):
+    """Ask for a clean stop, from a signal handler: ok() turns False and every executor wakes
+    up, so spin() returns and the node's own code runs shutdown(). It never raises.
+
+    A signal handler must not raise (KeyboardInterrupt) instead. Python runs handlers between
+    bytecodes, even in Python code called from C. cyclonedds' take builds each SampleInfo by
+    calling Python, and does not check for NULL: an exception raised there is a SIGSEGV
+    (``Py_DECREF(NULL)`` in ``ddspy_take``). A request made before init() holds until
+    shutdown()."""
+    _ctx.stop_requested = True
+    for ex in list(_ctx.executors):
+        ex.wake()
 
 
 def shutdown(context=None):
@@ -160,6 +175,7 @@ def shutdown(context=None):
         _ctx._participant = None
         _ctx._domain = None
         _ctx.initialized = False
+        _ctx.stop_requested = False
 
 
 def get_default_context():
@@ -323,7 +339,7 @@ class Node:
 
     def __init__(self, node_name, *, namespace=None, context=None, cli_args=None,
                  use_global_arguments=True, parameter_overrides=None, **_ignored):
-        if not ok():
+        if not (_ctx.initialized and not _ctx.is_shutdown):   # a stop request still allows it
             raise RuntimeError('call dcm_walking.ros.init() before creating a Node')
         args = RosArgs()
         if use_global_arguments:

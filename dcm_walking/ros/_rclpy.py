@@ -46,12 +46,23 @@ def ok(context=None):
     return rclpy.ok(context=context)
 
 
+def request_shutdown(context=None):
+    """A clean stop asked from a signal handler: the context is shut down, spin() returns."""
+    rclpy.try_shutdown(context=context)
+
+
 def spin(node, executor=None):
-    rclpy.spin(node, executor=executor)
+    try:
+        rclpy.spin(node, executor=executor)
+    except rclpy.executors.ExternalShutdownException:
+        pass
 
 
 def spin_once(node, *, executor=None, timeout_sec=None):
-    rclpy.spin_once(node, executor=executor, timeout_sec=timeout_sec)
+    try:
+        rclpy.spin_once(node, executor=executor, timeout_sec=timeout_sec)
+    except rclpy.executors.ExternalShutdownException:
+        pass
 
 
 SingleThreadedExecutor = rclpy.executors.SingleThreadedExecutor

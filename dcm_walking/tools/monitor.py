@@ -5,7 +5,7 @@ import math
 import time
 
 from dcm_walking.nodes.common import NS, pub, set_stamp, stamp_to_ns, sub
-from dcm_walking.ros import Node, spin_once
+from dcm_walking.ros import Node, ok, spin_once
 from dcm_walking.ros.msg import DiagnosticArray, JointState, Odometry, TwistStamped, WrenchStamped
 
 
@@ -53,7 +53,7 @@ class RunMonitor:
         """Wait for the planner / bridge / recorder to be matched, send every event, then join
         /joint_states (the simulator's start barrier counts this subscriber)."""
         t_end = time.monotonic() + timeout_s
-        while time.monotonic() < t_end:
+        while time.monotonic() < t_end and ok():
             spin_once(self.node, timeout_sec=0.05)
             if sup.dead() is not None:
                 return False
@@ -98,13 +98,13 @@ class RunMonitor:
         before the graph is stopped. False on timeout."""
         t_end = time.monotonic() + timeout_s
         done = False
-        while time.monotonic() < t_end:
+        while time.monotonic() < t_end and ok():
             if all(self.diag_time.get(n, -1.0) >= t - 1e-9 for n in nodes):
                 done = True
                 break
             spin_once(self.node, timeout_sec=0.05)
         t_grace = time.monotonic() + grace_s
-        while time.monotonic() < t_grace:
+        while time.monotonic() < t_grace and ok():
             spin_once(self.node, timeout_sec=0.05)
         return done
 

@@ -178,26 +178,30 @@ def run(a) -> int:
     died = None
     interrupted = False
     monitor = None
-    terminated = []
+    stop = []
 
-    def _on_sigterm(signum, frame):  # stop the graph like Ctrl-C (bag finalized), exit 143
-        terminated.append(signum)
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, _on_sigterm)
+    def _on_signal(signum, frame):
+        # SIGINT (Ctrl-C) / SIGTERM: stop the graph, bag finalized; exit 130 / 143. Only a request:
+        # raising here could land inside a DDS call (see dcm_walking.ros._dds.request_shutdown)
+        stop.append(signum)
+        ros.request_shutdown()
+    signal.signal(signal.SIGTERM, _on_signal)
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, _on_signal)
     try:
         for n in NODES:
             sup.start(n, node_argv(n, files, ov[n]))
         ros.init(args=['walk'])
         from dcm_walking.tools.monitor import RunMonitor
         monitor = RunMonitor(scen, quiet=a.quiet)
-        if not monitor.send_scenario(sup, timeout_s=60.0):
+        if not monitor.send_scenario(sup, timeout_s=60.0) and not stop:
             died = sup.dead()
             if died is None:
                 print('error: the graph did not come up within 60 s (see %s/logs)' % run_dir,
                       file=sys.stderr)
                 rc = 1
         wall_timeout = a.wall_timeout or (60.0 + 30.0 * scen.duration)
-        while died is None and rc == 0:
+        while died is None and rc == 0 and not stop:
             monitor.spin(0.05)
             died = sup.dead()
             if monitor.sim_time >= scen.duration:
@@ -211,7 +215,7 @@ def run(a) -> int:
                       % (wall_timeout, monitor.sim_time), file=sys.stderr)
                 rc = 1
                 break
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:   # a Ctrl-C before the handler above was installed
         interrupted = True
     finally:
         codes = sup.stop(order=STOP_ORDER, timeout_s=1.5)
@@ -222,6 +226,7 @@ def run(a) -> int:
         except Exception:  # noqa: BLE001
             pass
     wall = time.monotonic() - wall0
+    interrupted = interrupted or bool(stop)
     if died is not None:
         dn, drc = died
         print('error: node %s died with exit code %s; graph stopped. Last lines of its log:\n%s'
@@ -248,7 +253,7 @@ def run(a) -> int:
     print_summary(summary)
     print(run_dir)
     if interrupted:
-        return 143 if terminated else 130
+        return 143 if signal.SIGTERM in stop else 130
     return rc
 
 

@@ -1,0 +1,110 @@
+"""Stop signals (SIGTERM, SIGINT) only request the stop; they never raise in the middle of code.
+
+Why: Python runs a signal handler between bytecodes, also inside Python code that C calls.
+cyclonedds' take builds each SampleInfo by calling Python, and does not check the result for NULL.
+A KeyboardInterrupt raised there is a SIGSEGV. A 5 s bombardment with a raising handler crashed 1
+run in 3 here; CI saw it once as sim_bridge exit code -11 after a Ctrl-C to walk.py.
+"""
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from helpers_ros import subprocess_env
+
+from dcm_walking import ros
+
+pytestmark = [pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')]
+
+
+def test_stop_request_makes_spin_return_and_holds_until_shutdown():
+    from dcm_walking.ros._dds import _ctx
+    prev = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        ros.install_stop_signals()
+        ros.request_shutdown()              # before init (a signal during start-up): holds
+        ros.init(args=[])
+        assert not ros.ok()
+        node = ros.Node('stop_probe')
+        t0 = time.monotonic()
+        ros.spin(node)                      # returns at once
+        assert time.monotonic() - t0 < 1.0
+        ros.shutdown()
+        ros.init(args=[])                   # a new context starts clean
+        assert ros.ok()
+        node = ros.Node('stop_probe2')
+        os.kill(os.getpid(), signal.SIGTERM)   # our handler: no exception, only the request
+        time.sleep(0.05)
+        assert not ros.ok() and _ctx.stop_requested
+        ros.spin(node)
+    finally:
+        ros.shutdown()
+        for s, h in prev.items():
+            signal.signal(s, h)
+    assert not _ctx.stop_requested
+
+
+BOMBARD = r'''
+import os, signal, subprocess, sys, time
+from dcm_walking import ros
+from dcm_walking.ros.msg import JointState
+ros.install_stop_signals()
+ros.init(args=[])
+node = ros.Node('bombarded')
+pub = node.create_publisher(JointState, '/bombard', 10)
+sub = node.create_subscription(JointState, '/bombard', lambda m: None, 10)
+m = JointState(); m.name = ['a'] * 8; m.position = [0.0] * 8
+bomb = subprocess.Popen([sys.executable, '-c', 'import os, signal, time\nwhile True:\n'
+                         '    os.kill(%d, signal.SIGINT); time.sleep(0.0002)' % os.getpid()])
+taken, t_end = 0, time.time() + float(sys.argv[1])
+try:
+    while time.time() < t_end:          # takes on, whatever ok() says
+        for _ in range(20):
+            pub.publish(m)
+        taken += len(sub._take())
+finally:
+    bomb.kill()
+print(taken, int(ros.ok()))
+ros.shutdown()
+'''
+
+
+def test_signals_during_dds_takes_do_not_crash():
+    p = subprocess.run([sys.executable, '-c', BOMBARD, '3'], env=subprocess_env(random.randint(100, 200)),
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, (p.returncode, p.stderr[-2000:])
+    taken, still_ok = (int(x) for x in p.stdout.split())
+    assert taken > 1000 and still_ok == 0
+
+
+NODE = r'''
+import sys, time
+from dcm_walking import ros
+from dcm_walking.nodes.common import run_main
+class Slow:
+    def __init__(self):
+        print('making', flush=True)
+        time.sleep(1.5)
+        self.node = ros.Node('slow_start')
+    def close(self):
+        print('closed', flush=True)
+sys.exit(run_main(Slow, lambda n: ros.spin(n.node)))
+'''
+
+
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
+def test_node_stopped_during_start_up_exits_0_after_close(sig):
+    """A stop during make() (models loading) is not a crash: the node finishes making, run()
+    returns at once, close() runs, exit code 0."""
+    p = subprocess.Popen([sys.executable, '-c', NODE], env=subprocess_env(random.randint(100, 200)),
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert p.stdout.readline().strip() == 'making'
+    p.send_signal(sig)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 0, (p.returncode, err[-2000:])
+    assert out.split() == ['closed']
