@@ -47,6 +47,7 @@ def main(argv=None) -> int:
     if unknown:
         print('error: topics not in the bag: %s' % ', '.join(unknown), file=sys.stderr)
         return 2
+    ros.install_stop_signals()    # Ctrl-C / SIGTERM: stop between two messages
     ros.init(args=['replay'])
     node = ros.Node('replay')
     pubs = {}
@@ -57,7 +58,7 @@ def main(argv=None) -> int:
     time.sleep(a.start_delay)
     n = 0
     try:
-        while True:
+        while ros.ok():
             t_first, wall0 = None, time.monotonic()
             for topic, typ, t_ns, data in read_messages(bag, topics=topics):
                 if t_first is None:
@@ -66,6 +67,8 @@ def main(argv=None) -> int:
                 d = target - time.monotonic()
                 if d > 0:
                     time.sleep(d)
+                if not ros.ok():
+                    break
                 pubs[topic].publish_raw(data)
                 n += 1
             if not a.loop:
