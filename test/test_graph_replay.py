@@ -2,7 +2,6 @@
 in order, paced by the recorded times scaled by --rate; /clock too (best effort: in order, the
 recorded stamps); Ctrl-C stops a --loop replay cleanly (exit 0, the count printed)."""
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -74,7 +73,7 @@ def _listener(env, timeout):
 
 def test_replay_republishes_every_message_with_its_timing(tmp_path):
     js_data = _bag(str(tmp_path / 'bag'))
-    domain = random.randint(100, 200)
+    domain = ros.pick_domain_id()
     env = subprocess_env(domain)
     lis = _listener(env, 60)
     rate = 2.0
@@ -100,7 +99,7 @@ def test_replay_republishes_every_message_with_its_timing(tmp_path):
 
 def test_ctrl_c_stops_a_looping_replay_cleanly(tmp_path):
     _bag(str(tmp_path / 'bag'))
-    env = subprocess_env(random.randint(100, 200))
+    env = subprocess_env(ros.pick_domain_id())
     p = subprocess.Popen([sys.executable, REPLAY, str(tmp_path / 'bag'), '--loop', '--start-delay', '0.2'],
                          env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))

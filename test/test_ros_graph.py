@@ -2,7 +2,6 @@
 and ROS-2-looking discovery data (rt/ names, dds_ types, typehash and enclave USER_DATA)."""
 import json
 import os
-import random
 import subprocess
 import sys
 import time
@@ -158,7 +157,7 @@ def test_shutdown_stops_the_dds_threads_while_nodes_still_exist(config):
     issue 1937). With a user's CYCLONEDDS_URI there is no Domain object of ours whose deletion
     would do it."""
     from dcm_walking.ros._dds import LOOPBACK_XML
-    env = subprocess_env(random.randint(100, 200))
+    env = subprocess_env(ros.pick_domain_id())
     if config == 'user_cyclonedds_uri':
         env['CYCLONEDDS_URI'] = LOOPBACK_XML.format(max_index=40)
     p = subprocess.run([sys.executable, '-c', SHUTDOWN_PROBE], env=env, capture_output=True, text=True,
@@ -167,3 +166,30 @@ def test_shutdown_stops_the_dds_threads_while_nodes_still_exist(config):
     base, alive, after = (int(x) for x in p.stdout.split())
     assert alive > base, (base, alive)      # Cyclone runs its threads while the node lives
     assert after == base, (base, alive, after)
+
+
+def test_pick_domain_id_never_hands_out_a_domain_another_process_holds(tmp_path, monkeypatch):
+    """Concurrent runs must not share a DDS domain: ids are reserved with a lock file, held until
+    the process exits."""
+    monkeypatch.setenv('DCM_WALKING_DOMAIN_LOCK_DIR', str(tmp_path))
+    holder = subprocess.Popen([sys.executable, '-c', 'import sys, time\nfrom dcm_walking import ros\n'
+                               'ids = [ros.pick_domain_id() for _ in range(190)]\n'
+                               'print(" ".join(map(str, ids)), flush=True)\ntime.sleep(60)'],
+                              env=dict(subprocess_env(1), DCM_WALKING_DOMAIN_LOCK_DIR=str(tmp_path)),
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        held = set(map(int, holder.stdout.readline().split()))
+        assert len(held) == 190 and held <= set(range(1, 201))
+        from dcm_walking.ros import _common
+        monkeypatch.setattr(_common, '_held_domains', {})
+        mine = {ros.pick_domain_id() for _ in range(10)}
+        assert mine == set(range(1, 201)) - held            # the 10 ids nobody holds
+        with pytest.raises(RuntimeError, match='no free ROS domain id'):
+            ros.pick_domain_id()
+        for f in _common._held_domains.values():
+            f.close()
+    finally:
+        holder.kill()
+        holder.wait()
+    monkeypatch.setattr(_common, '_held_domains', {})
+    assert len({ros.pick_domain_id() for _ in range(5)}) == 5    # the holder's ids are free again

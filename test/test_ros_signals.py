@@ -6,7 +6,6 @@ A KeyboardInterrupt raised there is a SIGSEGV. A 5 s bombardment with a raising 
 run in 3 here; CI saw it once as sim_bridge exit code -11 after a Ctrl-C to walk.py.
 """
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -74,7 +73,7 @@ ros.shutdown()
 
 
 def test_signals_during_dds_takes_do_not_crash():
-    p = subprocess.run([sys.executable, '-c', BOMBARD, '3'], env=subprocess_env(random.randint(100, 200)),
+    p = subprocess.run([sys.executable, '-c', BOMBARD, '3'], env=subprocess_env(ros.pick_domain_id()),
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, (p.returncode, p.stderr[-2000:])
     taken, still_ok = (int(x) for x in p.stdout.split())
@@ -100,7 +99,7 @@ sys.exit(run_main(Slow, lambda n: ros.spin(n.node)))
 def test_node_stopped_during_start_up_exits_0_after_close(sig):
     """A stop during make() (models loading) is not a crash: the node finishes making, run()
     returns at once, close() runs, exit code 0."""
-    p = subprocess.Popen([sys.executable, '-c', NODE], env=subprocess_env(random.randint(100, 200)),
+    p = subprocess.Popen([sys.executable, '-c', NODE], env=subprocess_env(ros.pick_domain_id()),
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert p.stdout.readline().strip() == 'making'

@@ -1,9 +1,11 @@
 """Backend-independent pieces: QoS profiles from the contract, Time, Logger, domain ids."""
 from __future__ import annotations
 
+import fcntl
 import os
 import random
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 
@@ -208,13 +210,40 @@ class Logger:
 MAX_DOMAIN_ID = 232
 
 
-def pick_domain_id(seed=None) -> int:
-    """A random ROS_DOMAIN_ID in 1..200 for one run or test, so parallel runs never meet.
+_held_domains = {}   # domain id -> open lock file (held for the life of the process)
 
-    Not reproducible on purpose (seeded from pid, time and urandom unless `seed` is given);
-    it does not influence any computed result, only which ports DDS uses."""
-    if seed is None:
-        rng = random.Random((os.getpid() << 32) ^ time.time_ns() ^ int.from_bytes(os.urandom(4), 'little'))
-    else:
-        rng = random.Random(seed)
-    return rng.randint(1, 200)
+
+def domain_lock_dir() -> str:
+    return os.environ.get('DCM_WALKING_DOMAIN_LOCK_DIR',
+                          os.path.join(tempfile.gettempdir(), 'dcm_walking_domains'))
+
+
+def pick_domain_id(seed=None) -> int:
+    """A ROS_DOMAIN_ID in 1..200 for one run or test that no other process of this machine holds.
+
+    Random (seeded from pid, time and urandom unless `seed` is given: not reproducible on
+    purpose, it decides only which ports DDS uses), then reserved with an exclusive flock on
+    <domain_lock_dir()>/domain_<id>.lock, held until this process exits. Two runs started at the
+    same time used to meet on the same domain 1 time in 200 per pair and read each other's
+    topics (a benchmark trial got another run's velocity goal). With `seed`, the id is
+    returned as drawn, unreserved."""
+    if seed is not None:
+        return random.Random(seed).randint(1, 200)
+    rng = random.Random((os.getpid() << 32) ^ time.time_ns() ^ int.from_bytes(os.urandom(4), 'little'))
+    ids = list(range(1, 201))
+    rng.shuffle(ids)
+    lock_dir = domain_lock_dir()
+    os.makedirs(lock_dir, exist_ok=True)
+    for d in ids:
+        if d in _held_domains:
+            continue
+        f = open(os.path.join(lock_dir, 'domain_%d.lock' % d), 'a+')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _held_domains[d] = f
+        return d
+    raise RuntimeError('no free ROS domain id in 1..200: all are held by dcm_walking processes '
+                       '(lock files in %s)' % lock_dir)
