@@ -9,9 +9,9 @@ seeded, so deterministic). The bag of every run is analysed with the same code a
 
 Bounds, from measurements (README "Closed-loop tests"):
 - distance >= 0.8 m with 6 s of 0.2 m/s goal (the plan's first 0.6 s is double support);
-- DCM RMS error < 3 cm, the issue's bound. Measured on these 6 s walks: 2.24 / 2.62 / 2.25 /
-  2.80 cm (instantaneous/position, instantaneous/velocity, predictive/position,
-  predictive/velocity; lockstep, so the same on every run of a commit). The worst is 7 % under
+- DCM RMS error < 3 cm, the issue's bound. Measured on these walks: 2.26 / 2.65 / 2.21 /
+  2.88 cm (instantaneous/position, instantaneous/velocity, predictive/position,
+  predictive/velocity; lockstep, so the same on every run of a commit). The worst is 4 % under
   the bound. At 0.2 m/s the plan is below zmp_com.k_zmp_speed_range, so eq. (13) runs with
   slow_walking_k_zmp 1.0. The fast K_zmp 1.5 gives 3.0-4.0 cm here: a 10-50 Hz ripple. The runs
   that fell within 10 s had 6-12 cm. A late fall is caught by the `fell` check.
