@@ -249,11 +249,14 @@ dcm_controller:
                                     # better; 2.0 fell at 0.5 m/s; single runs, README 'What limits the speed')
       walking_k_com: [5.0, 5.0]     # K_com > omega (= 4.34 at 0.52 m)
       slow_walking_k_zmp: [1.0, 1.0]  # K_zmp when the plan walks at <= k_zmp_speed_range[0]: 1.5 adds a
-                                      # 10-50 Hz ripple to the DCM at 0.2 m/s (RMS 3.0-4.0 cm; 2.2-2.8 cm with 1.0)
-      k_zmp_speed_range: [0.25, 0.35] # [m/s] K_zmp goes linearly from slow_walking_k_zmp to walking_k_zmp
+                                      # 10-50 Hz ripple to the DCM at 0.2 m/s (RMS 3.0-4.0 cm; 2.2-2.9 cm with 1.0)
+      k_zmp_speed_range: [0.22, 0.28] # [m/s] K_zmp goes linearly from slow_walking_k_zmp to walking_k_zmp
                                       # over this planned speed (the paper's Exp. 2: speed needs a high K_zmp,
-                                      # a high K_zmp raises the oscillations)
-      k_zmp_speed_window: 2.0         # [s] planned speed = the DCM reference's mean speed over this window
+                                      # a high K_zmp raises the oscillations). A 0.2 m/s plan peaks at 0.21, a
+                                      # 0.3 m/s plan walks at >= 0.29; with [0.25, 0.35] predictive/velocity fell
+                                      # at 0.35 m/s (K_zmp 1.4-1.5) where 1.5 walked
+      k_zmp_speed_window: 2.0         # [s] planned speed = the highest mean DCM-reference speed over this
+                                      # window in the plan ahead (zmp_com.planned_speed)
       standing_k_zmp: [0.5, 0.5]
       standing_k_com: [4.5, 4.5]
       gain_transition_duration: 1.0 # [s] min-jerk blend between the gain sets (paper Sec. IV)

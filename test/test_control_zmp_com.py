@@ -180,20 +180,28 @@ def test_speed_scheduled_k_zmp_is_linear_between_the_speed_bounds():
         presets.zmp_com(k_zmp_speed_window=0.0)
 
 
-def test_planned_speed_is_the_mean_reference_speed_over_the_window():
+def test_planned_speed_is_the_highest_mean_reference_speed_ahead():
     dt = 0.01
     t = np.arange(0, 3.0 + dt / 2, dt)
-    # 0.3 m/s forward with a lateral sway of period 1 s (two steps): over a whole period the sway cancels
+    # 0.3 m/s forward with a lateral sway of period 1 s (two steps): over 2 s the sway cancels
     xi = np.column_stack([0.3 * t, 0.03 * np.sin(2 * np.pi * t)])
     assert planned_speed(xi, 0, dt, 2.0) == pytest.approx(0.3, rel=1e-9)
-    assert planned_speed(xi, 150, dt, 2.0) == pytest.approx(0.3, rel=1e-9)    # window clipped to 1.5 s
+    assert planned_speed(xi, 150, dt, 2.0) == pytest.approx(0.3, rel=1e-9)    # 1.5 s left: their mean
     assert planned_speed(xi, len(t) - 1, dt, 2.0) == 0.0                       # nothing ahead
-    standing = np.zeros((300, 2))
-    assert planned_speed(standing, 0, dt, 2.0) == 0.0
+    assert planned_speed(np.zeros((300, 2)), 0, dt, 2.0) == 0.0
+    # a start: 1 s standing, then 0.4 m/s; the speed ahead is seen from the start
+    start = np.column_stack([np.maximum(0.0, 0.4 * (t - 1.0)), 0 * t])
+    assert planned_speed(start, 0, dt, 1.0) == pytest.approx(0.4, rel=1e-9)
+    # a stop: 0.4 m/s for 1 s, then standing; the gain stays up while there is speed ahead
+    stop = np.column_stack([0.4 * np.minimum(t, 1.0), 0 * t])
+    assert planned_speed(stop, 0, dt, 1.0) == pytest.approx(0.4, rel=1e-9)
+    assert planned_speed(stop, 50, dt, 1.0) == pytest.approx(0.2, rel=1e-9)    # half the window moving
+    assert planned_speed(stop, 150, dt, 1.0) == 0.0
 
 
 def test_controller_walking_gain_follows_the_planned_speed():
-    c = presets.zmp_com(gain_transition_duration=0.0, walking_k_zmp=(1.5, 1.5), slow_walking_k_zmp=(1.0, 1.0))
+    c = presets.zmp_com(gain_transition_duration=0.0, walking_k_zmp=(1.5, 1.5), slow_walking_k_zmp=(1.0, 1.0),
+                        k_zmp_speed_range=(0.25, 0.35))
     zc = ZmpComController(c)
     zc.reset([0, 0], walking=True)
     for v, k in ((0.2, 1.0), (0.3, 1.25), (0.5, 1.5), (float('nan'), 1.5), (0.0, 1.0)):

@@ -9,7 +9,8 @@ blend (s = 10 tau^3 - 15 tau^4 + 6 tau^5) from the gains in use at that instant 
 so the gains are C2 in time whenever a blend runs to completion.
 
 The walking K_zmp is further scheduled on the planned walking speed v (set_planned_speed; the
-pipeline takes the DCM reference's mean speed over a window of the plan):
+pipeline takes planned_speed(): the highest mean speed of the DCM reference over a window
+anywhere in the plan ahead):
 K_zmp = slow_walking_k_zmp for v <= v_lo, walking_k_zmp for v >= v_hi, linear in between
 (k_zmp_speed_range = (v_lo, v_hi)). The paper (Sec. IV-B, Exp. 2) meets both sides of this:
 fast walking needs a high K_zmp to track the fast ZMP variations, and a high K_zmp raises the
@@ -36,7 +37,7 @@ class ZmpComConfig:
     Suggested (omega = 4.30 at z0 = 0.53): dt 0.01, com_height 0.53, gravity 9.81,
     walking_k_zmp (1.0, 1.0), walking_k_com (5.0, 5.0), standing_k_zmp (0.5, 0.5),
     standing_k_com (4.5, 4.5), gain_transition_duration 1.0, slow_walking_k_zmp = walking_k_zmp
-    (no speed schedule), k_zmp_speed_range (0.25, 0.35), k_zmp_speed_window 2.0.
+    (no speed schedule), k_zmp_speed_range (0.22, 0.28), k_zmp_speed_window 2.0.
     Caution: the measured ZMP reacts to the derivative of the commanded CoM velocity; at
     100 Hz with a stiff whole-body layer (CoM velocity lag tau), K_zmp / (tau omega^2) must stay
     below ~1 or the sampled loop oscillates (tests: tau 0.05 s, K_zmp 1).
@@ -51,7 +52,7 @@ class ZmpComConfig:
     gain_transition_duration: float        #: min-jerk blend time between the sets [s]; 0 = step
     slow_walking_k_zmp: Tuple[float, float]  #: K_zmp while walking at planned speed <= v_lo [1/s]
     k_zmp_speed_range: Tuple[float, float]   #: (v_lo, v_hi): walking_k_zmp from v_hi on [m/s]
-    k_zmp_speed_window: float              #: planned speed = mean DCM reference speed over this [s]
+    k_zmp_speed_window: float              #: planned speed: mean DCM reference speeds over this [s]
 
     def __post_init__(self):
         validate_zmp_com(self)
@@ -86,12 +87,21 @@ def validate_zmp_com(c: ZmpComConfig) -> None:
 
 
 def planned_speed(xi_ref: np.ndarray, k: int, dt: float, window: float) -> float:
-    """Mean speed of the DCM reference (M, 2) from sample k over `window` seconds (clipped to the
-    samples there are; 0 with fewer than two): |xi[k + n] - xi[k]| / (n dt)."""
-    n = min(int(round(window / dt)), len(xi_ref) - 1 - int(k))
-    if n < 1:
+    """The planned walking speed at sample k of the DCM reference xi_ref (M, 2): the highest mean
+    speed |xi[j + n] - xi[j]| / (n dt), n = window / dt, over the stretches j >= k of the plan
+    still ahead. With fewer than n samples left, the mean speed over what is left; 0 with fewer
+    than two. Looking ahead, the gain is up before a start from standing; taking the highest,
+    it stays up while a stop slows the robot down."""
+    k = int(k)
+    left = len(xi_ref) - 1 - k
+    if left < 1:
         return 0.0
-    return float(np.linalg.norm(np.asarray(xi_ref[k + n]) - np.asarray(xi_ref[k])) / (n * dt))
+    xi = np.asarray(xi_ref, float)
+    n = int(round(window / dt))
+    if left <= n:
+        return float(np.linalg.norm(xi[-1] - xi[k]) / (left * dt))
+    d = xi[k + n:] - xi[k:len(xi) - n]
+    return float(np.sqrt((d * d).sum(axis=1)).max() / (n * dt))
 
 
 def speed_scheduled_k_zmp(c: ZmpComConfig, v: float) -> np.ndarray:
