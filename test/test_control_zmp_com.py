@@ -201,7 +201,7 @@ def test_planned_speed_is_the_highest_mean_reference_speed_ahead():
 
 def test_controller_walking_gain_follows_the_planned_speed():
     c = presets.zmp_com(gain_transition_duration=0.0, walking_k_zmp=(1.5, 1.5), slow_walking_k_zmp=(1.0, 1.0),
-                        k_zmp_speed_range=(0.25, 0.35))
+                        k_zmp_speed_range=(0.25, 0.35), k_zmp_rate_limits=(1e3, 1e3))
     zc = ZmpComController(c)
     zc.reset([0, 0], walking=True)
     for v, k in ((0.2, 1.0), (0.3, 1.25), (0.5, 1.5), (float('nan'), 1.5), (0.0, 1.0)):
@@ -217,6 +217,32 @@ def test_controller_walking_gain_follows_the_planned_speed():
     zc.set_input([0, 0], [0, 0], [0, 0], [0, 0], [0, 0])
     zc.advance()
     np.testing.assert_allclose(zc.output().k_zmp, [0.5, 0.5])
+
+
+def test_scheduled_gain_moves_at_its_rate_limits():
+    """Rise 1 /s per s, fall 0.25: 1.0 -> 1.5 in 0.5 s, back in 2 s, linear, never a step."""
+    c = presets.zmp_com(gain_transition_duration=0.0, walking_k_zmp=(1.5, 1.5), slow_walking_k_zmp=(1.0, 1.0),
+                        k_zmp_speed_range=(0.22, 0.28), k_zmp_rate_limits=(1.0, 0.25))
+    with pytest.raises(ValueError, match='k_zmp_rate_limits'):
+        presets.zmp_com(k_zmp_rate_limits=(1.0, 0.0))
+    zc = ZmpComController(c)
+    zc.reset([0, 0], walking=True)
+
+    def run(v, n):
+        ks = []
+        for _ in range(n):
+            zc.set_planned_speed(v)
+            zc.set_input([0, 0], [0, 0], [0, 0], [0, 0], [0, 0])
+            zc.advance()
+            ks.append(zc.output().k_zmp[0])
+        return np.array(ks)
+    up = run(0.5, 60)
+    np.testing.assert_allclose(up[:50], 1.0 + 0.01 * np.arange(1, 51), atol=1e-12)
+    assert np.all(up[50:] == pytest.approx(1.5))
+    down = run(0.0, 210)
+    np.testing.assert_allclose(down[:200], 1.5 - 0.0025 * np.arange(1, 201), atol=1e-12)
+    assert np.all(down[200:] == pytest.approx(1.0))
+    assert np.max(np.abs(np.diff(np.r_[up, down]))) <= 0.01 + 1e-12
 
 
 def test_stable_dcm_model():

@@ -12,7 +12,10 @@ The walking K_zmp is further scheduled on the planned walking speed v (set_plann
 pipeline takes planned_speed(): the highest mean speed of the DCM reference over a window
 anywhere in the plan ahead):
 K_zmp = slow_walking_k_zmp for v <= v_lo, walking_k_zmp for v >= v_hi, linear in between
-(k_zmp_speed_range = (v_lo, v_hi)). The paper (Sec. IV-B, Exp. 2) meets both sides of this:
+(k_zmp_speed_range = (v_lo, v_hi)), and the walking K_zmp in use moves towards that value by at
+most k_zmp_rate_limits = (rise, fall) per second: no step in the gains, and the gain stays up
+while a stop from a fast walk takes its last steps. The paper (Sec. IV-B, Exp. 2) meets both
+sides of this:
 fast walking needs a high K_zmp to track the fast ZMP variations, and a high K_zmp raises the
 robot's oscillations. The schedule gives each its gain.
 
@@ -37,7 +40,8 @@ class ZmpComConfig:
     Suggested (omega = 4.30 at z0 = 0.53): dt 0.01, com_height 0.53, gravity 9.81,
     walking_k_zmp (1.0, 1.0), walking_k_com (5.0, 5.0), standing_k_zmp (0.5, 0.5),
     standing_k_com (4.5, 4.5), gain_transition_duration 1.0, slow_walking_k_zmp = walking_k_zmp
-    (no speed schedule), k_zmp_speed_range (0.22, 0.28), k_zmp_speed_window 2.0.
+    (no speed schedule), k_zmp_speed_range (0.22, 0.28), k_zmp_speed_window 2.0,
+    k_zmp_rate_limits (1.0, 0.25).
     Caution: the measured ZMP reacts to the derivative of the commanded CoM velocity; at
     100 Hz with a stiff whole-body layer (CoM velocity lag tau), K_zmp / (tau omega^2) must stay
     below ~1 or the sampled loop oscillates (tests: tau 0.05 s, K_zmp 1).
@@ -53,6 +57,7 @@ class ZmpComConfig:
     slow_walking_k_zmp: Tuple[float, float]  #: K_zmp while walking at planned speed <= v_lo [1/s]
     k_zmp_speed_range: Tuple[float, float]   #: (v_lo, v_hi): walking_k_zmp from v_hi on [m/s]
     k_zmp_speed_window: float              #: planned speed: mean DCM reference speeds over this [s]
+    k_zmp_rate_limits: Tuple[float, float]   #: (rise, fall) of the scheduled K_zmp [1/s per s]
 
     def __post_init__(self):
         validate_zmp_com(self)
@@ -84,6 +89,9 @@ def validate_zmp_com(c: ZmpComConfig) -> None:
         raise ValueError('k_zmp_speed_range must be (v_lo, v_hi) with 0 <= v_lo < v_hi, got %s' % (v,))
     if not (np.isfinite(c.k_zmp_speed_window) and c.k_zmp_speed_window > 0):
         raise ValueError('k_zmp_speed_window must be > 0, got %r' % (c.k_zmp_speed_window,))
+    rl = as_vec2('k_zmp_rate_limits', c.k_zmp_rate_limits)
+    if not np.all(rl > 0):
+        raise ValueError('k_zmp_rate_limits (rise, fall) must be > 0 [1/s per s], got %s' % (rl,))
 
 
 def planned_speed(xi_ref: np.ndarray, k: int, dt: float, window: float) -> float:
@@ -184,8 +192,10 @@ class ZmpComController:
         self._walking_k_com = walking[1].copy()
         self._schedule = GainSchedule(standing, walking, config.gain_transition_duration,
                                       config.dt, walking_now=False)
-        self.planned_speed = None
-        self.set_planned_speed(0.0)
+        self.planned_speed = 0.0
+        self._k_zmp_target = speed_scheduled_k_zmp(config, 0.0)
+        self._k_zmp_walking = self._k_zmp_target.copy()
+        self._apply_walking_k_zmp()
         self._x_star = None
         self._inp = None
         self._out = None
@@ -203,8 +213,17 @@ class ZmpComController:
         if not np.isfinite(v):
             return
         self.planned_speed = float(v)
-        self._schedule.set_walking_gains(np.stack([speed_scheduled_k_zmp(self.config, v),
-                                                   self._walking_k_com]))
+        self._k_zmp_target = speed_scheduled_k_zmp(self.config, v)
+
+    def _apply_walking_k_zmp(self) -> None:
+        self._schedule.set_walking_gains(np.stack([self._k_zmp_walking, self._walking_k_com]))
+
+    def _rate_limit_walking_k_zmp(self) -> None:
+        """The walking K_zmp one tick closer to the scheduled value (k_zmp_rate_limits)."""
+        rise, fall = (float(x) * self.config.dt for x in self.config.k_zmp_rate_limits)
+        d = np.clip(self._k_zmp_target - self._k_zmp_walking, -fall, rise)
+        self._k_zmp_walking = self._k_zmp_walking + d
+        self._apply_walking_k_zmp()
 
     @property
     def walking(self) -> bool:
@@ -222,6 +241,7 @@ class ZmpComController:
         r_ref, r, x_ref, xd_ref, x = self._inp
         if self._x_star is None:
             self._x_star = x.copy()
+        self._rate_limit_walking_k_zmp()
         k = self._schedule.advance()
         k_zmp, k_com = k[0], k[1]
         xdot_star = xd_ref - k_zmp * (r_ref - r) + k_com * (x_ref - x)

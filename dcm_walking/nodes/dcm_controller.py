@@ -75,7 +75,8 @@ def read_config(P: Params) -> dict:
                       gain_transition_duration=P.float('zmp_com.gain_transition_duration'),
                       slow_walking_k_zmp=_pair(P, 'zmp_com.slow_walking_k_zmp'),
                       k_zmp_speed_range=_pair(P, 'zmp_com.k_zmp_speed_range'),
-                      k_zmp_speed_window=P.float('zmp_com.k_zmp_speed_window'), **common)
+                      k_zmp_speed_window=P.float('zmp_com.k_zmp_speed_window'),
+                      k_zmp_rate_limits=_pair(P, 'zmp_com.k_zmp_rate_limits'), **common)
     est = StateEstimatorConfig(
         odometry=LeggedOdometryConfig(
             base_source=P.choice('estimation.base_source', ('legged_odometry', 'ground_truth')),
