@@ -257,10 +257,12 @@ dcm_controller:
                                       # at 0.35 m/s (K_zmp 1.4-1.5) where 1.5 walked
       k_zmp_speed_window: 2.0         # [s] planned speed = the highest mean DCM-reference speed over this
                                       # window in the plan ahead (zmp_com.planned_speed)
-      k_zmp_rate_limits: [1.0, 0.25]  # [1/s per s] rise / fall of the walking K_zmp towards its scheduled value:
-                                      # no gain steps; a stop from 0.55 m/s drops the planned speed to 0.03 at
-                                      # once, and with the gain following at once instantaneous/position fell
-                                      # in its last steps (noise seed 1), where a constant 1.5 stood
+      k_zmp_rate_limits: [50.0, 0.25] # [1/s per s] rise / fall of the walking K_zmp towards its scheduled value.
+                                      # Fall 0.25: a stop from 0.55 m/s drops the planned speed to 0.03 at once,
+                                      # and with the gain following at once instantaneous/position fell in its last
+                                      # steps (noise seed 1), where a constant 1.5 stood. Rise 50 (0.5 per tick, so
+                                      # at once): with 1.0 the start changed and instantaneous/position fell at
+                                      # 0.475-0.5 m/s (Table I 0.463), where the gain at once walked 0.5 and 0.575
       standing_k_zmp: [0.5, 0.5]
       standing_k_com: [4.5, 4.5]
       gain_transition_duration: 1.0 # [s] min-jerk blend between the gain sets (paper Sec. IV)

@@ -40,7 +40,7 @@ def zmp_com(**overrides) -> ZmpComConfig:
              walking_k_com=(5.0, 5.0), standing_k_zmp=(0.5, 0.5), standing_k_com=(4.5, 4.5),
              gain_transition_duration=1.0, slow_walking_k_zmp=(1.0, 1.0),
              k_zmp_speed_range=(0.22, 0.28), k_zmp_speed_window=2.0,
-             k_zmp_rate_limits=(1.0, 0.25))
+             k_zmp_rate_limits=(50.0, 0.25))
     d.update(overrides)
     return ZmpComConfig(**d)
 

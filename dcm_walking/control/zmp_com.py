@@ -41,7 +41,7 @@ class ZmpComConfig:
     walking_k_zmp (1.0, 1.0), walking_k_com (5.0, 5.0), standing_k_zmp (0.5, 0.5),
     standing_k_com (4.5, 4.5), gain_transition_duration 1.0, slow_walking_k_zmp = walking_k_zmp
     (no speed schedule), k_zmp_speed_range (0.22, 0.28), k_zmp_speed_window 2.0,
-    k_zmp_rate_limits (1.0, 0.25).
+    k_zmp_rate_limits (50.0, 0.25).
     Caution: the measured ZMP reacts to the derivative of the commanded CoM velocity; at
     100 Hz with a stiff whole-body layer (CoM velocity lag tau), K_zmp / (tau omega^2) must stay
     below ~1 or the sampled loop oscillates (tests: tau 0.05 s, K_zmp 1).
