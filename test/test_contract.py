@@ -349,9 +349,14 @@ def test_start_barrier_counts_the_imu_readers_of_the_run():
     from dcm_walking.tools import walk
     files = [PARAMS, os.path.join(VARIANTS_DIR, 'instantaneous_position.yaml')]
     ov = {n: {} for n in walk.NODES}
-    assert walk.imu_readers(files, ov) == 2
+
+    def readers():
+        configs, errors = walk.node_configs(files, ov)
+        assert errors == []
+        return walk.imu_readers(configs)
+    assert readers() == 2
     ov['planner']['heading.enabled'] = False
-    assert walk.imu_readers(files, ov) == 1
+    assert readers() == 1
     ov['dcm_controller']['estimation.use_imu_roll_pitch'] = True
     ov['recorder']['topics'] = ['/joint_states']
-    assert walk.imu_readers(files, ov) == 1
+    assert readers() == 1

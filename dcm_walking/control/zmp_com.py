@@ -115,10 +115,38 @@ def planned_speed(xi_ref: np.ndarray, k: int, dt: float, window: float) -> float
 def speed_scheduled_k_zmp(c: ZmpComConfig, v: float) -> np.ndarray:
     """Walking K_zmp at planned speed v: slow_walking_k_zmp up to v_lo, walking_k_zmp from v_hi,
     linear in between (see the module docstring)."""
-    v_lo, v_hi = (float(x) for x in c.k_zmp_speed_range)
-    s = float(np.clip((float(v) - v_lo) / (v_hi - v_lo), 0.0, 1.0))
-    k_slow = as_vec2('slow_walking_k_zmp', c.slow_walking_k_zmp)
-    return k_slow + s * (as_vec2('walking_k_zmp', c.walking_k_zmp) - k_slow)
+    return SpeedScheduledKzmp(c).target(v)
+
+
+class SpeedScheduledKzmp:
+    """The walking K_zmp of the speed schedule: target(v) from the planned speed, and the value in
+    use, which moves towards the latest target by at most k_zmp_rate_limits per second.
+    Per tick: set_speed(v) (optional), advance() -> K_zmp for this tick."""
+
+    def __init__(self, c: ZmpComConfig):
+        self._v_lo, self._v_hi = (float(x) for x in c.k_zmp_speed_range)
+        self._k_slow = as_vec2('slow_walking_k_zmp', c.slow_walking_k_zmp)
+        self._k_span = as_vec2('walking_k_zmp', c.walking_k_zmp) - self._k_slow
+        self._rise, self._fall = (float(x) * c.dt for x in c.k_zmp_rate_limits)
+        self.speed = 0.0
+        self._target = self.target(0.0)
+        self.value = self._target.copy()
+
+    def target(self, v: float) -> np.ndarray:
+        s = min(1.0, max(0.0, (float(v) - self._v_lo) / (self._v_hi - self._v_lo)))
+        return self._k_slow + s * self._k_span
+
+    def set_speed(self, v: float) -> None:
+        """Planned walking speed [m/s] (non-finite: ignored, the last target stays)."""
+        if np.isfinite(v):
+            self.speed = float(v)
+            self._target = self.target(v)
+
+    def advance(self) -> np.ndarray:
+        d = self._target - self.value
+        if d.any():
+            self.value = self.value + np.clip(d, -self._fall, self._rise)
+        return self.value
 
 
 @dataclass
@@ -189,13 +217,12 @@ class ZmpComController:
                              as_vec2('standing_k_com', config.standing_k_com)])
         walking = np.stack([as_vec2('walking_k_zmp', config.walking_k_zmp),
                             as_vec2('walking_k_com', config.walking_k_com)])
-        self._walking_k_com = walking[1].copy()
+        self._k_com_walking = walking[1]
+        self._k_zmp = SpeedScheduledKzmp(config)
+        self._k_zmp_in_set = self._k_zmp.value       # the K_zmp in the schedule's walking set
+        walking[0] = self._k_zmp_in_set
         self._schedule = GainSchedule(standing, walking, config.gain_transition_duration,
                                       config.dt, walking_now=False)
-        self.planned_speed = 0.0
-        self._k_zmp_target = speed_scheduled_k_zmp(config, 0.0)
-        self._k_zmp_walking = self._k_zmp_target.copy()
-        self._apply_walking_k_zmp()
         self._x_star = None
         self._inp = None
         self._out = None
@@ -210,20 +237,11 @@ class ZmpComController:
 
     def set_planned_speed(self, v: float) -> None:
         """Planned walking speed [m/s] for the walking K_zmp schedule (non-finite: ignored)."""
-        if not np.isfinite(v):
-            return
-        self.planned_speed = float(v)
-        self._k_zmp_target = speed_scheduled_k_zmp(self.config, v)
+        self._k_zmp.set_speed(v)
 
-    def _apply_walking_k_zmp(self) -> None:
-        self._schedule.set_walking_gains(np.stack([self._k_zmp_walking, self._walking_k_com]))
-
-    def _rate_limit_walking_k_zmp(self) -> None:
-        """The walking K_zmp one tick closer to the scheduled value (k_zmp_rate_limits)."""
-        rise, fall = (float(x) * self.config.dt for x in self.config.k_zmp_rate_limits)
-        d = np.clip(self._k_zmp_target - self._k_zmp_walking, -fall, rise)
-        self._k_zmp_walking = self._k_zmp_walking + d
-        self._apply_walking_k_zmp()
+    @property
+    def planned_speed(self) -> float:
+        return self._k_zmp.speed
 
     @property
     def walking(self) -> bool:
@@ -241,7 +259,10 @@ class ZmpComController:
         r_ref, r, x_ref, xd_ref, x = self._inp
         if self._x_star is None:
             self._x_star = x.copy()
-        self._rate_limit_walking_k_zmp()
+        k_zmp_walking = self._k_zmp.advance()
+        if k_zmp_walking is not self._k_zmp_in_set:      # it moved: the walking set follows
+            self._k_zmp_in_set = k_zmp_walking
+            self._schedule.set_walking_gains(np.stack([k_zmp_walking, self._k_com_walking]))
         k = self._schedule.advance()
         k_zmp, k_com = k[0], k[1]
         xdot_star = xd_ref - k_zmp * (r_ref - r) + k_com * (x_ref - x)

@@ -43,13 +43,18 @@ def read_node_config(module: str, argv: list):
     return mod.read_config(Params(node))
 
 
+def node_config(module: str, argv: list):
+    """(config, None) if the node `module` accepts its parameters in argv, else (None, the
+    one-line error)."""
+    try:
+        return read_node_config(module, argv), None
+    except (ParameterError, ValueError) as e:
+        return None, '%s: %s' % (importlib.import_module(module).NODE_NAME, e)
+
+
 def check_node(module: str, argv: list):
     """None if the node `module` accepts its parameters in argv, else the one-line error."""
-    try:
-        read_node_config(module, argv)
-    except (ParameterError, ValueError) as e:
-        return '%s: %s' % (importlib.import_module(module).NODE_NAME, e)
-    return None
+    return node_config(module, argv)[1]
 
 
 def check_sections(params_files, node_names) -> list:

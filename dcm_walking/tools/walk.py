@@ -107,7 +107,7 @@ def node_argv(name, files, overrides):
 
 def run(a) -> int:
     from dcm_walking import ros
-    from dcm_walking.nodes.preflight import check_node, check_sections
+    from dcm_walking.nodes.preflight import check_sections
     from dcm_walking.tools import scenario as scmod
     from dcm_walking.tools.supervisor import Supervisor
 
@@ -146,19 +146,14 @@ def run(a) -> int:
         ov['sim_bridge']['seed'] = a.seed
     ov['recorder']['bag_path'] = bag
     # -- preflight: every node's parameters, before anything starts ---------------------------
-    errors = []
-    for n, mod in NODES.items():
-        argv = node_argv(n, files, ov[n])[2:]
-        err = check_node(mod, ['x'] + argv[1:])
-        if err:
-            errors.append(err)
+    configs, errors = node_configs(files, ov)
     errors += check_sections(files, list(NODES))
     if errors:
         for e in errors:
             print('error: %s' % e, file=sys.stderr)
         print('error: nothing started (fix the parameter files above)', file=sys.stderr)
         return 2
-    ov['sim_bridge']['startup_wait_imu_subscribers'] = imu_readers(files, ov)
+    ov['sim_bridge']['startup_wait_imu_subscribers'] = imu_readers(configs)
     os.makedirs(run_dir)
     with open(os.path.join(run_dir, 'command.json'), 'w') as f:
         json.dump({'argv': sys.argv, 'params_files': files, 'overrides': ov}, f, indent=1)
@@ -311,17 +306,28 @@ def print_summary(s: dict):
     print('-' * 60)
 
 
-def imu_readers(files, ov) -> int:
-    """How many nodes of this run read /imu/data (from their own parameters): the recorder if it
-    records it, the planner with the heading hold, the dcm_controller with IMU roll/pitch. The
-    bridge's start barrier waits for all of them (a walk starting at t = 0 waits for IMU sample 0)."""
-    from dcm_walking.nodes.preflight import read_node_config
+def node_configs(files, ov):
+    """({node: its config}, [one-line errors]): every node's parameters read as the node will
+    read them (preflight, before anything starts)."""
+    from dcm_walking.nodes.preflight import node_config
+    configs, errors = {}, []
+    for n, mod in NODES.items():
+        cfg, err = node_config(mod, ['x'] + node_argv(n, files, ov[n])[3:])
+        if err:
+            errors.append(err)
+        else:
+            configs[n] = cfg
+    return configs, errors
 
-    def cfg(n):
-        return read_node_config(NODES[n], ['x'] + node_argv(n, files, ov[n])[3:])
-    n = int(cfg('planner')['heading'].enabled)
-    n += int(cfg('dcm_controller')['pipeline'].estimator.odometry.use_imu_roll_pitch)
-    n += int('/imu/data' in cfg('recorder')[1])
+
+def imu_readers(configs) -> int:
+    """How many nodes of this run read /imu/data (from their configs, node_configs()): the
+    recorder if it records it, the planner with the heading hold, the dcm_controller with IMU
+    roll/pitch. The bridge's start barrier waits for all of them (a walk starting at t = 0 waits
+    for IMU sample 0)."""
+    n = int(configs['planner']['heading'].enabled)
+    n += int(configs['dcm_controller']['pipeline'].estimator.odometry.use_imu_roll_pitch)
+    n += int('/imu/data' in configs['recorder'][1])
     return n
 
 
