@@ -2,8 +2,6 @@
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
-export MUJOCO_GL ?= osmesa
-export PYOPENGL_PLATFORM ?= osmesa
 
 .PHONY: venv walk test test-all bench clean
 

@@ -84,6 +84,8 @@ recorder:
     compression: zstd               # zstd | none (per chunk)
     history_depth: 1000             # reader history per topic (at least the contract's depth): a recorder that
                                     # falls behind on a loaded machine must not lose reliable samples
+    tf_period_s: 0.02               # [s] sim time between the /tf messages the recorder writes from the states
+    robot_name: iCubGazeboV2_7      # URDF whose links /tf carries
 
 planner:
   ros__parameters:

@@ -18,35 +18,24 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from dcm_walking import validation
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, run_main, set_quat_xyzw,
+from dcm_walking.nodes import tf
+from dcm_walking.nodes.common import (NS, Params, read_posture, Throttled, diag_msg, pub, run_main, set_quat_xyzw,
                                       set_stamp, set_vec, stamp_to_ns, sub)
 from dcm_walking.robot import icub
-from dcm_walking.robot.icub import StandingPostureConfig
 from dcm_walking.ros import Node, ok, spin_once
-from dcm_walking.ros.msg import (Clock, Imu, JointState, Odometry, String, TFMessage,
-                                 TransformStamped, WrenchStamped)
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
 from dcm_walking.timing import StageTimers
 
 from .model import CONES, GroupGains, ModelConfig
 from .sim import IcubSim, SensorConfig, SimConfig
 
 NODE_NAME = 'sim_bridge'
-
-
-def read_posture(P: Params) -> StandingPostureConfig:
-    """The standing posture shared by the bridge (initial state) and the wbc (walking posture)."""
-    seed_names = P.strs('posture.seed_joints')
-    seed_values = P.floats('posture.seed_values')
-    if len(seed_names) != len(seed_values):
-        raise ValueError('posture.seed_joints and posture.seed_values differ in length')
-    return StandingPostureConfig(com_height=P.float('posture.com_height'),
-                                 foot_width=P.float('posture.foot_width'),
-                                 com_x_offset=P.float('posture.com_x_offset'),
-                                 torso_pitch=P.float('posture.torso_pitch'),
-                                 s_seed=tuple(zip(seed_names, seed_values)))
 
 
 def _gains(P: Params, prefix: str) -> GroupGains:
@@ -138,10 +127,14 @@ class SimBridge:
                      'r': pub(n, WrenchStamped, '/ft/r_foot/wrench')}
         self.p_imu = pub(n, Imu, '/imu/data')
         self.p_odom = pub(n, Odometry, '/ground_truth/odom')
-        self.p_tf = pub(n, TFMessage, '/tf')
-        self.p_tf_static = pub(n, TFMessage, '/tf_static')
+        # live /tf only where rclpy has tf2_msgs (the recorder writes /tf into bags either way)
+        self.p_tf = self.p_tf_static = None
+        if tf.tf2_msgs_available():
+            from tf2_msgs.msg import TFMessage
+            self.p_tf = pub(n, TFMessage, '/tf')
+            self.p_tf_static = pub(n, TFMessage, '/tf_static')
         self.p_desc = pub(n, String, '/robot_description')
-        from dcm_walking.ros.msg import DiagnosticArray
+        from diagnostic_msgs.msg import DiagnosticArray
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
         sub(n, JointState, '/joint_command', self._on_command)
         sub(n, WrenchStamped, '/sim/push', self._on_push)
@@ -157,9 +150,8 @@ class SimBridge:
         desc = String()
         desc.data = icub.urdf_text(model_cfg.robot_name)
         self.p_desc.publish(desc)
-        self.p_tf_static.publish(TFMessage())
-        self._body_frames = [(f.name, i) for i, f in enumerate(self.robot.model.frames)
-                             if f.type == pin.FrameType.BODY]
+        if self.p_tf_static is not None:
+            self.p_tf_static.publish(tf.tf_message_cdr(0, []))
         n.get_logger().info('sim_bridge ready: %s, %s mode, %s sensors, %s'
                             % (model_cfg.robot_name, mode, sensors.profile,
                                'lockstep' if self.lockstep else 'real-time'))
@@ -245,7 +237,7 @@ class SimBridge:
         set_vec(od.twist.twist.linear, st.base_twist_local[:3])
         set_vec(od.twist.twist.angular, st.base_twist_local[3:])
         self.p_odom.publish(od)
-        if self.tf_every > 0 and self.k % self.tf_every == 0:
+        if self.p_tf is not None and self.tf_every > 0 and self.k % self.tf_every == 0:
             self._publish_tf(t_ns, st.base_q)
         if st.fallen and self.fall_time is None:
             self.fall_time = st.fall_time
@@ -253,23 +245,7 @@ class SimBridge:
         return st
 
     def _publish_tf(self, t_ns, q):
-        model, data = self.robot.model, self.robot.data
-        pin.framesForwardKinematics(model, data, q)
-        tfs = []
-        for name, fid in self._body_frames:
-            if name in ('universe',):
-                continue
-            M = data.oMf[fid]
-            ts = TransformStamped()
-            set_stamp(ts.header.stamp, t_ns)
-            ts.header.frame_id = 'odom'
-            ts.child_frame_id = name
-            set_vec(ts.transform.translation, M.translation)
-            set_quat_xyzw(ts.transform.rotation, pin.Quaternion(M.rotation).coeffs())
-            tfs.append(ts)
-        m = TFMessage()
-        m.transforms = tfs
-        self.p_tf.publish(m)
+        self.p_tf.publish(tf.tf_message_cdr(t_ns, self.robot.body_placements(q)))
 
     def _publish_diag(self, t_ns, full: bool):
         state = 'fallen' if self.fall_time is not None else 'running'

@@ -8,7 +8,7 @@ import numpy as np
 
 from dcm_walking import contract
 from dcm_walking.ros import qos_from_contract
-from dcm_walking.ros.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 NS = 1_000_000_000
 
@@ -57,6 +57,20 @@ class Params:
         self.node.check_parameters_complete()
 
 
+def read_posture(P: Params) -> "StandingPostureConfig":
+    """The standing posture shared by the bridge (initial state) and the wbc (walking posture)."""
+    from dcm_walking.robot.icub import StandingPostureConfig
+    seed_names = P.strs('posture.seed_joints')
+    seed_values = P.floats('posture.seed_values')
+    if len(seed_names) != len(seed_values):
+        raise ValueError('posture.seed_joints and posture.seed_values differ in length')
+    return StandingPostureConfig(com_height=P.float('posture.com_height'),
+                                 foot_width=P.float('posture.foot_width'),
+                                 com_x_offset=P.float('posture.com_x_offset'),
+                                 torso_pitch=P.float('posture.torso_pitch'),
+                                 s_seed=tuple(zip(seed_names, seed_values)))
+
+
 def stamp_to_ns(stamp) -> int:
     return int(stamp.sec) * NS + int(stamp.nanosec)
 
@@ -91,10 +105,10 @@ def sub(node, msg_type, topic: str, callback, raw: bool = False, min_depth: int 
 
 
 def _check_type(msg_type, spec) -> None:
-    from dcm_walking.ros.msg import full_name
-    name = getattr(msg_type, '__name__', str(msg_type)).split('::')[-1].rstrip('_')
-    if full_name(name) != spec.type:
-        raise TypeError('topic %s is %s in msgs_spec/contract.yaml, not %s' % (spec.name, spec.type, name))
+    from dcm_walking.ros import full_name
+    if full_name(msg_type) != spec.type:
+        raise TypeError('topic %s is %s in msgs_spec/contract.yaml, not %s'
+                        % (spec.name, spec.type, full_name(msg_type)))
 
 
 def wait_matched(node, publisher, n: int, timeout_s: float, topic: str) -> bool:
@@ -139,7 +153,7 @@ def diag_msg(name: str, t_ns: int, state: str, level: int, pairs) -> DiagnosticA
     arr = DiagnosticArray()
     set_stamp(arr.header.stamp, t_ns)
     st = DiagnosticStatus()
-    st.level = bytes([level]) if isinstance(st.level, bytes) else level
+    st.level = bytes([level])
     st.name = name
     st.hardware_id = 'dcm_walking'
     st.message = state

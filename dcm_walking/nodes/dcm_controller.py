@@ -23,12 +23,14 @@ from dcm_walking.estimation.state_estimator import EstimatorInput, StateEstimato
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig, ZmpValidity
 from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
                                       set_quat_xyzw, set_stamp, stamp_to_ns, sub)
-from dcm_walking.nodes.refs import TickGate, decode_reference, reference_is_finite
+from dcm_walking.nodes.refs import CdrError, TickGate, decode_reference_cdr, reference_is_finite
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
-from dcm_walking.ros.msg import (DiagnosticArray, Imu, JointState, MultiDOFJointTrajectory,
-                                 MultiDOFJointTrajectoryPoint, Odometry, Transform, Twist,
-                                 WrenchStamped)
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Transform, Twist, WrenchStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Imu, JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 from dcm_walking.timing import StageTimers
 
 NODE_NAME = 'dcm_controller'
@@ -161,7 +163,7 @@ class DcmControllerNode:
             sub(n, Imu, '/imu/data', self._on_imu)
         if self.use_gt:
             sub(n, Odometry, '/ground_truth/odom', self._on_gt)
-        sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref)
+        sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref, raw=True)
         self._js_order = None
         self.started = False
         self._matched = False
@@ -224,8 +226,12 @@ class DcmControllerNode:
         self.gate.put('gt', stamp_to_ns(msg.header.stamp), (M, v))
         self._run()
 
-    def _on_ref(self, msg):
-        ref = decode_reference(msg)
+    def _on_ref(self, data):
+        try:
+            ref = decode_reference_cdr(data)
+        except CdrError as e:
+            self.throttle.warn('%s; reference dropped' % e)
+            return
         missing = [k for k in ('dcm', 'com', 'zmp', 'l_sole', 'r_sole', 'contact') if k not in ref.names]
         if missing or not reference_is_finite(ref):
             self.throttle.warn('/walking/reference: %s; reference dropped'

@@ -28,15 +28,18 @@ import numpy as np
 from dcm_walking import contract, validation
 from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, quat_xyzw, run_main,
                                       set_quat_xyzw, set_stamp, stamp_to_ns, sub)
+from dcm_walking.nodes.refs import Reference, encode_reference_cdr
 from dcm_walking.planning import PAPER_PRESET, PlannerConfig, WalkingPlanner
 from dcm_walking.planning.geometry import yaw_to_quat_xyzw
 from dcm_walking.planning.heading import GoalSender, HeadingConfig, HeadingFeedback
 from dcm_walking.planning.footsteps import VelocityGoal
 from dcm_walking.planning.walking_planner import InitialState, SolePose
 from dcm_walking.ros import Node, spin
-from dcm_walking.ros.msg import (DiagnosticArray, Imu, JointState, MultiDOFJointTrajectory,
-                                 MultiDOFJointTrajectoryPoint, Path, PoseStamped, Transform,
-                                 Twist, TwistStamped)
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Path
+from sensor_msgs.msg import Imu, JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from dcm_walking.timing import StageTimers
 
 NODE_NAME = 'planner'
@@ -91,47 +94,35 @@ def read_config(P: Params) -> dict:
     return c
 
 
-def _tf(tr: Transform, p, q_xyzw=(0.0, 0.0, 0.0, 1.0)):
-    tr.translation.x, tr.translation.y, tr.translation.z = float(p[0]), float(p[1]), float(p[2])
-    set_quat_xyzw(tr.rotation, q_xyzw)
-
-
-def reference_message(sample, t0_ns: int, dt_ns: int) -> MultiDOFJointTrajectory:
-    """/walking/reference from a PlanSample (layout fixed in msgs_spec/contract.yaml)."""
-    msg = MultiDOFJointTrajectory()
-    set_stamp(msg.header.stamp, t0_ns)
-    msg.header.frame_id = 'odom'
-    msg.joint_names = list(REF_NAMES)
+def reference_arrays(sample, t0_ns: int, dt_ns: int) -> Reference:
+    """/walking/reference from a PlanSample (layout fixed in msgs_spec/contract.yaml), as arrays
+    for refs.encode_reference_cdr."""
     s = sample
-    pts = []
-    zero = (0.0, 0.0, 0.0)
-    for i in range(len(s.t)):
-        pt = MultiDOFJointTrajectoryPoint()
-        tfs = [Transform() for _ in REF_NAMES]
-        vels = [Twist() for _ in REF_NAMES]
-        accs = [Twist() for _ in REF_NAMES]
-        _tf(tfs[0], s.xi_ref[i])
-        vels[0].linear.x, vels[0].linear.y, vels[0].linear.z = (float(x) for x in s.xi_dot_ref[i])
-        _tf(tfs[1], s.p_world_com[i])
-        vels[1].linear.x, vels[1].linear.y, vels[1].linear.z = (float(x) for x in s.v_world_com[i])
-        accs[1].linear.x, accs[1].linear.y, accs[1].linear.z = (float(x) for x in s.a_world_com[i])
-        _tf(tfs[2], s.p_world_zmp[i])
-        _tf(tfs[3], s.p_world_lsole[i], yaw_to_quat_xyzw(float(s.yaw_world_lsole[i])))
-        vl, vr = s.v_world_lsole[i], s.v_world_rsole[i]
-        vels[3].linear.x, vels[3].linear.y, vels[3].linear.z = float(vl[0]), float(vl[1]), float(vl[2])
-        vels[3].angular.z = float(s.yaw_rate_world_lsole[i])
-        _tf(tfs[4], s.p_world_rsole[i], yaw_to_quat_xyzw(float(s.yaw_world_rsole[i])))
-        vels[4].linear.x, vels[4].linear.y, vels[4].linear.z = float(vr[0]), float(vr[1]), float(vr[2])
-        vels[4].angular.z = float(s.yaw_rate_world_rsole[i])
-        _tf(tfs[5], zero, s.quat_world_torso[i])
-        vels[5].angular.z = float(s.yaw_rate_world_torso[i])
-        _tf(tfs[6], (1.0 if s.contact_left[i] else 0.0, 1.0 if s.contact_right[i] else 0.0, 0.0))
-        pt.transforms, pt.velocities, pt.accelerations = tfs, vels, accs
-        t = i * dt_ns
-        pt.time_from_start.sec, pt.time_from_start.nanosec = int(t // NS), int(t % NS)
-        pts.append(pt)
-    msg.points = pts
-    return msg
+    n = len(s.t)
+    z3, z4 = np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+
+    def yaw_rate(w):
+        out = np.zeros((n, 3))
+        out[:, 2] = w
+        return out
+    contact = np.zeros((n, 3))
+    contact[:, 0], contact[:, 1] = np.asarray(s.contact_left, float), np.asarray(s.contact_right, float)
+    rows = {  # name: (position, quaternion, linear velocity, angular velocity, linear acceleration)
+        'dcm': (s.xi_ref, z4, s.xi_dot_ref, z3, z3),
+        'com': (s.p_world_com, z4, s.v_world_com, z3, s.a_world_com),
+        'zmp': (s.p_world_zmp, z4, z3, z3, z3),
+        'l_sole': (s.p_world_lsole, yaw_to_quat_xyzw(s.yaw_world_lsole), s.v_world_lsole,
+                   yaw_rate(s.yaw_rate_world_lsole), z3),
+        'r_sole': (s.p_world_rsole, yaw_to_quat_xyzw(s.yaw_world_rsole), s.v_world_rsole,
+                   yaw_rate(s.yaw_rate_world_rsole), z3),
+        'torso': (z3, s.quat_world_torso, z3, yaw_rate(s.yaw_rate_world_torso), z3),
+        'contact': (contact, z4, z3, z3, z3),
+    }
+    parts = {k: [np.asarray(a, float).reshape(n, -1) for a in rows[k]] for k in REF_NAMES}
+    return Reference(t0_ns=t0_ns, dt_ns=dt_ns, names=list(REF_NAMES),
+                     pos={k: p[0] for k, p in parts.items()}, quat={k: p[1] for k, p in parts.items()},
+                     lin={k: p[2] for k, p in parts.items()}, ang={k: p[3] for k, p in parts.items()},
+                     acc={k: p[4] for k, p in parts.items()})
 
 
 def footsteps_message(steps, t_ns: int) -> Path:
@@ -267,7 +258,7 @@ class PlannerNode:
             self.planner.advance(t)            # also extends the plan to cover t + horizon
         with self.timers.stage('sample'):
             sample = self.planner.sample(t, self.n_ref, self.c['dt_ns'] / NS)
-            ref = reference_message(sample, t_ns, self.c['dt_ns'])
+            ref = encode_reference_cdr(reference_arrays(sample, t_ns, self.c['dt_ns']))
             steps = footsteps_message(self.planner.footsteps_after(t), t_ns)
         with self.timers.stage('publish'):
             self.p_ref.publish(ref)

@@ -10,6 +10,14 @@ Parameters (params/dcm_walking.yaml, section `recorder`):
   topics (str[])          topics to record; ['*'] = every topic of msgs_spec/contract.yaml
   flush_period_s (float)  longest time a message waits in memory before it is on disk
   compression (str)       zstd | none (per chunk, readable by Foxglove)
+  history_depth (int)     reader history per topic
+  tf_period_s (float)     /tf written into the bag every this much sim time (from the states)
+  robot_name (str)        URDF of the /tf links
+
+/tf and /tf_static are not subscribed: tf2_msgs is not on the package index, so rclpy may have
+no TFMessage. The recorder writes them itself, from the /joint_states and /ground_truth/odom of
+the same stamp (dcm_walking/nodes/tf.py), so every bag shows the robot walking in Foxglove
+whether or not the live /tf exists.
 """
 from __future__ import annotations
 
@@ -18,11 +26,18 @@ import time
 
 from dcm_walking import contract
 from dcm_walking.bag import BagWriter
-from dcm_walking.nodes.common import Params, deep_qos, run_main
+import numpy as np
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+
+from dcm_walking.nodes.common import NS, Params, deep_qos, run_main, stamp_to_ns
+from dcm_walking.nodes.tf import q_from_state, tf_message_cdr
+from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, get_message, spin
 
 
 NODE_NAME = 'recorder'
+TF_TOPICS = ('/tf', '/tf_static')
 
 
 def read_config(P: Params):
@@ -31,6 +46,8 @@ def read_config(P: Params):
     flush = P.float('flush_period_s')
     compression = P.choice('compression', ('zstd', 'none'))
     depth = P.int('history_depth')
+    tf_period = P.float('tf_period_s')
+    robot_name = P.str('robot_name')
     P.done()
     spec = contract.load()
     if topics == ['*']:
@@ -44,13 +61,15 @@ def read_config(P: Params):
         raise ValueError('flush_period_s must be > 0')
     if depth < 1:
         raise ValueError('history_depth must be >= 1, got %d' % depth)
-    return bag_path, topics, flush, compression, depth
+    if not tf_period > 0:
+        raise ValueError('tf_period_s must be > 0, got %r' % tf_period)
+    return bag_path, topics, flush, compression, depth, tf_period, robot_name
 
 
 class Recorder:
     def __init__(self):
         self.node = Node('recorder')
-        bag_path, topics, flush, compression, depth = read_config(Params(self.node))
+        bag_path, topics, flush, compression, depth, tf_period, robot_name = read_config(Params(self.node))
         spec = contract.load()
         if os.path.exists(bag_path):
             raise ValueError('recorder: bag_path %s exists already; refusing to overwrite' % bag_path)
@@ -59,12 +78,30 @@ class Recorder:
         self._subs = []
         for t in topics:
             self.writer.add_topic(t, spec[t].type, spec[t].qos)
+            if t in TF_TOPICS:
+                continue
             # the contract's reliability / durability (so the recorder matches every writer), but a
             # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
             # falls behind for a few ticks on a loaded machine loses reliable samples
             self._subs.append(self.node.create_subscription(
                 get_message(spec[t].type), t, self._make_cb(t), deep_qos(t, depth), raw=True))
+        self.tf = None
+        if '/tf' in topics:
+            self.tf = TfFromStates(IcubModel(robot_name), int(round(tf_period * NS)))
+            self._subs.append(self.node.create_subscription(
+                JointState, '/joint_states', lambda m: self._tf_input('js', m), deep_qos('/joint_states', depth)))
+            self._subs.append(self.node.create_subscription(
+                Odometry, '/ground_truth/odom', lambda m: self._tf_input('odom', m),
+                deep_qos('/ground_truth/odom', depth)))
+        if '/tf_static' in topics:
+            self.writer.write('/tf_static', tf_message_cdr(0, []), time.time_ns())
         self.node.get_logger().info('recording %d topics to %s' % (len(topics), bag_path))
+
+    def _tf_input(self, key, msg):
+        data = self.tf.put(key, msg)
+        if data is not None:
+            self.writer.write('/tf', data, time.time_ns())
+            self.counts['/tf'] = self.counts.get('/tf', 0) + 1
 
     def _make_cb(self, topic):
         write = self.writer.write
@@ -78,6 +115,38 @@ class Recorder:
         if not self.writer.closed:
             self.writer.close()
             self.node.get_logger().info('bag closed: %d messages' % sum(self.counts.values()))
+
+
+class TfFromStates:
+    """/tf bytes from a /joint_states and a /ground_truth/odom of the same stamp, at most every
+    period_ns of sim time (stamps on the period grid, so runs are reproducible)."""
+
+    def __init__(self, robot: IcubModel, period_ns: int):
+        self.robot, self.period_ns = robot, period_ns
+        self.pending = {}     # stamp -> {'js': msg, 'odom': msg}
+        self.next_ns = 0
+
+    def put(self, key, msg):
+        t = stamp_to_ns(msg.header.stamp)
+        if t < self.next_ns:
+            return None
+        got = self.pending.setdefault(t, {})
+        got[key] = msg
+        if len(got) < 2:
+            return None
+        for old in [k for k in self.pending if k <= t]:
+            del self.pending[old]
+        self.next_ns = (t // self.period_ns + 1) * self.period_ns
+        js, od = got['js'], got['odom']
+        p, q = od.pose.pose.position, od.pose.pose.orientation
+        names, pos = list(js.name), list(js.position)
+        if len(pos) != len(names) or not np.all(np.isfinite(pos)):
+            return None
+        try:
+            qv = q_from_state(self.robot, names, pos, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+        except ValueError:     # unknown joint name: the bridge's own warning says which
+            return None
+        return tf_message_cdr(t, self.robot.body_placements(qv))
 
 
 def main(args=None):

@@ -1,4 +1,11 @@
-"""Decode /walking/reference and /walking/com_command into numpy arrays, and the tick gate.
+"""/walking/reference as numpy arrays (with a vectorized CDR codec), and the tick gate.
+
+The reference is a MultiDOFJointTrajectory of ~300 points x 7 names. Built or read as rosidl
+Python objects it costs 15 ms to serialize and 56 ms to deserialize with rclpy (an object per
+transform); `encode_reference_cdr` / `decode_reference_cdr` write and read the same CDR bytes
+(XCDR1, little endian, as rmw_fastrtps) straight from / into numpy arrays, so the planner publishes
+raw bytes and the consumers subscribe with raw=True (test/test_refs_cdr.py checks both ways
+against rclpy's own serializer and rosbags').
 
 `TickGate` is how lockstep stays deterministic: a consumer computes tick t_k only when it holds
 every input stamped t_k and the reference that the planner publishes for it (stamped with the
@@ -6,6 +13,7 @@ last replan tick <= t_k). In real-time mode it uses the newest reference it has.
 """
 from __future__ import annotations
 
+import struct
 import time
 from dataclasses import dataclass
 
@@ -39,35 +47,157 @@ class Reference:
         return self.t0_ns + (self.n - 1) * self.dt_ns
 
 
-def decode_reference(msg) -> Reference:
-    names = list(msg.joint_names)
-    n = len(msg.points)
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+_CDR_LE = b'\x00\x01\x00\x00'   # encapsulation: CDR, little endian
+
+
+def _pad(pos: int, align: int) -> int:
+    return (-pos) % align
+
+
+def _string_bytes(s: str) -> bytes:
+    b = s.encode() + b'\x00'
+    return _U32.pack(len(b)) + b
+
+
+def _one_point(start: int, m: int):
+    """Offsets of one point's parts relative to `start`, and its size."""
+    cnt, dbl = [], []
+    pos = start
+    for width in (7, 6, 6):
+        pos += _pad(pos, 4)
+        cnt.append(pos - start)
+        pos += 4
+        if m:
+            pos += _pad(pos, 8)
+        dbl.append(pos - start)
+        pos += 8 * width * m
+    pos += _pad(pos, 4)
+    return cnt, dbl, pos - start, pos + 8 - start
+
+
+def _point_layout(start: int, n: int, m: int):
+    """Offsets (from the end of the encapsulation) of each point's parts when the points begin
+    at `start` (a multiple of 4): the 3 sequence lengths, the 3 double blocks (7m, 6m, 6m
+    values) and the stamp, and the end. A point's padding depends only on where it begins mod 8,
+    so the two cases are computed once and the points chained."""
+    case = {r: _one_point(r, m) for r in (0, 4)}
+    starts = np.empty(n, np.int64)
+    residue = np.empty(n, np.int64)
+    pos = start
+    for i in range(n):
+        r = pos % 8
+        starts[i], residue[i] = pos, r
+        pos += case[r][3]
+    rel_cnt = np.array([case[0][0], case[4][0]])
+    rel_dbl = np.array([case[0][1], case[4][1]])
+    rel_stamp = np.array([case[0][2], case[4][2]])
+    sel = residue // 4
+    return (starts[:, None] + rel_cnt[sel], starts[:, None] + rel_dbl[sel],
+            starts + rel_stamp[sel], pos)
+
+
+def _gather(f64, offsets, count):
+    """(len(offsets), count) doubles starting at the byte offsets (multiples of 8)."""
+    return f64[(offsets // 8)[:, None] + np.arange(count)]
+
+
+def encode_reference_cdr(ref: Reference, frame_id: str = 'odom') -> bytes:
+    """The CDR of trajectory_msgs/MultiDOFJointTrajectory for `ref`: header stamped t0_ns,
+    joint_names = ref.names, point i at time_from_start i * dt_ns with transforms (pos, quat),
+    velocities (lin, ang) and accelerations (acc, 0) per name. Byte-identical to rclpy's
+    serialize_message of the same message (test/test_refs_cdr.py)."""
+    names, n = ref.names, ref.n
     m = len(names)
-    pos = np.empty((n, m, 3))
-    quat = np.empty((n, m, 4))
-    lin = np.empty((n, m, 3))
-    ang = np.empty((n, m, 3))
-    acc = np.zeros((n, m, 3))
-    for i, pt in enumerate(msg.points):
-        for j, tr in enumerate(pt.transforms):
-            a, r = tr.translation, tr.rotation
-            pos[i, j] = (a.x, a.y, a.z)
-            quat[i, j] = (r.x, r.y, r.z, r.w)
-        for j, tw in enumerate(pt.velocities):
-            lin[i, j] = (tw.linear.x, tw.linear.y, tw.linear.z)
-            ang[i, j] = (tw.angular.x, tw.angular.y, tw.angular.z)
-        for j, tw in enumerate(pt.accelerations):
-            acc[i, j] = (tw.linear.x, tw.linear.y, tw.linear.z)
-    dt_ns = 0
-    if n > 1:
-        t1 = msg.points[1].time_from_start
-        dt_ns = int(t1.sec) * NS + int(t1.nanosec)
-    return Reference(t0_ns=stamp_to_ns(msg.header.stamp), dt_ns=max(dt_ns, 1), names=names,
-                     pos={k: pos[:, j] for j, k in enumerate(names)},
-                     quat={k: quat[:, j] for j, k in enumerate(names)},
-                     lin={k: lin[:, j] for j, k in enumerate(names)},
-                     ang={k: ang[:, j] for j, k in enumerate(names)},
-                     acc={k: acc[:, j] for j, k in enumerate(names)})
+    head = bytearray(_STAMP.pack(*divmod(ref.t0_ns, NS)))
+    for part in (_string_bytes(frame_id), _U32.pack(m)):
+        head += b'\x00' * _pad(len(head), 4) + part
+    for name in names:
+        head += b'\x00' * _pad(len(head), 4) + _string_bytes(name)
+    head += b'\x00' * _pad(len(head), 4) + _U32.pack(n)
+    cnt, dbl, stamp, end = _point_layout(len(head), n, m)
+    body = np.zeros(-(-end // 8) * 8, np.uint8)
+    body[:len(head)] = np.frombuffer(bytes(head), np.uint8)
+    u32, i32, f64 = body.view(np.uint32), body.view(np.int32), body.view(np.float64)
+    u32[cnt.ravel() // 4] = m
+    t = np.arange(n, dtype=np.int64) * ref.dt_ns
+    i32[stamp // 4] = t // NS
+    u32[stamp // 4 + 1] = t % NS
+    if m:
+        tf = np.concatenate([np.concatenate([ref.pos[k], ref.quat[k]], axis=1)[:, None] for k in names], 1)
+        vel = np.concatenate([np.concatenate([ref.lin[k], ref.ang[k]], axis=1)[:, None] for k in names], 1)
+        acc = np.zeros((n, m, 6))
+        for j, k in enumerate(names):
+            acc[:, j, :3] = ref.acc[k]
+        for col, blk in enumerate((tf, vel, acc)):
+            f64[(dbl[:, col] // 8)[:, None] + np.arange(blk.shape[1] * blk.shape[2])] = blk.reshape(n, -1)
+    return _CDR_LE + body[:end].tobytes()
+
+
+class CdrError(ValueError):
+    """Bytes that are not a well-formed /walking/reference."""
+
+
+def decode_reference_cdr(data) -> Reference:
+    """A /walking/reference from its CDR bytes (rclpy raw=True), without rosidl objects. Raises
+    CdrError on truncated or malformed bytes, or on points whose sequence lengths differ from
+    len(joint_names)."""
+    buf = bytes(data)
+    if len(buf) < 12 or buf[:2] != b'\x00\x01':
+        raise CdrError('/walking/reference: not little-endian CDR')
+    body = buf[4:]
+    end = len(body)
+    pos = 8
+
+    def u32():
+        nonlocal pos
+        pos += _pad(pos, 4)
+        if pos + 4 > end:
+            raise CdrError('/walking/reference: truncated message')
+        v = _U32.unpack_from(body, pos)[0]
+        pos += 4
+        return v
+
+    def string():
+        nonlocal pos
+        k = u32()
+        if k == 0 or pos + k > end:
+            raise CdrError('/walking/reference: bad string')
+        s = body[pos:pos + k - 1].decode()
+        pos += k
+        return s
+
+    sec, nsec = _STAMP.unpack_from(body, 0)
+    string()                                   # frame_id
+    count = u32()
+    if count > end // 5:
+        raise CdrError('/walking/reference: bad name count %d' % count)
+    names = [string() for _ in range(count)]
+    m = len(names)
+    n = u32()
+    if n > end // 20:
+        raise CdrError('/walking/reference: bad point count %d' % n)
+    cnt, dbl, stamp, last = _point_layout(pos, n, m)
+    if last > end:
+        raise CdrError('/walking/reference: truncated message (%d bytes, %d expected)' % (end, last))
+    padded = body + b'\x00' * _pad(end, 8)
+    u32v = np.frombuffer(padded, np.uint32)
+    if n and not np.all(u32v[cnt.ravel() // 4] == m):
+        raise CdrError('/walking/reference: a point has a sequence length other than %d names' % m)
+    f64 = np.frombuffer(padded, np.float64)
+    tf = _gather(f64, dbl[:, 0], 7 * m).reshape(n, m, 7)
+    vel = _gather(f64, dbl[:, 1], 6 * m).reshape(n, m, 6)
+    acc = _gather(f64, dbl[:, 2], 6 * m).reshape(n, m, 6)
+    i32v = np.frombuffer(padded, np.int32)
+    t_ns = i32v[stamp // 4].astype(np.int64) * NS + u32v[stamp // 4 + 1]
+    dt_ns = int(t_ns[1] - t_ns[0]) if n > 1 else 0
+    return Reference(t0_ns=int(sec) * NS + int(nsec), dt_ns=max(dt_ns, 1), names=names,
+                     pos={k: tf[:, j, :3] for j, k in enumerate(names)},
+                     quat={k: tf[:, j, 3:] for j, k in enumerate(names)},
+                     lin={k: vel[:, j, :3] for j, k in enumerate(names)},
+                     ang={k: vel[:, j, 3:] for j, k in enumerate(names)},
+                     acc={k: acc[:, j, :3] for j, k in enumerate(names)})
 
 
 def reference_is_finite(ref: Reference) -> bool:

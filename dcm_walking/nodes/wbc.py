@@ -16,17 +16,18 @@ import numpy as np
 import pinocchio as pin
 
 from dcm_walking import validation
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
+from dcm_walking.nodes.common import (read_posture, NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
                                       stamp_to_ns, sub)
-from dcm_walking.nodes.refs import TickGate, decode_reference, reference_is_finite
+from dcm_walking.nodes.refs import CdrError, TickGate, decode_reference_cdr, reference_is_finite
 from dcm_walking.robot import icub
 from dcm_walking.robot.icub import IcubModel, R_world_torso_upright, standing_posture
 from dcm_walking.ros import Node, spin
-from dcm_walking.ros.msg import DiagnosticArray, JointState, MultiDOFJointTrajectory
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from dcm_walking.timing import StageTimers
 from dcm_walking.wbc import (MinJerkJointInterpolator, PrepareRobotConfig, WbcConfig, WbcReferences,
                              WholeBodyIK)
-from sim_bridge.node import read_posture
 
 NODE_NAME = 'wbc'
 
@@ -107,7 +108,7 @@ class WbcNode:
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
         sub(n, JointState, '/joint_states', self._on_js)
         sub(n, MultiDOFJointTrajectory, '/walking/com_command', self._on_cmd)
-        sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref)
+        sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref, raw=True)
         self._matched = False
         self.last_cmd = None            # last valid (positions or velocities) for ctrl joints
         self.out = None
@@ -166,8 +167,12 @@ class WbcNode:
                                  np.array(vals[9:13])))
         self._run()
 
-    def _on_ref(self, msg):
-        ref = decode_reference(msg)
+    def _on_ref(self, data):
+        try:
+            ref = decode_reference_cdr(data)
+        except CdrError as e:
+            self.throttle.warn('%s; reference dropped' % e)
+            return
         if not reference_is_finite(ref):
             self.throttle.warn('/walking/reference: non-finite values; reference dropped')
             return

@@ -140,6 +140,19 @@ class IcubModel:
         """Placement of `frame` after forward(q)."""
         return self.data.oMf[self.frame_id(frame)]
 
+    def body_placements(self, q: np.ndarray):
+        """[(link name, translation (3,), quaternion xyzw (4,))] of every URDF link in the world
+        frame for configuration q (what /tf carries; universe excluded)."""
+        if not hasattr(self, '_body_frames'):
+            self._body_frames = [(f.name, i) for i, f in enumerate(self.model.frames)
+                                 if f.type == pin.FrameType.BODY and f.name != 'universe']
+        pin.framesForwardKinematics(self.model, self.data, q)
+        out = []
+        for name, fid in self._body_frames:
+            M = self.data.oMf[fid]
+            out.append((name, M.translation.copy(), pin.Quaternion(M.rotation).coeffs().copy()))
+        return out
+
     def com(self, q: np.ndarray) -> np.ndarray:
         return pin.centerOfMass(self.model, self.data, q).copy()
 

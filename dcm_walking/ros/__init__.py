@@ -1,68 +1,105 @@
-"""The middleware layer: the ONLY package of dcm_walking that imports rclpy or cyclonedds.
+"""The middleware layer: what rclpy lacks, on top of real rclpy (ROS 2 Jazzy, from the package index).
 
-An rclpy-shaped API with two backends, chosen at import time:
-- ``rclpy`` when it is importable (a ROS 2 Jazzy install), a thin pass-through;
-- ``dds`` otherwise: Cyclone DDS speaking ROS 2's wire conventions (DESIGN.md §4).
-``DCM_WALKING_BACKEND=rclpy|dds`` forces either. See dcm_walking/ros/README.md.
+The only package of dcm_walking that imports rclpy (`test/test_ros_imports.py` enforces it);
+nodes import message classes directly (``from sensor_msgs.msg import JointState``). What is here:
+
+- ``Node``: an ``rclpy.node.Node`` with the project's strict parameter policy (no silent
+  defaults, unknown keys refused, one error line naming file, node and key; see _params.py), QoS
+  taken as contract profiles, and run-time parameter changes checked by the same validation as
+  the file (``set_parameter_validator``).
+- ``init`` / ``shutdown`` / ``ok`` / ``spin`` / ``spin_once`` / ``request_shutdown``: rclpy's,
+  with ``ExternalShutdownException`` swallowed (a stop request ends spin() normally).
+- ``qos_from_contract`` / ``qos_profile`` / ``pick_domain_id`` (_common.py).
+See dcm_walking/ros/README.md.
 """
 from __future__ import annotations
 
-import os as _os
+import importlib
+import math
 import sys as _sys
 
-from ._common import (Duration, Logger, MAX_DOMAIN_ID, PROFILES, QoSProfile, Time, pick_domain_id,
+import rclpy
+import rclpy.executors
+import rclpy.node
+import rclpy.qos
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.parameter import Parameter as _RclpyParameter
+
+from ._common import (MAX_DOMAIN_ID, PROFILES, QoSProfile, as_qos, pick_domain_id,
                       qos_from_contract, qos_profile)
-from ._params import ParameterError, ParameterNotDeclaredError, ParameterType, Parameter
+from ._params import (ParameterError, ParameterNotDeclaredError, ParameterStore, ParameterType,
+                      RosArgs, _PT, check_value, parse_ros_args)
 
-__all__ = ['BACKEND', 'init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'SingleThreadedExecutor', 'Node',
-           'QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES', 'Time', 'Duration', 'Logger',
-           'ParameterError', 'ParameterNotDeclaredError', 'ParameterType', 'Parameter',
-           'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize', 'type_hash',
-           'dump_declarations', 'declarations_markdown', 'run_node', 'install_stop_signals']
+__all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'Node',
+           'SingleThreadedExecutor', 'QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES',
+           'to_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
+           'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
+           'install_stop_signals', 'full_name', 'wait_acked']
+
+_state = {'args': RosArgs()}
+
+_PTYPE_TO_RCLPY = {
+    ParameterType.BOOL: _RclpyParameter.Type.BOOL,
+    ParameterType.INTEGER: _RclpyParameter.Type.INTEGER,
+    ParameterType.DOUBLE: _RclpyParameter.Type.DOUBLE,
+    ParameterType.STRING: _RclpyParameter.Type.STRING,
+    ParameterType.BOOL_ARRAY: _RclpyParameter.Type.BOOL_ARRAY,
+    ParameterType.INTEGER_ARRAY: _RclpyParameter.Type.INTEGER_ARRAY,
+    ParameterType.DOUBLE_ARRAY: _RclpyParameter.Type.DOUBLE_ARRAY,
+    ParameterType.STRING_ARRAY: _RclpyParameter.Type.STRING_ARRAY,
+}
+
+SingleThreadedExecutor = rclpy.executors.SingleThreadedExecutor
 
 
-def _choose_backend() -> str:
-    forced = _os.environ.get('DCM_WALKING_BACKEND', '').strip().lower()
-    if forced in ('dds', 'cyclonedds'):
-        return 'dds'
-    if forced == 'rclpy':
-        return 'rclpy'
-    if forced:
-        raise ImportError(f'DCM_WALKING_BACKEND={forced!r}: expected rclpy or dds')
+# ------------------------------------------------------------------------------ life cycle
+def init(args=None, domain_id=None) -> None:
+    """rclpy.init, after the project's strict parse of the same arguments (a missing or malformed
+    params file raises ParameterError naming it, before rcl's own less specific error)."""
+    argv = list(_sys.argv if args is None else args)
+    _state['args'] = parse_ros_args(argv)
     try:
-        import rclpy  # noqa: F401
-        return 'rclpy'
-    except ImportError:
-        return 'dds'
+        rclpy.init(args=argv, domain_id=domain_id)
+    except RuntimeError as e:   # rcl's argument / params-file parser (RCLError is a RuntimeError)
+        raise ParameterError('command line: rcl refused the ROS arguments: %s'
+                             % ' '.join(str(e).split())) from None
 
 
-BACKEND = _choose_backend()
-
-if BACKEND == 'rclpy':
-    from ._rclpy import (Node, SingleThreadedExecutor, deserialize, get_message, init, ok,
-                         request_shutdown, serialize, shutdown, spin, spin_once, type_hash)
-else:
-    from ._dds import Node, SingleThreadedExecutor, init, ok, request_shutdown, shutdown, spin, spin_once
-    from ._msggen import deserialize, get_message, serialize, type_hash
+def shutdown() -> None:
+    rclpy.try_shutdown()
 
 
-def dump_declarations(node) -> list:
-    """[{name, type, value, description, source}] of the parameters `node` declared."""
-    from ._params import dump_declarations as _d
-    return _d(node._params.params)
+def ok() -> bool:
+    return rclpy.ok()
 
 
-def declarations_markdown(node) -> str:
-    """A markdown table of `node`'s declared parameters (for params/README.md)."""
-    from ._params import declarations_markdown as _m
-    return _m(node.get_name(), dump_declarations(node))
+def request_shutdown() -> None:
+    """A clean stop (from a signal handler or a monitor): the context is shut down, every spin()
+    returns, ok() turns False. Nothing is raised in the node's code."""
+    rclpy.try_shutdown()
+
+
+def spin(node, executor=None) -> None:
+    try:
+        rclpy.spin(node, executor=executor)
+    except rclpy.executors.ExternalShutdownException:
+        pass
+
+
+def spin_once(node, *, executor=None, timeout_sec=None) -> None:
+    try:
+        rclpy.spin_once(node, executor=executor, timeout_sec=timeout_sec)
+    except rclpy.executors.ExternalShutdownException:
+        pass
 
 
 def install_stop_signals() -> None:
-    """SIGTERM and SIGINT (Ctrl-C) ask for a clean stop with request_shutdown(): ok() turns False
-    and spin() returns; nothing is raised in the middle of the node's code or of a middleware
-    call (see _dds.request_shutdown). A SIGINT ignored at start (a shell script's background
-    job) stays ignored."""
+    """SIGTERM and SIGINT (Ctrl-C) ask for a clean stop: ok() turns False and spin() returns;
+    nothing is raised in the middle of the node's code (no KeyboardInterrupt inside a bag write).
+
+    Install before init(): rclpy's own C-level handlers (installed by rclpy.init) then wake the
+    executors, shut the context down and chain to this Python handler. A SIGINT ignored at start
+    (a shell script's background job) stays ignored."""
     import signal as _signal
 
     def _on_signal(signum, frame):
@@ -72,32 +109,155 @@ def install_stop_signals() -> None:
         _signal.signal(_signal.SIGINT, _on_signal)
 
 
-def run_node(make_node, args=None) -> int:
-    """The standard main() of a dcm_walking node: init, make_node(), spin until Ctrl-C/SIGTERM
-    (install_stop_signals) or shutdown.
+def wait_acked(publisher, timeout_s: float) -> bool:
+    """Block until every reliable subscriber acknowledged what `publisher` sent (False on timeout)."""
+    from rclpy.duration import Duration
+    return publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))
 
-    A ParameterError (bad params file, unknown key, wrong type, missing value) prints its one-line
-    message to stderr and returns 2. Use as ``sys.exit(run_node(MyNode))``."""
-    install_stop_signals()
+
+# ------------------------------------------------------------------------------ QoS
+def to_rclpy_qos(qos) -> rclpy.qos.QoSProfile:
+    """A contract QoSProfile (or a depth, or a contract profile name) as rclpy's QoSProfile."""
+    P = rclpy.qos
+    if isinstance(qos, P.QoSProfile):   # rclpy's own (e.g. the parameter-event publisher)
+        return qos
+    q: QoSProfile = as_qos(qos)
+    return P.QoSProfile(
+        history=(P.HistoryPolicy.KEEP_LAST if q.history == 'keep_last' else P.HistoryPolicy.KEEP_ALL),
+        depth=q.depth,
+        reliability=(P.ReliabilityPolicy.RELIABLE if q.reliability == 'reliable'
+                     else P.ReliabilityPolicy.BEST_EFFORT),
+        durability=(P.DurabilityPolicy.TRANSIENT_LOCAL if q.durability == 'transient_local'
+                    else P.DurabilityPolicy.VOLATILE))
+
+
+# ------------------------------------------------------------------------------ messages
+def get_message(type_name: str):
+    """'sensor_msgs/msg/JointState' -> the rosidl class (what rosidl_runtime_py's get_message
+    does; that package is not on the index)."""
     try:
-        init(args=args)
-    except ParameterError as e:
-        print(f'error: {e}', file=_sys.stderr)
-        return 2
-    node = None
+        pkg, kind, name = type_name.split('/')
+    except ValueError:
+        raise ValueError('message type %r: expected pkg/msg/Name' % type_name) from None
     try:
-        node = make_node()
-        spin(node)
-    except ParameterError as e:
-        print(f'error: {e}', file=_sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        pass
-    finally:
-        if node is not None:
+        return getattr(importlib.import_module('%s.%s' % (pkg, kind)), name)
+    except (ImportError, AttributeError):
+        raise ImportError('message type %s is not importable (package %s not installed?)'
+                          % (type_name, pkg)) from None
+
+
+def full_name(msg_type) -> str:
+    """The 'pkg/msg/Name' of a rosidl message class."""
+    pkg = msg_type.__module__.split('.')[0]
+    return '%s/msg/%s' % (pkg, msg_type.__name__)
+
+
+def serialize(msg) -> bytes:
+    from rclpy.serialization import serialize_message
+    return serialize_message(msg)
+
+
+def deserialize(data, type_name: str):
+    from rclpy.serialization import deserialize_message
+    return deserialize_message(bytes(data), get_message(type_name))
+
+
+# ------------------------------------------------------------------------------ node
+def _finite(v) -> bool:
+    vals = v if isinstance(v, (list, tuple)) else [v]
+    return all(not isinstance(x, float) or math.isfinite(x) for x in vals)
+
+
+class Node(rclpy.node.Node):
+    """rclpy Node with the strict parameter policy and run-time parameter validation.
+
+    declare_parameter(name, placeholder): the placeholder (a value or a ParameterType) gives the
+    TYPE only; the value must come from a params file or -p (ParameterError otherwise, naming
+    node, key and files). check_parameters_complete() refuses keys the node never declared.
+    Run-time changes (the parameter services): refused unless a validator is set
+    (set_parameter_validator); declared type, finiteness and the validator all apply."""
+
+    def __init__(self, node_name, *, cli_args=None, use_global_arguments=True,
+                 parameter_overrides=None, **kw):
+        super().__init__(node_name, cli_args=cli_args, use_global_arguments=use_global_arguments,
+                         parameter_overrides=parameter_overrides, **kw)
+        args = RosArgs()
+        sources = ([_state['args']] if use_global_arguments else []) + \
+                  ([parse_ros_args(['--ros-args'] + list(cli_args))] if cli_args else [])
+        for a in sources:
+            args.params_files += a.params_files
+            args.loaded.update(a.loaded)
+            args.overrides += a.overrides
+        values = args.values_for(self.get_name(), self.get_namespace())
+        for p in parameter_overrides or ():
+            values[p.name] = (p.value, 'parameter_overrides of node %s' % self.get_name())
+        self._params = ParameterStore(self.get_name(), values, args.params_files)
+        self._params.declare('use_sim_time', False)   # rclpy declared it itself
+        self._validator = None
+        self._declaring = False
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
+        if '_params' not in self.__dict__:  # rclpy's own declarations during __init__
+            return super().declare_parameter(name, value, descriptor, ignore_override) \
+                if descriptor is not None else super().declare_parameter(name, value)
+        desc = getattr(descriptor, 'description', '') if descriptor is not None else ''
+        p = self._params.declare(name, value, desc)  # strict: raises ParameterError
+        ptype = _PTYPE_TO_RCLPY[p.type_]
+        self._declaring = True     # the value was checked above; on-set callbacks run here too
+        try:
+            if descriptor is None:
+                return super().declare_parameter(name, ptype)
+            return super().declare_parameter(name, ptype, descriptor, ignore_override)
+        finally:
+            self._declaring = False
+
+    def check_parameters_complete(self) -> None:
+        self._params.check_complete()
+
+    def set_parameter_validator(self, validator) -> None:
+        """validator({name: new value}) -> None to accept (and apply), or the refusal reason.
+        It sees only well-typed, finite values of declared parameters."""
+        self._validator = validator
+
+    def _on_set_parameters(self, params):
+        if '_params' not in self.__dict__ or self._declaring:
+            return SetParametersResult(successful=True)
+        changes = {}
+        for p in params:
+            if p.name == 'use_sim_time':
+                return SetParametersResult(successful=False,
+                                           reason='use_sim_time is fixed for the life of the node')
             try:
-                node.destroy_node()
-            except Exception:  # pragma: no cover
-                pass
-        shutdown()
-    return 0
+                decl = self._params.get(p.name)
+            except ParameterNotDeclaredError:
+                return SetParametersResult(successful=False, reason='%s: not a parameter of node %s'
+                                           % (p.name, self.get_name()))
+            try:
+                v = check_value(p.value, decl.type_)
+            except TypeError as e:
+                return SetParametersResult(successful=False, reason='%s: %s' % (p.name, e))
+            if not _finite(v):
+                return SetParametersResult(successful=False,
+                                           reason='%s: non-finite value %r refused' % (p.name, v))
+            changes[p.name] = v
+        if self._validator is None:
+            return SetParametersResult(successful=False, reason='node %s: parameters are read-only '
+                                       'at run time (restart with another params file)'
+                                       % self.get_name())
+        reason = self._validator(changes)
+        if reason:
+            self.get_logger().warn('parameter change refused: %s' % reason)
+            return SetParametersResult(successful=False, reason=reason)
+        for name, v in changes.items():
+            self._params.params[name].value = v
+        self.get_logger().info('parameters changed at run time: %s'
+                               % ', '.join('%s=%r' % kv for kv in changes.items()))
+        return SetParametersResult(successful=True)
+
+    def create_publisher(self, msg_type, topic, qos_profile, **kw):
+        return super().create_publisher(msg_type, topic, to_rclpy_qos(qos_profile), **kw)
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw=False, **kw):
+        return super().create_subscription(msg_type, topic, callback, to_rclpy_qos(qos_profile),
+                                           raw=raw, **kw)

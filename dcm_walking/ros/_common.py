@@ -1,4 +1,4 @@
-"""Backend-independent pieces: QoS profiles from the contract, Time, Logger, domain ids."""
+"""What rclpy lacks, without importing it: QoS profiles from the contract, and domain ids."""
 from __future__ import annotations
 
 import fcntl
@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 from dcm_walking import contract
 
-__all__ = ['QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES', 'Time', 'Duration',
-           'Logger', 'pick_domain_id', 'MAX_DOMAIN_ID']
+__all__ = ['QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES', 'pick_domain_id',
+           'MAX_DOMAIN_ID']
 
 
 # ------------------------------------------------------------------------------ QoS
@@ -81,132 +81,10 @@ def as_qos(qos) -> QoSProfile:
     raise TypeError(f'qos must be a QoSProfile, a depth or a profile name, not {qos!r}')
 
 
-# ------------------------------------------------------------------------------ time
-class Duration:
-    __slots__ = ('nanoseconds',)
-
-    def __init__(self, *, seconds=0, nanoseconds=0):
-        self.nanoseconds = int(round(seconds * 1e9)) + int(nanoseconds)
-
-    def __repr__(self):
-        return f'Duration(nanoseconds={self.nanoseconds})'
-
-    def __eq__(self, o):
-        return isinstance(o, Duration) and o.nanoseconds == self.nanoseconds
-
-    def __lt__(self, o):
-        return self.nanoseconds < o.nanoseconds
-
-
-class Time:
-    """rclpy.time.Time-like: .nanoseconds, .seconds_nanoseconds(), .to_msg(), arithmetic."""
-    __slots__ = ('nanoseconds',)
-
-    def __init__(self, *, seconds=0, nanoseconds=0):
-        self.nanoseconds = int(round(seconds * 1e9)) + int(nanoseconds)
-
-    @classmethod
-    def from_msg(cls, msg) -> 'Time':
-        return cls(nanoseconds=int(msg.sec) * 1_000_000_000 + int(msg.nanosec))
-
-    def seconds_nanoseconds(self):
-        return divmod(self.nanoseconds, 1_000_000_000)
-
-    def to_msg(self):
-        from dcm_walking.ros import msg as _m
-        s, ns = self.seconds_nanoseconds()
-        return _m.Time(sec=s, nanosec=ns)
-
-    def __sub__(self, o):
-        if isinstance(o, Time):
-            return Duration(nanoseconds=self.nanoseconds - o.nanoseconds)
-        return Time(nanoseconds=self.nanoseconds - o.nanoseconds)
-
-    def __add__(self, d):
-        return Time(nanoseconds=self.nanoseconds + d.nanoseconds)
-
-    def __eq__(self, o):
-        return isinstance(o, Time) and o.nanoseconds == self.nanoseconds
-
-    def __lt__(self, o):
-        return self.nanoseconds < o.nanoseconds
-
-    def __le__(self, o):
-        return self.nanoseconds <= o.nanoseconds
-
-    def __hash__(self):
-        return hash(self.nanoseconds)
-
-    def __repr__(self):
-        return f'Time(nanoseconds={self.nanoseconds})'
-
-
-# ------------------------------------------------------------------------------ logging
-class Logger:
-    """rclpy-like logger writing '[LEVEL] [t] [name]: msg' to stderr.
-
-    Every method takes `throttle_duration_sec` (at most one message per that many seconds of
-    wall time, per call site), `once` and `skip_first` as rclpy's."""
-    LEVELS = {'debug': 10, 'info': 20, 'warn': 30, 'error': 40, 'fatal': 50}
-
-    def __init__(self, name: str, level: str = 'info'):
-        self.name = name
-        self.level = self.LEVELS.get(str(level).lower(), 20)
-        self._last: dict = {}
-        self._seen: set = set()
-
-    def get_child(self, suffix):
-        return Logger(f'{self.name}.{suffix}')
-
-    def set_level(self, level):
-        self.level = self.LEVELS.get(str(level).lower(), 20) if isinstance(level, str) else int(level)
-
-    def _log(self, lvl, msg, throttle_duration_sec=None, once=False, skip_first=False,
-             throttle_time_source_type=None):
-        if self.LEVELS[lvl] < self.level:
-            return False
-        if throttle_duration_sec is not None or once or skip_first:
-            f = sys._getframe(2)
-            site = (f.f_code.co_filename, f.f_lineno, lvl)
-            if once:
-                if site in self._seen:
-                    return False
-                self._seen.add(site)
-            if skip_first and site not in self._last:
-                self._last[site] = time.monotonic()
-                return False
-            if throttle_duration_sec is not None:
-                now = time.monotonic()
-                last = self._last.get(site)
-                if last is not None and now - last < throttle_duration_sec:
-                    return False
-                self._last[site] = now
-        sys.stderr.write(f'[{lvl.upper()}] [{time.time():.6f}] [{self.name}]: {msg}\n')
-        sys.stderr.flush()
-        return True
-
-    def debug(self, msg, **kw):
-        return self._log('debug', msg, **kw)
-
-    def info(self, msg, **kw):
-        return self._log('info', msg, **kw)
-
-    def warn(self, msg, **kw):
-        return self._log('warn', msg, **kw)
-
-    warning = warn
-
-    def error(self, msg, **kw):
-        return self._log('error', msg, **kw)
-
-    def fatal(self, msg, **kw):
-        return self._log('fatal', msg, **kw)
-
-
 # ------------------------------------------------------------------------------ domain ids
-# Cyclone's default port mapping is 7400 + 250*domain + 2*participant_index + {0,1,10,11};
-# ports must stay < 65536, so domain ids above 232 fail. ROS 2 documents 0..101 (Linux
-# ephemeral range starts at 32768 -> ids 102..232 may collide with ephemeral ports).
+# The RTPS port mapping is 7400 + 250*domain + 2*participant_index + {0,1,10,11}; ports must
+# stay < 65536, so domain ids above 232 fail. ROS 2 documents 0..101 (Linux ephemeral range
+# starts at 32768 -> ids 102..232 may collide with ephemeral ports).
 MAX_DOMAIN_ID = 232
 
 

@@ -5,8 +5,11 @@ import math
 import time
 
 from dcm_walking.nodes.common import NS, pub, set_stamp, stamp_to_ns, sub
-from dcm_walking.ros import Node, ok, spin_once
-from dcm_walking.ros.msg import DiagnosticArray, JointState, Odometry, TwistStamped, WrenchStamped
+from dcm_walking.ros import Node, ok, spin_once, wait_acked
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
 
 
 def goal_message(t_apply: float, vx: float, vy: float, wz: float) -> TwistStamped:
@@ -67,8 +70,8 @@ class RunMonitor:
         for p in self.scenario.pushes:
             for m in push_messages(p):
                 self.p_push.publish(m)
-        self.p_goal.wait_for_acknowledgments(5.0)
-        self.p_push.wait_for_acknowledgments(5.0)
+        wait_acked(self.p_goal, 5.0)
+        wait_acked(self.p_push, 5.0)
         sub(self.node, JointState, '/joint_states', lambda m: None)
         self._wall0 = time.monotonic()
         self._start_progress()

@@ -40,7 +40,7 @@ def main(argv=None) -> int:
         os.environ['ROS_DOMAIN_ID'] = str(a.domain)
     from dcm_walking import ros
     from dcm_walking.nodes.common import pub
-    from dcm_walking.ros.msg import TwistStamped
+    from geometry_msgs.msg import TwistStamped
     from dcm_walking.tools.monitor import goal_message
     ros.init(args=['send_goal'])
     node = ros.Node('send_goal')
@@ -54,7 +54,7 @@ def main(argv=None) -> int:
         ros.shutdown()
         return 1
     p.publish(goal_message(a.at, a.vx, a.vy, a.wz))
-    p.wait_for_acknowledgments(2.0)
+    wait_acked(p, 2.0)
     print('sent goal vx=%.3f vy=%.3f wz=%.3f at t=%.3f to %d subscriber(s) on domain %s'
           % (a.vx, a.vy, a.wz, a.at, p.get_subscription_count(), os.environ['ROS_DOMAIN_ID']))
     ros.shutdown()

@@ -160,11 +160,12 @@ def run(a) -> int:
     domain = ros.pick_domain_id()
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain)
-    env.setdefault('MUJOCO_GL', 'osmesa')
-    if env['MUJOCO_GL'] == 'osmesa':
-        env.setdefault('PYOPENGL_PLATFORM', 'osmesa')
     env['PYTHONPATH'] = REPO + os.pathsep + env.get('PYTHONPATH', '')
     os.environ['ROS_DOMAIN_ID'] = str(domain)
+    # Jazzy: discovery stays on this host unless the user chose otherwise (e.g. SUBNET for a
+    # robot on another machine; see README "Two hosts")
+    for e in (env, os.environ):
+        e.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     print('run %s: domain id %d (send goals with: scripts/send_goal.py --domain %d ...)'
           % (name, domain, domain), flush=True)
     sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'))
@@ -176,8 +177,8 @@ def run(a) -> int:
     stop = []
 
     def _on_signal(signum, frame):
-        # SIGINT (Ctrl-C) / SIGTERM: stop the graph, bag finalized; exit 130 / 143. Only a request:
-        # raising here could land inside a DDS call (see dcm_walking.ros._dds.request_shutdown)
+        # SIGINT (Ctrl-C) / SIGTERM: stop the graph, bag finalized; exit 130 / 143. Only a request
+        # (rclpy's own handler, installed by ros.init after this one, chains to it)
         stop.append(signum)
         ros.request_shutdown()
     signal.signal(signal.SIGTERM, _on_signal)
