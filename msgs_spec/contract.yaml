@@ -89,17 +89,19 @@ topics:
     type: tf2_msgs/msg/TFMessage
     qos: default
     publishers: [sim_bridge]
-    subscribers: [recorder]
-    rate_hz: 100
+    subscribers: [viewer]
+    rate_hz: 50
     fields:
-      transforms: odom->root_link and every moving link of the URDF (for RViz/Foxglove).
+      transforms: odom->every link of the URDF (for RViz/Foxglove). Live only where tf2_msgs is importable (it is not on the package index; a sourced Jazzy has it). The recorder does not subscribe it - it writes /tf into every bag itself, every tf_period_s of sim time, from the /joint_states and /ground_truth/odom of the same stamp.
   /tf_static:
     type: tf2_msgs/msg/TFMessage
     qos: transient_local
     depth: 1
     publishers: [sim_bridge]
-    subscribers: [recorder]
+    subscribers: [viewer]
     rate_hz: 0
+    fields:
+      transforms: empty (iCub has no static transform outside its URDF); live only where tf2_msgs is importable, written into every bag by the recorder.
   /robot_description:
     type: std_msgs/msg/String
     qos: transient_local

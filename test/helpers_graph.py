@@ -42,28 +42,24 @@ GRAPH_NODES = {'recorder': 'dcm_walking.nodes.recorder', 'planner': 'dcm_walking
 
 # ------------------------------------------------------------------------------ environment
 def graph_env(domain_id: int | None = None) -> dict:
-    """Environment of a node / peer / walk.py process: DDS backend, loopback discovery (the
-    default of dcm_walking.ros when CYCLONEDDS_URI is unset), repo and test dir importable."""
+    """Environment of a node / peer / walk.py process: rclpy, discovery on this host only,
+    repo and test dir importable."""
     env = dict(os.environ)
     if domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['DCM_WALKING_BACKEND'] = 'dds'
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONPATH'] = os.pathsep.join([ROOT, HERE] + ([env['PYTHONPATH']] if env.get('PYTHONPATH') else []))
-    env.pop('CYCLONEDDS_URI', None)
-    env.pop('DCM_WALKING_DDS_ALLOW_NETWORK', None)
     env['PYTHONUNBUFFERED'] = '1'
     return env
 
 
 @contextlib.contextmanager
 def ros_domain(domain_id: int, name: str = 'graph_test'):
-    """The test process joins ROS domain `domain_id` (loopback discovery) for the block."""
+    """The test process joins ROS domain `domain_id` (discovery on this host) for the block."""
     from dcm_walking import ros
-    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'CYCLONEDDS_URI',
-                                            'DCM_WALKING_DDS_ALLOW_NETWORK')}
+    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)
-    os.environ.pop('CYCLONEDDS_URI', None)
-    os.environ.pop('DCM_WALKING_DDS_ALLOW_NETWORK', None)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     ros.init([name])
     try:
         yield ros
@@ -431,7 +427,7 @@ def pub_main(argv=None) -> int:
         print('done %d stopped' % k, flush=True)
         ok = True
     else:
-        ok = all(p.wait_for_acknowledgments(10.0) for p in pubs.values())
+        ok = all(ros.wait_acked(p, 10.0) for p in pubs.values())
         print('done %d %s' % (k, 'acked' if ok else 'NOT-ACKED'), flush=True)
     node.destroy_node()
     ros.shutdown()

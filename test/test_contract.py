@@ -22,13 +22,15 @@ import yaml
 
 from helpers_graph import GRAPH_NODES, PARAMS, PY, ROOT, VARIANTS_DIR, WALK, graph_env, ros_domain
 
-from dcm_walking import contract, ros
+from dcm_walking import contract
+from dcm_walking import ros
+from dcm_walking.nodes.tf import tf2_msgs_available
 from dcm_walking.nodes.preflight import check_node
 from dcm_walking.ros._params import _flatten, type_of_value
 
 CONTRACT_YAML = os.path.join(ROOT, 'msgs_spec', 'contract.yaml')
 #: publishers / subscribers in the contract that are not graph nodes (tools and people)
-EXTERNAL_ACTORS = {'scenario', 'user', 'send_goal', 'replay'}
+EXTERNAL_ACTORS = {'scenario', 'user', 'send_goal', 'replay', 'viewer'}
 #: node name -> (module, class) of the five graph nodes
 NODE_CLASSES = {'recorder': 'Recorder', 'planner': 'PlannerNode', 'dcm_controller': 'DcmControllerNode',
                 'wbc': 'WbcNode', 'sim_bridge': 'SimBridge'}
@@ -85,9 +87,9 @@ def test_every_topic_has_a_known_type_and_qos_profile():
         if 'depth' in t:
             assert isinstance(t['depth'], int) and q.depth == t['depth'], name
         assert t['type'] in ts.types, '%s: type %s unknown to the Jazzy typestore' % (name, t['type'])
-        cls = ros.get_message(t['type'])         # the generated message class
-        assert ros.deserialize(ros.serialize(cls()), t['type']) == cls()
-        assert ros.type_hash(t['type']).startswith('RIHS01_')
+        if t['type'] != 'tf2_msgs/msg/TFMessage' or tf2_msgs_available():
+            cls = ros.get_message(t['type'])         # the rosidl message class
+            assert ros.deserialize(ros.serialize(cls()), t['type']) == cls()
         assert t.get('publishers') and t.get('subscribers'), '%s: nobody publishes or reads it' % name
         actors = set(t['publishers']) | set(t['subscribers'])
         assert actors <= set(GRAPH_NODES) | EXTERNAL_ACTORS, (name, actors - set(GRAPH_NODES) - EXTERNAL_ACTORS)
@@ -101,10 +103,12 @@ def test_every_topic_has_a_known_type_and_qos_profile():
 def _endpoints(node, nodename):
     """{(node, 'pub'|'sub', topic): (type, QoSProfile)} of a constructed node."""
     out = {}
-    for p in node.publishers:
-        out.setdefault((nodename, 'pub', p.topic), set()).add((p.type_name, p.qos_profile))
-    for s in node.subscriptions:
-        out.setdefault((nodename, 'sub', s.topic), set()).add((s.type_name, s.qos_profile))
+    for role, eps in (('pub', node.publishers), ('sub', node.subscriptions)):
+        for p in eps:
+            if p.topic_name in ('/rosout', '/parameter_events'):   # rclpy's own
+                continue
+            out.setdefault((nodename, role, p.topic_name), set()).add(
+                (ros.full_name(p.msg_type), ros.from_rclpy_qos(p.qos_profile)))
     return out
 
 
@@ -128,7 +132,6 @@ def _construct(names, argv, tmp_path):
     return eps
 
 
-@pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')
 def test_node_endpoints_match_the_contract(tmp_path):
     eps = _construct(list(GRAPH_NODES), [], tmp_path)
     # the optional inputs of dcm_controller (IMU roll/pitch, ground-truth base)
@@ -167,7 +170,8 @@ def test_node_endpoints_match_the_contract(tmp_path):
     for topic, s in spec.items():
         for role, names in (('pub', s.publishers), ('sub', s.subscribers)):
             for node in names:
-                if node in GRAPH_NODES and (node, role, topic) not in eps:
+                live_tf = topic not in ('/tf', '/tf_static') or tf2_msgs_available()
+                if node in GRAPH_NODES and live_tf and (node, role, topic) not in eps:
                     problems.append('the contract lists %s as a %s of %s; the node does not create it'
                                     % (node, 'publisher' if role == 'pub' else 'subscriber', topic))
     assert not problems, '\n'.join(problems)

@@ -27,8 +27,7 @@ from helpers_graph import (GRAPH_NODES, NS, NodeProc, bag_is_complete, graph_env
 
 from dcm_walking import ros
 
-pytestmark = [pytest.mark.graph,
-              pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')]
+pytestmark = [pytest.mark.graph]
 
 DT_NS = 10_000_000
 T_STAND = 10.0
@@ -65,7 +64,10 @@ class Commander:
 
     def __init__(self, r, robot, run: BridgeRun):
         from dcm_walking.nodes.common import pub, sub
-        from dcm_walking.ros.msg import DiagnosticArray, JointState, Odometry, WrenchStamped
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import WrenchStamped
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import JointState
         self.r, self.robot, self.run = r, robot, run
         self.JointState = JointState
         self.node = r.Node('test_commander')
@@ -93,7 +95,7 @@ class Commander:
             m.header.frame_id = 'root_link'
             m.wrench.force.y = f
             self.p_push.publish(m)
-        assert self.p_push.wait_for_acknowledgments(10.0)
+        assert ros.wait_acked(self.p_push, 10.0)
         self._sub(self.node, self.JointState, '/joint_states', self._on_js, raw=True)
 
     def _on_wrench(self, side, m):

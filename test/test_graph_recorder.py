@@ -16,8 +16,7 @@ from helpers_graph import (GRAPH_NODES, NodeProc, PubPeer, bag_is_complete, grap
 
 from dcm_walking import ros
 
-pytestmark = [pytest.mark.graph,
-              pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')]
+pytestmark = [pytest.mark.graph]
 
 TOPICS = ['/joint_states', '/walking/cmd_vel', '/diagnostics']
 

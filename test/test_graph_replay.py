@@ -13,9 +13,8 @@ from helpers_ros import subprocess_env
 
 from dcm_walking import contract, ros
 from dcm_walking.bag.writer import BagWriter
-from dcm_walking.ros import _msggen
 
-pytestmark = [pytest.mark.graph, pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')]
+pytestmark = [pytest.mark.graph]
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 REPLAY = os.path.join(REPO, 'scripts', 'replay.py')
@@ -24,15 +23,14 @@ N, DT_NS = 40, 25_000_000      # 40 messages per topic, 25 ms apart: 0.975 s of 
 LISTEN = r'''
 import sys, time
 from dcm_walking import ros
-from dcm_walking.ros import _msggen
 n, timeout = int(sys.argv[1]), float(sys.argv[2])
 ros.init(args=[])
 node = ros.Node('replay_listener')
 got = []
 for t in ('/joint_states', '/clock'):
-    node.create_subscription(_msggen.get_message({'/joint_states': 'sensor_msgs/msg/JointState',
+    node.create_subscription(ros.get_message({'/joint_states': 'sensor_msgs/msg/JointState',
                                                   '/clock': 'rosgraph_msgs/msg/Clock'}[t]), t,
-                             lambda m, t=t: got.append((t, time.monotonic(), _msggen.serialize(m).hex())),
+                             lambda m, t=t: got.append((t, time.monotonic(), ros.serialize(m).hex())),
                              ros.qos_from_contract(t))
 print('ready', flush=True)
 end = time.monotonic() + timeout
@@ -45,7 +43,7 @@ ros.shutdown()
 
 
 def _bag(path):
-    JS, Clock = _msggen.get_message('sensor_msgs/msg/JointState'), _msggen.get_message('rosgraph_msgs/msg/Clock')
+    JS, Clock = ros.get_message('sensor_msgs/msg/JointState'), ros.get_message('rosgraph_msgs/msg/Clock')
     w = BagWriter(path)
     w.add_topic('/joint_states', 'sensor_msgs/msg/JointState', contract.topic('/joint_states').qos)
     w.add_topic('/clock', 'rosgraph_msgs/msg/Clock', contract.topic('/clock').qos)
@@ -57,9 +55,9 @@ def _bag(path):
         m.name, m.position = ['a', 'b'], [0.001 * i, -0.002 * i]
         c = Clock()
         c.clock.sec, c.clock.nanosec = divmod(t, 1_000_000_000)
-        w.write('/clock', _msggen.serialize(c), log_time_ns=t)
-        w.write('/joint_states', _msggen.serialize(m), log_time_ns=t)
-        js_data.append(_msggen.serialize(m).hex())
+        w.write('/clock', ros.serialize(c), log_time_ns=t)
+        w.write('/joint_states', ros.serialize(m), log_time_ns=t)
+        js_data.append(ros.serialize(m).hex())
     w.close()
     return js_data
 
@@ -87,7 +85,7 @@ def test_replay_republishes_every_message_with_its_timing(tmp_path):
     clock = [h for topic, t, h in rows if topic == '/clock']
     assert [h for _, h in js] == js_data                     # all, in order, the recorded bytes
     assert len(clock) >= N - 3       # /clock is best effort, depth 1 (as ROS 2's): rare losses allowed
-    Clock = _msggen.get_message('rosgraph_msgs/msg/Clock')
+    Clock = ros.get_message('rosgraph_msgs/msg/Clock')
     stamps = [Clock.deserialize(bytes.fromhex(h), has_header=True).clock for h in clock]
     ns = [s.sec * 1_000_000_000 + s.nanosec for s in stamps]
     assert all(b > a for a, b in zip(ns, ns[1:]))            # in order, none twice

@@ -20,8 +20,7 @@ from helpers_graph import (WalkRun, bag_is_complete, mcap_ros2_count, node_pid, 
 
 from dcm_walking import ros
 
-pytestmark = [pytest.mark.graph,
-              pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')]
+pytestmark = [pytest.mark.graph]
 
 SHORT = ['--controller', 'instantaneous', '--mode', 'position', '--sensors', 'ideal']
 WALK_4S = SHORT + ['--speed', '0.2', '--duration', '4', '--start', '0.5', '--stop-before-end', '1.0']

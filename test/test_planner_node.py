@@ -11,10 +11,11 @@ from helpers_graph import PARAMS, ros_domain
 
 from dcm_walking import ros
 from dcm_walking.nodes import planner as planner_mod
-from dcm_walking.ros.msg import Imu, JointState, TwistStamped
+from dcm_walking.nodes.refs import decode_reference_cdr
+from geometry_msgs.msg import TwistStamped
+from sensor_msgs.msg import Imu, JointState
 
 NS = 1_000_000_000
-pytestmark = pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')
 
 
 def _stamp(msg, t_ns):
@@ -45,7 +46,7 @@ def node():
         r.init(['planner_node_test', '--ros-args', '--params-file', PARAMS])
         p = planner_mod.PlannerNode()
         published, warnings = [], []
-        p.p_ref.publish = lambda msg: published.append(msg.header.stamp.sec * NS + msg.header.stamp.nanosec)
+        p.p_ref.publish = lambda data: published.append(decode_reference_cdr(data).t0_ns)
         p.throttle.warn = lambda reason, key=None: warnings.append(reason)
         try:
             yield p, published, warnings

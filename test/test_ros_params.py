@@ -81,9 +81,9 @@ def test_good_file_override_and_wildcard(ctx, tmp_path):
     c.declare_parameter('k_dcm', 0.0)
     c.check_parameters_complete()
     assert c.get_parameter('use_sim_time').value is True
-    rows = ros.dump_declarations(n)
-    assert {r['name'] for r in rows} >= {'step_time', 'mpc.horizon', 'use_sim_time'}
-    assert '| `step_time` | float |' in ros.declarations_markdown(n)
+    # rclpy itself holds the same values (its parameter services serve them)
+    assert n.get_parameter('step_time').type_ == n.get_parameter('step_time').Type.DOUBLE
+    assert {'step_time', 'mpc.horizon', 'use_sim_time'} <= set(n._parameters)
 
 
 def test_unknown_key_refused(ctx, tmp_path):
@@ -116,11 +116,10 @@ def test_wrong_types_refused(ctx, tmp_path, bad):
         if line.startswith(key + ':'):
             text = text.replace(line, bad)
     f = write(tmp_path, 'p.yaml', text)
-    ctx('--ros-args', '--params-file', f)
-    n = ros.Node('planner')
-    with pytest.raises(ParameterError) as e:
-        declare_planner(n)
-    assert key in str(e.value) and f in str(e.value)
+    with pytest.raises(ParameterError) as e:    # at init (a list rcl cannot parse) or at declare
+        ctx('--ros-args', '--params-file', f)
+        declare_planner(ros.Node('planner'))
+    assert key in str(e.value) and f in str(e.value) and '\n' not in str(e.value)
 
 
 def test_missing_file_refused(ctx, tmp_path):
@@ -174,12 +173,13 @@ def test_main_exits_2_with_one_line(tmp_path):
     code = textwrap.dedent("""
         import sys
         from dcm_walking import ros
-        class C(ros.Node):
+        from dcm_walking.nodes.common import run_main
+        class C:
             def __init__(self):
-                super().__init__('dcm_controller')
-                self.declare_parameter('k_dcm', 0.0)
-                self.check_parameters_complete()
-        sys.exit(ros.run_node(C))
+                self.node = ros.Node('dcm_controller')
+                self.node.declare_parameter('k_dcm', 0.0)
+                self.node.check_parameters_complete()
+        sys.exit(run_main(C, lambda c: ros.spin(c.node)))
         """)
     r = subprocess.run([sys.executable, '-c', code, '--ros-args', '--params-file', f],
                        env=subprocess_env(ros.pick_domain_id()), capture_output=True, text=True, timeout=30)

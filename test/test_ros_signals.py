@@ -1,9 +1,10 @@
 """Stop signals (SIGTERM, SIGINT) only request the stop; they never raise in the middle of code.
 
-Why: Python runs a signal handler between bytecodes, also inside Python code that C calls.
-cyclonedds' take builds each SampleInfo by calling Python, and does not check the result for NULL.
-A KeyboardInterrupt raised there is a SIGSEGV. A 5 s bombardment with a raising handler crashed 1
-run in 3 here; CI saw it once as sim_bridge exit code -11 after a Ctrl-C to walk.py.
+Why: Python runs a signal handler between bytecodes, also inside Python code that C calls (an
+rclpy callback, a solver, a bag write). A KeyboardInterrupt raised there can leave a half-written
+chunk or, in C code that does not expect it, crash (the Cyclone backend's take did: exit -11 in
+CI). rclpy's own handlers are off (dcm_walking.ros.init); ours set a flag that ok() reports and
+spin() sees within 0.1 s.
 """
 import os
 import signal
@@ -17,18 +18,16 @@ from helpers_ros import subprocess_env
 
 from dcm_walking import ros
 
-pytestmark = [pytest.mark.skipif(ros.BACKEND != 'dds', reason='DDS backend only')]
 
 
 def test_stop_request_makes_spin_return_and_holds_until_shutdown():
-    from dcm_walking.ros._dds import _ctx
     prev = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)}
     try:
         ros.install_stop_signals()
         ros.request_shutdown()              # before init (a signal during start-up): holds
         ros.init(args=[])
         assert not ros.ok()
-        node = ros.Node('stop_probe')
+        node = ros.Node('stop_probe')       # the context is still valid: the node can be made
         t0 = time.monotonic()
         ros.spin(node)                      # returns at once
         assert time.monotonic() - t0 < 1.0
@@ -36,43 +35,48 @@ def test_stop_request_makes_spin_return_and_holds_until_shutdown():
         ros.init(args=[])                   # a new context starts clean
         assert ros.ok()
         node = ros.Node('stop_probe2')
+        node.create_timer(10.0, lambda: None)
+        t0 = time.monotonic()
         os.kill(os.getpid(), signal.SIGTERM)   # our handler: no exception, only the request
-        time.sleep(0.05)
-        assert not ros.ok() and _ctx.stop_requested
-        ros.spin(node)
+        ros.spin(node)                      # idle node (a 10 s timer): returns within a slice
+        assert not ros.ok() and time.monotonic() - t0 < 1.0
     finally:
         ros.shutdown()
         for s, h in prev.items():
             signal.signal(s, h)
-    assert not _ctx.stop_requested
+    assert not ros._state['stop']
 
 
 BOMBARD = r'''
 import os, signal, subprocess, sys, time
 from dcm_walking import ros
-from dcm_walking.ros.msg import JointState
+from sensor_msgs.msg import JointState
 ros.install_stop_signals()
 ros.init(args=[])
 node = ros.Node('bombarded')
 pub = node.create_publisher(JointState, '/bombard', 10)
-sub = node.create_subscription(JointState, '/bombard', lambda m: None, 10)
 m = JointState(); m.name = ['a'] * 8; m.position = [0.0] * 8
 bomb = subprocess.Popen([sys.executable, '-c', 'import os, signal, time\nwhile True:\n'
                          '    os.kill(%d, signal.SIGINT); time.sleep(0.0002)' % os.getpid()])
-taken, t_end = 0, time.time() + float(sys.argv[1])
+got = []
+sub = node.create_subscription(JointState, '/bombard', got.append, 10)
+ex = ros.SingleThreadedExecutor()
+ex.add_node(node)
+t_end = time.time() + float(sys.argv[1])
 try:
-    while time.time() < t_end:          # takes on, whatever ok() says
-        for _ in range(20):
+    while time.time() < t_end:          # callbacks on, whatever ok() says
+        for _ in range(5):
             pub.publish(m)
-        taken += len(sub._take())
+        for _ in range(5):
+            ex.spin_once(timeout_sec=0.01)
 finally:
     bomb.kill()
-print(taken, int(ros.ok()))
+print(len(got), int(ros.ok()))
 ros.shutdown()
 '''
 
 
-def test_signals_during_dds_takes_do_not_crash():
+def test_signals_during_callbacks_do_not_crash():
     p = subprocess.run([sys.executable, '-c', BOMBARD, '3'], env=subprocess_env(ros.pick_domain_id()),
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, (p.returncode, p.stderr[-2000:])

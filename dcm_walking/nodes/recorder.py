@@ -26,6 +26,7 @@ import time
 
 from dcm_walking import contract
 from dcm_walking.bag import BagWriter
+from dcm_walking.bag.cdr import make_cdr_normalizer
 import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
@@ -84,7 +85,7 @@ class Recorder:
             # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
             # falls behind for a few ticks on a loaded machine loses reliable samples
             self._subs.append(self.node.create_subscription(
-                get_message(spec[t].type), t, self._make_cb(t), deep_qos(t, depth), raw=True))
+                get_message(spec[t].type), t, self._make_cb(t, spec[t].type), deep_qos(t, depth), raw=True))
         self.tf = None
         if '/tf' in topics:
             self.tf = TfFromStates(IcubModel(robot_name), int(round(tf_period * NS)))
@@ -103,11 +104,14 @@ class Recorder:
             self.writer.write('/tf', data, time.time_ns())
             self.counts['/tf'] = self.counts.get('/tf', 0) + 1
 
-    def _make_cb(self, topic):
+    def _make_cb(self, topic, type_name):
         write = self.writer.write
+        # rmw_fastrtps may hand over 4 bytes per empty 8-byte sequence past the message's end
+        # (e.g. JointState effort=[]); rosbags refuses those, so cut them (bag/cdr.py)
+        normalize = make_cdr_normalizer(type_name)
 
         def cb(data):
-            write(topic, bytes(data), time.time_ns())
+            write(topic, normalize(bytes(data)), time.time_ns())
             self.counts[topic] = self.counts.get(topic, 0) + 1
         return cb
 

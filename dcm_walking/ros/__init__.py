@@ -32,11 +32,11 @@ from ._params import (ParameterError, ParameterNotDeclaredError, ParameterStore,
 
 __all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'Node',
            'SingleThreadedExecutor', 'QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES',
-           'to_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
+           'to_rclpy_qos', 'from_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
            'install_stop_signals', 'full_name', 'wait_acked']
 
-_state = {'args': RosArgs()}
+_state = {'args': RosArgs(), 'stop': False}
 
 _PTYPE_TO_RCLPY = {
     ParameterType.BOOL: _RclpyParameter.Type.BOOL,
@@ -53,53 +53,77 @@ SingleThreadedExecutor = rclpy.executors.SingleThreadedExecutor
 
 
 # ------------------------------------------------------------------------------ life cycle
+_SLICE_S = 0.1   # longest wait inside spin(): how soon a stop request is seen when idle
+
+
 def init(args=None, domain_id=None) -> None:
     """rclpy.init, after the project's strict parse of the same arguments (a missing or malformed
-    params file raises ParameterError naming it, before rcl's own less specific error)."""
+    params file raises ParameterError naming it, before rcl's own less specific error).
+
+    rclpy's signal handlers are off: install_stop_signals() puts ours in place, which only
+    request the stop (request_shutdown). A stop requested before init holds."""
+    from rclpy.signals import SignalHandlerOptions
     argv = list(_sys.argv if args is None else args)
     _state['args'] = parse_ros_args(argv)
     try:
-        rclpy.init(args=argv, domain_id=domain_id)
+        rclpy.init(args=argv, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as e:   # rcl's argument / params-file parser (RCLError is a RuntimeError)
         raise ParameterError('command line: rcl refused the ROS arguments: %s'
                              % ' '.join(str(e).split())) from None
 
 
 def shutdown() -> None:
+    """rclpy.try_shutdown; a pending stop request is cleared (a new init starts clean)."""
     rclpy.try_shutdown()
+    _state['stop'] = False
 
 
 def ok() -> bool:
-    return rclpy.ok()
+    """False once a stop was requested, or when rclpy is not initialized / shut down."""
+    return not _state['stop'] and rclpy.ok()
 
 
 def request_shutdown() -> None:
-    """A clean stop (from a signal handler or a monitor): the context is shut down, every spin()
-    returns, ok() turns False. Nothing is raised in the node's code."""
-    rclpy.try_shutdown()
+    """A clean stop, safe in a signal handler: only a flag. ok() turns False; spin() returns
+    within _SLICE_S; the node then closes and calls shutdown(). Nothing is raised in the node's
+    code (no KeyboardInterrupt inside a bag write or a solver call)."""
+    _state['stop'] = True
+
+
+def _executor(node, executor):
+    """`executor`, or the node's own SingleThreadedExecutor (made once: rclpy.spin_once would add
+    and remove the node on every call)."""
+    if executor is not None:
+        return executor
+    ex = node.__dict__.get('_dw_executor')
+    if ex is None:
+        ex = node._dw_executor = SingleThreadedExecutor(context=node.context)
+        ex.add_node(node)
+    return ex
 
 
 def spin(node, executor=None) -> None:
+    """rclpy's executor loop until ok() is False (stop request or shutdown)."""
+    ex = _executor(node, executor)
     try:
-        rclpy.spin(node, executor=executor)
+        while ok():
+            ex.spin_once(timeout_sec=_SLICE_S)
     except rclpy.executors.ExternalShutdownException:
         pass
 
 
 def spin_once(node, *, executor=None, timeout_sec=None) -> None:
+    """One callback, or none within min(timeout_sec, _SLICE_S) (callers loop on ok())."""
+    t = _SLICE_S if timeout_sec is None else min(max(float(timeout_sec), 0.0), _SLICE_S)
     try:
-        rclpy.spin_once(node, executor=executor, timeout_sec=timeout_sec)
+        _executor(node, executor).spin_once(timeout_sec=t)
     except rclpy.executors.ExternalShutdownException:
         pass
 
 
 def install_stop_signals() -> None:
-    """SIGTERM and SIGINT (Ctrl-C) ask for a clean stop: ok() turns False and spin() returns;
-    nothing is raised in the middle of the node's code (no KeyboardInterrupt inside a bag write).
-
-    Install before init(): rclpy's own C-level handlers (installed by rclpy.init) then wake the
-    executors, shut the context down and chain to this Python handler. A SIGINT ignored at start
-    (a shell script's background job) stays ignored."""
+    """SIGTERM and SIGINT (Ctrl-C) only request the stop (request_shutdown). A SIGINT ignored at
+    start (a shell script's background job) stays ignored."""
     import signal as _signal
 
     def _on_signal(signum, frame):
@@ -129,6 +153,16 @@ def to_rclpy_qos(qos) -> rclpy.qos.QoSProfile:
                      else P.ReliabilityPolicy.BEST_EFFORT),
         durability=(P.DurabilityPolicy.TRANSIENT_LOCAL if q.durability == 'transient_local'
                     else P.DurabilityPolicy.VOLATILE))
+
+
+def from_rclpy_qos(q) -> QoSProfile:
+    """rclpy's QoSProfile as the contract's QoSProfile (for comparisons with the contract)."""
+    P = rclpy.qos
+    return QoSProfile(depth=int(q.depth),
+                      reliability='reliable' if q.reliability == P.ReliabilityPolicy.RELIABLE else 'best_effort',
+                      durability=('transient_local' if q.durability == P.DurabilityPolicy.TRANSIENT_LOCAL
+                                  else 'volatile'),
+                      history='keep_last' if q.history == P.HistoryPolicy.KEEP_LAST else 'keep_all')
 
 
 # ------------------------------------------------------------------------------ messages

@@ -1,7 +1,8 @@
 """ROS 2 command-line arguments and parameter files, with rclpy's typing and a stricter policy.
 
-Backend-independent (pure Python): the DDS backend uses it for everything, the rclpy backend
-uses it only to add the project's strictness checks on top of rclpy.
+Pure Python: dcm_walking.ros.Node checks with it what rclpy then declares (rclpy parses the
+same arguments and files itself), and walk.py's preflight runs every node's config on it before
+any process starts.
 
 Accepted ``--ros-args`` (until ``--`` or the end of argv; several ``--ros-args`` blocks allowed):
   --params-file FILE       YAML ``node: {ros__parameters: {...}}``; node keys may be ``name``,
@@ -22,8 +23,10 @@ from typing import Any
 import yaml
 
 __all__ = ['ParameterError', 'ParameterType', 'RosArgs', 'parse_ros_args', 'load_params_file',
-           'type_of_value', 'check_value', 'strip_ros_args', 'yaml_value', 'Parameter',
+           'type_of_value', 'check_value', 'yaml_value', 'Parameter',
            'ParameterStore', 'ParameterNotDeclaredError']
+# rclpy holds the values the nodes use; this module is the project's stricter policy on top
+# (dcm_walking.ros.Node) and the middleware-free preflight of walk.py (nodes/preflight.py).
 
 
 class ParameterError(Exception):
@@ -154,6 +157,11 @@ def load_params_file(path: str) -> ParamsFile:
                                  f'"{node}: {{ros__parameters: {{...}}}}"')
         flat = {}
         _flatten(body['ros__parameters'] or {}, '', flat, f'params file {path}: node {node}')
+        for name, v in flat.items():   # rcl refuses these at init with a line number only
+            if isinstance(v, list) and v and type_of_value(v) is None:
+                kinds = sorted({type(x).__name__ for x in v})
+                raise ParameterError(f'params file {path}: node {node}: key {name}: a list must hold '
+                                     f'one type (rcl), got {"/".join(kinds)}')
         sections[str(node)] = flat
     return ParamsFile(path, sections)
 
@@ -272,19 +280,6 @@ def parse_ros_args(argv) -> RosArgs:
     return ra
 
 
-def strip_ros_args(argv) -> list:
-    """argv without the --ros-args blocks (as rclpy.utilities.remove_ros_args)."""
-    out, in_ros = [], False
-    for a in argv:
-        if a == '--ros-args':
-            in_ros = True
-        elif in_ros and a == '--':
-            in_ros = False
-        elif not in_ros:
-            out.append(a)
-    return out
-
-
 # ------------------------------------------------------------------------- per-node store
 class Parameter:
     """rclpy-like parameter: .name, .value, .type_ (a ParameterType)."""
@@ -357,16 +352,3 @@ class ParameterStore:
             more = f' (and {len(extra) - 1} more: {", ".join(extra[1:])})' if len(extra) > 1 else ''
             raise ParameterError(f'{self.values[name][1]}: key {name}: not declared by node '
                                  f'{self.node_name}{more}')
-
-
-def dump_declarations(params: dict) -> list:
-    """[{name, type, value, description, source}] of declared parameters, sorted by name."""
-    return [dict(name=p.name, type=str(p.type_), value=p.value, description=p.description,
-                 source=p.source) for _, p in sorted(params.items())]
-
-
-def declarations_markdown(node_name: str, rows: list) -> str:
-    out = [f'### {node_name}', '', '| parameter | type | value | description |', '|---|---|---|---|']
-    for r in rows:
-        out.append(f"| `{r['name']}` | {r['type']} | `{r['value']!r}` | {r['description']} |")
-    return '\n'.join(out) + '\n'
