@@ -1,6 +1,6 @@
 # dcm_walking -- two commands: `make walk` and `make test` (both create .venv if needed).
 PYTHON ?= python3
-VENV   := .venv
+VENV   ?= .venv
 PY     := $(VENV)/bin/python
 
 .PHONY: venv walk test test-all bench clean

@@ -30,8 +30,20 @@ if ROOT not in sys.path:
 QOS_NAME = 'sensor_reliable'
 
 
+
+def _msgs():
+    """The message classes used here (rosidl, imported directly)."""
+    import types
+    from geometry_msgs.msg import Transform, Twist
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+    return types.SimpleNamespace(JointState=JointState, MultiDOFJointTrajectory=MultiDOFJointTrajectory,
+                                 MultiDOFJointTrajectoryPoint=MultiDOFJointTrajectoryPoint,
+                                 Transform=Transform, Twist=Twist, String=String)
+
 def make_msg(kind):
-    from dcm_walking.ros import msg as M
+    M = _msgs()
     if kind == 'joint_state':
         m = M.JointState()
         m.name = [f'icub_joint_{i:02d}' for i in range(33)]
@@ -78,7 +90,7 @@ def stats(xs):
 
 def run_echo(args):
     from dcm_walking import ros
-    from dcm_walking.ros import msg as M
+    M = _msgs()
     ros.init([])
     node = ros.Node('bench_echo')
     q = ros.qos_profile(QOS_NAME, depth=10)
@@ -95,7 +107,7 @@ def run_echo(args):
             if args.raw:
                 sec, nsec = struct.unpack_from('<iI', m, 4)  # header.stamp: first field after the CDR header
                 one_way.setdefault(kind, []).append(t - (sec * 1_000_000_000 + nsec))
-                pub.publish_raw(m)
+                pub.publish(m)
             else:
                 one_way.setdefault(kind, []).append(t - stamp_ns(m))
                 pub.publish(m)
@@ -114,7 +126,7 @@ def run_echo(args):
 
 def run_client(args):
     from dcm_walking import ros
-    from dcm_walking.ros import msg as M
+    M = _msgs()
     env = dict(os.environ)
     env.setdefault('ROS_DOMAIN_ID', str(ros.pick_domain_id()))
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']

@@ -69,7 +69,7 @@ def main(argv=None) -> int:
                     time.sleep(d)
                 if not ros.ok():
                     break
-                pubs[topic].publish_raw(data)
+                pubs[topic].publish(data)   # rclpy publishes serialized bytes as they are
                 n += 1
             if not a.loop:
                 break

@@ -135,6 +135,21 @@ def test_summary_and_analyze(walk_runs, analyses):
     for topic in ('/joint_states', '/ground_truth/odom', '/walking/measured', '/walking/com_command',
                   '/joint_command'):
         assert rep.topics[topic] == 401, (topic, rep.topics[topic])
+    # /tf and /tf_static written by the recorder from the states (tf2_msgs is not on the index)
+    assert rep.topics['/tf'] == 201 and rep.topics['/tf_static'] == 1, rep.topics
+    from rosbags.rosbag2 import Reader
+    from helpers_graph import typestore
+    with Reader(w.bag) as r:
+        conns = [c for c in r.connections if c.topic in ('/tf', '/ground_truth/odom')]
+        last = {}
+        for c, _t, raw in r.messages(connections=conns):
+            last[c.topic] = typestore().deserialize_cdr(raw, c.msgtype)
+    tf = {x.child_frame_id: x for x in last['/tf'].transforms}
+    assert {'root_link', 'l_sole', 'r_sole', 'chest'} <= set(tf), sorted(tf)
+    odom = last['/ground_truth/odom']
+    assert (tf['root_link'].header.stamp.sec, tf['root_link'].header.stamp.nanosec) == (4, 0)
+    assert abs(tf['root_link'].transform.translation.x - odom.pose.pose.position.x) < 1e-12
+    assert tf['l_sole'].transform.translation.z < 0.01      # standing on the floor
     # analyze.py: metrics.json (the same numbers as the summary), compute.json, plots
     p, out = analyses[w.name]
     assert p.returncode == 0, p.stdout + p.stderr

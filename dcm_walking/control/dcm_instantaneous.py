@@ -82,6 +82,20 @@ class DcmInstantaneousController:
         self._polygon = None
         self.reset()
 
+    def set_config(self, config: DcmInstantaneousConfig) -> None:
+        """New gains (Kp, Ki, integral limit) at run time; the integral is kept (clamped to the
+        new limit), so the ZMP reference does not jump by Ki * integral. dt, height and gravity
+        must not change."""
+        validate_instantaneous(config)
+        if (config.dt, config.com_height, config.gravity) != (self.config.dt, self.config.com_height,
+                                                             self.config.gravity):
+            raise ValueError('dt, com_height and gravity cannot change at run time')
+        self.config = config
+        self._kp = as_vec2('kp', config.kp)
+        self._ki = as_vec2('ki', config.ki)
+        self._lim = as_vec2('integral_limit', config.integral_limit)
+        self._integral = np.clip(self._integral, -self._lim, self._lim)
+
     def reset(self) -> None:
         """Zero the integral and forget the inputs and the last output."""
         self._integral = np.zeros(2)

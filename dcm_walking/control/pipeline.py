@@ -13,6 +13,8 @@ controllers run on it, and `reason` tells the node what to warn about.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import time
 from dataclasses import dataclass, field
 from typing import Dict, Optional
@@ -193,6 +195,14 @@ class DcmControllerPipeline:
     def reset_on_ground(self, s, stance: str, p_world_mid=(0.0, 0.0), yaw: float = 0.0) -> None:
         self.estimator.reset_on_ground(s, stance, p_world_mid, yaw)
         self._reset_controllers()
+
+    def set_instantaneous_config(self, config: DcmInstantaneousConfig) -> None:
+        """New eq. (7) gains at run time (the law itself, and the MPC's fallback); validated as
+        the file's (Kp > I, Ki > 0). Raises ValueError and changes nothing when refused."""
+        self.config = dataclasses.replace(self.config, instantaneous=config)   # __post_init__ checks
+        self.inst.set_config(config)
+        if self.mpc is not None:
+            self.mpc.fallback.set_config(config)
 
     def _reset_controllers(self) -> None:
         self.inst.reset()

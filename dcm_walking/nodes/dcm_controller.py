@@ -8,6 +8,7 @@ All the algorithms live in dcm_walking.control.pipeline (ROS-free); this is the 
 """
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 import numpy as np
@@ -34,15 +35,20 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 from dcm_walking.timing import StageTimers
 
 NODE_NAME = 'dcm_controller'
+#: parameters that the parameter services may change while the node runs (eq. (7) gains)
+RUNTIME_PARAMETERS = ('instantaneous.kp', 'instantaneous.ki', 'instantaneous.integral_limit')
 CMD_NAMES = contract.reference_joint_names('/walking/com_command')
 MEAS_NAMES = contract.reference_joint_names('/walking/measured')
 
 
-def _pair(P, name):
-    v = P.floats(name)
+def _pair_value(name, v):
     if len(v) != 2:
         raise ValueError('%s must have 2 values (x, y), got %d' % (name, len(v)))
-    return tuple(v)
+    return tuple(float(x) for x in v)
+
+
+def _pair(P, name):
+    return _pair_value(name, P.floats(name))
 
 
 def read_config(P: Params) -> dict:
@@ -145,6 +151,7 @@ class DcmControllerNode:
         pc = self.c['pipeline']
         self.robot = IcubModel(self.c['robot_name'])
         self.pipe = DcmControllerPipeline(pc, self.robot)
+        n.set_parameter_validator(self._on_parameters)
         self.com_height = pc.com_height
         self.use_imu = pc.estimator.odometry.use_imu_roll_pitch
         self.use_gt = pc.estimator.odometry.base_source == 'ground_truth'
@@ -171,6 +178,22 @@ class DcmControllerNode:
         self.out = None
         n.get_logger().info('dcm_controller ready: %s DCM law, base from %s'
                             % (pc.dcm_controller, pc.estimator.odometry.base_source))
+
+    def _on_parameters(self, changes: dict):
+        """A run-time change of the eq. (7) gains: checked as the file's values are (two values
+        each, Kp > 1, Ki > 0) and applied at the next tick; None = accepted, else the reason."""
+        fixed = sorted(set(changes) - set(RUNTIME_PARAMETERS))
+        if fixed:
+            return '%s: fixed for the life of the node (run-time: %s)' % (', '.join(fixed),
+                                                                          ', '.join(RUNTIME_PARAMETERS))
+        old = self.pipe.config.instantaneous
+        try:
+            new = dataclasses.replace(old, **{k.split('.', 1)[1]: _pair_value(k, v)
+                                              for k, v in changes.items()})
+            self.pipe.set_instantaneous_config(new)
+        except ValueError as e:
+            return str(e)
+        return None
 
     # -- inputs -------------------------------------------------------------------------------
     def _on_js(self, msg):

@@ -34,11 +34,12 @@ from sensor_msgs.msg import JointState
 from dcm_walking.nodes.common import NS, Params, deep_qos, run_main, stamp_to_ns
 from dcm_walking.nodes.tf import q_from_state, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
-from dcm_walking.ros import Node, get_message, spin
+from dcm_walking.ros import Node, deserialize_message, get_message, spin
 
 
 NODE_NAME = 'recorder'
 TF_TOPICS = ('/tf', '/tf_static')
+TF_SOURCES = {'/joint_states': 'js', '/ground_truth/odom': 'odom'}   # /tf is made from these
 
 
 def read_config(P: Params):
@@ -77,6 +78,13 @@ class Recorder:
         self.writer = BagWriter(bag_path, flush_period_s=flush, compression=compression)
         self.counts = {}
         self._subs = []
+        self.tf = None
+        if '/tf' in topics:
+            missing = [t for t in TF_SOURCES if t not in topics]
+            if missing:
+                raise ValueError('recording /tf needs %s recorded too (the recorder makes /tf from '
+                                 'them)' % ', '.join(missing))
+            self.tf = TfFromStates(IcubModel(robot_name), int(round(tf_period * NS)))
         for t in topics:
             self.writer.add_topic(t, spec[t].type, spec[t].qos)
             if t in TF_TOPICS:
@@ -86,20 +94,12 @@ class Recorder:
             # falls behind for a few ticks on a loaded machine loses reliable samples
             self._subs.append(self.node.create_subscription(
                 get_message(spec[t].type), t, self._make_cb(t, spec[t].type), deep_qos(t, depth), raw=True))
-        self.tf = None
-        if '/tf' in topics:
-            self.tf = TfFromStates(IcubModel(robot_name), int(round(tf_period * NS)))
-            self._subs.append(self.node.create_subscription(
-                JointState, '/joint_states', lambda m: self._tf_input('js', m), deep_qos('/joint_states', depth)))
-            self._subs.append(self.node.create_subscription(
-                Odometry, '/ground_truth/odom', lambda m: self._tf_input('odom', m),
-                deep_qos('/ground_truth/odom', depth)))
         if '/tf_static' in topics:
             self.writer.write('/tf_static', tf_message_cdr(0, []), time.time_ns())
         self.node.get_logger().info('recording %d topics to %s' % (len(topics), bag_path))
 
-    def _tf_input(self, key, msg):
-        data = self.tf.put(key, msg)
+    def _tf_input(self, key, raw: bytes):
+        data = self.tf.put(key, deserialize_message(raw, JointState if key == 'js' else Odometry))
         if data is not None:
             self.writer.write('/tf', data, time.time_ns())
             self.counts['/tf'] = self.counts.get('/tf', 0) + 1
@@ -109,9 +109,13 @@ class Recorder:
         # rmw_fastrtps may hand over 4 bytes per empty 8-byte sequence past the message's end
         # (e.g. JointState effort=[]); rosbags refuses those, so cut them (bag/cdr.py)
         normalize = make_cdr_normalizer(type_name)
+        tf_key = TF_SOURCES.get(topic) if self.tf is not None else None
 
         def cb(data):
-            write(topic, normalize(bytes(data)), time.time_ns())
+            data = normalize(bytes(data))
+            write(topic, data, time.time_ns())
+            if tf_key is not None:
+                self._tf_input(tf_key, data)
             self.counts[topic] = self.counts.get(topic, 0) + 1
         return cb
 

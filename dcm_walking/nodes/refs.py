@@ -124,7 +124,7 @@ def encode_reference_cdr(ref: Reference, frame_id: str = 'odom') -> bytes:
     t = np.arange(n, dtype=np.int64) * ref.dt_ns
     i32[stamp // 4] = t // NS
     u32[stamp // 4 + 1] = t % NS
-    if m:
+    if m and n:
         tf = np.concatenate([np.concatenate([ref.pos[k], ref.quat[k]], axis=1)[:, None] for k in names], 1)
         vel = np.concatenate([np.concatenate([ref.lin[k], ref.ang[k]], axis=1)[:, None] for k in names], 1)
         acc = np.zeros((n, m, 6))

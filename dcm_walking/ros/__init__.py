@@ -34,7 +34,7 @@ __all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'N
            'SingleThreadedExecutor', 'QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES',
            'to_rclpy_qos', 'from_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
-           'install_stop_signals', 'full_name', 'wait_acked']
+           'install_stop_signals', 'full_name', 'wait_acked', 'deserialize_message']
 
 _state = {'args': RosArgs(), 'stop': False}
 
@@ -192,8 +192,13 @@ def serialize(msg) -> bytes:
 
 
 def deserialize(data, type_name: str):
-    from rclpy.serialization import deserialize_message
     return deserialize_message(bytes(data), get_message(type_name))
+
+
+def deserialize_message(data: bytes, msg_type):
+    """rclpy.serialization.deserialize_message (the class given, not its name)."""
+    from rclpy.serialization import deserialize_message as _d
+    return _d(data, msg_type)
 
 
 # ------------------------------------------------------------------------------ node

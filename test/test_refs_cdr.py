@@ -1,0 +1,84 @@
+"""The numpy codec of /walking/reference (nodes/refs.py) against rclpy's own serializer and
+rosbags': the same layout both ways, every value back exactly, malformed bytes refused."""
+import numpy as np
+import pytest
+from rosbags.typesys import Stores, get_typestore
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+from dcm_walking.ros import deserialize_message, serialize as serialize_message
+from dcm_walking.nodes.refs import CdrError, Reference, decode_reference_cdr, encode_reference_cdr
+
+NS = 1_000_000_000
+
+
+def _ref(n, names, seed=0, t0_ns=12_340_000_000, dt_ns=10_000_000):
+    rng = np.random.default_rng(seed)
+    return Reference(t0_ns=t0_ns, dt_ns=dt_ns, names=list(names),
+                     pos={k: rng.normal(size=(n, 3)) for k in names},
+                     quat={k: rng.normal(size=(n, 4)) for k in names},
+                     lin={k: rng.normal(size=(n, 3)) for k in names},
+                     ang={k: rng.normal(size=(n, 3)) for k in names},
+                     acc={k: rng.normal(size=(n, 3)) for k in names})
+
+
+def _assert_same(a: Reference, b: Reference):
+    assert (a.t0_ns, a.names) == (b.t0_ns, b.names)
+    if a.n > 1:
+        assert a.dt_ns == b.dt_ns
+    for field in ('pos', 'quat', 'lin', 'ang', 'acc'):
+        for k in a.names:
+            np.testing.assert_array_equal(getattr(a, field)[k], getattr(b, field)[k], err_msg=(field, k))
+
+
+# names of several lengths: the points then start at both alignments (mod 8)
+@pytest.mark.parametrize('names', [['dcm', 'com', 'zmp', 'l_sole', 'r_sole', 'torso', 'contact'],
+                                   ['a'], ['abcd', 'e'], ['xy', 'z', 'uvw']])
+@pytest.mark.parametrize('n', [1, 2, 3, 301])
+def test_encode_is_rclpys_bytes_and_decodes_back(names, n):
+    ref = _ref(n, names, seed=n)
+    data = encode_reference_cdr(ref)
+    msg = deserialize_message(data, MultiDOFJointTrajectory)      # rclpy reads our bytes
+    assert msg.joint_names == names and len(msg.points) == n
+    again = serialize_message(msg)     # the same layout (Fast CDR leaves padding bytes unset)
+    assert len(again) == len(data)
+    _assert_same(ref, decode_reference_cdr(again))
+    p = msg.points[-1]
+    assert p.transforms[0].rotation.w == ref.quat[names[0]][-1, 3]
+    assert p.accelerations[-1].linear.z == ref.acc[names[-1]][-1, 2]
+    assert p.accelerations[-1].angular.x == 0.0
+    t = (n - 1) * ref.dt_ns
+    assert (p.time_from_start.sec, p.time_from_start.nanosec) == (t // NS, t % NS)
+    _assert_same(ref, decode_reference_cdr(data))
+    ts = get_typestore(Stores.ROS2_JAZZY)                         # and so do the bag readers
+    m2 = ts.deserialize_cdr(data, 'trajectory_msgs/msg/MultiDOFJointTrajectory')
+    assert m2.points[-1].velocities[0].angular.y == ref.ang[names[0]][-1, 1]
+
+
+def test_decode_reads_rclpy_serialized_messages():
+    """Built as rosidl objects by someone else (a user's planner): the same arrays come out."""
+    ref = _ref(5, ['dcm', 'com'], seed=3)
+    msg = deserialize_message(encode_reference_cdr(ref), MultiDOFJointTrajectory)
+    _assert_same(ref, decode_reference_cdr(serialize_message(msg)))
+
+
+def test_empty_reference():
+    ref = _ref(0, ['dcm'], seed=1)
+    data = encode_reference_cdr(ref)
+    assert deserialize_message(data, MultiDOFJointTrajectory).points == []
+    out = decode_reference_cdr(data)
+    assert out.names == ['dcm'] and out.pos['dcm'].shape == (0, 3)
+
+
+def test_malformed_bytes_refused():
+    data = encode_reference_cdr(_ref(4, ['dcm', 'com']))
+    for bad in (b'', data[:3], b'\x01\x00\x00\x00' + data[4:], data[:len(data) // 2], data[:-1]):
+        with pytest.raises(CdrError):
+            decode_reference_cdr(bad)
+    # a point with fewer transforms than names
+    msg = deserialize_message(data, MultiDOFJointTrajectory)
+    msg.points[2].transforms = msg.points[2].transforms[:1]
+    with pytest.raises(CdrError):
+        decode_reference_cdr(serialize_message(msg))
+    msg.points = [MultiDOFJointTrajectoryPoint()]
+    with pytest.raises(CdrError):
+        decode_reference_cdr(serialize_message(msg))
