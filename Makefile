@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 
-.PHONY: venv walk test test-all bench clean
+.PHONY: venv walk test test-all bench clean tf2_msgs
 
 $(VENV)/.installed: requirements.txt requirements.lock setup.py
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -13,6 +13,12 @@ $(VENV)/.installed: requirements.txt requirements.lock setup.py
 	touch $@
 
 venv: $(VENV)/.installed
+
+# Optional: live /tf for RViz / Foxglove (tf2_msgs is not on the package index). Builds it from its
+# .msg files with the rosidl toolchain wheels; needs gcc, g++, make, Python headers; 1-3 min.
+# Without it, the bags still carry /tf (the recorder writes it from the states).
+tf2_msgs: venv
+	scripts/build_tf2_msgs.sh $(VENV)
 
 # Default walk: iCub straight at 0.3 m/s (the issue's default), instantaneous DCM law,
 # position-controlled (paper's best row); 14 s of walking, then stop and stand.

@@ -24,7 +24,7 @@ sim_bridge:
     max_sim_time: 0.0               # [s] stop stepping after this (0 = no limit; walk.py ends runs)
     mode: position                  # position | velocity actuators (must match wbc.mode)
     position_velocity_feedforward: true   # position mode: /joint_command.velocity is the PD's velocity reference
-    physics_timestep: 0.002         # [s] MuJoCo step (DESIGN §6: 2 ms implicitfast stands)
+    physics_timestep: 0.002         # [s] MuJoCo step (docs/design.md, MuJoCo iCub model facts: 2 ms implicitfast stands)
     integrator: implicitfast
     # Stiff joint position control (the paper's iCub runs stiff position loops). Measured: legs at 1000
     # lag 10-20 mrad in swing and the stance ankle yields; the torso at 100 sags under the
@@ -63,7 +63,7 @@ sim_bridge:
       acc: 0.02                     # [m/s^2]
       orientation: 0.003490658503988659          # [rad] 0.2 deg
     posture:
-      # Gait design for reach (measured, see README 'What limits the speed'): iCub's ankle pitch stops at
+      # Gait design for reach (measured, see docs/results.md 'What limits the speed'): iCub's ankle pitch stops at
       # -0.611 rad; at 0.51 m with the CoM over mid-foot the stance shin already sits at -0.51 and the
       # trailing ankle hits the stop once the CoM is 6 cm ahead of it (falls from 0.22 m/s). CoM 1 cm
       # higher, over the ankle, with the chest pitched 0.3 rad forward, stands at -0.26 and leaves
@@ -248,7 +248,7 @@ dcm_controller:
     zmp_com:
       walking_k_zmp: [1.5, 1.5]     # 0 < K_zmp < omega (eq. 13). 1.0 -> 1.5: instantaneous/position at 0.43-0.5 m/s
                                     # walks 5 m instead of falling after 5-9 s (it tracks the ZMP the DCM law asks for
-                                    # better; 2.0 fell at 0.5 m/s; single runs, README 'What limits the speed')
+                                    # better; 2.0 fell at 0.5 m/s; single runs, docs/results.md 'What limits the speed')
       walking_k_com: [5.0, 5.0]     # K_com > omega (= 4.34 at 0.52 m)
       slow_walking_k_zmp: [1.0, 1.0]  # K_zmp when the plan walks at <= k_zmp_speed_range[0]: 1.5 adds a
                                       # 10-50 Hz ripple to the DCM at 0.2 m/s (RMS 3.0-4.0 cm; 2.2-2.9 cm with 1.0)

@@ -18,8 +18,8 @@
 # Env:   TF2_MSGS_FORCE=1     rebuild even if tf2_msgs already imports
 #        TF2_MSGS_PIP_CMAKE=1 use the cmake wheel even if a system cmake exists
 #        TF2_MSGS_KEEP=1      keep the temp build dir (path is printed)
-#        TF2_MSGS_MSG_ONLY=1  build only msg/TFMessage + msg/TF2Error (about 3x
-#                             faster to build; no tf2_msgs.srv / tf2_msgs.action)
+#        TF2_MSGS_MSG_ONLY=1  build only msg/TFMessage + msg/TF2Error (fewer
+#                             files to compile; no tf2_msgs.srv / .action)
 #        CC / CXX             compilers (default cc / c++)
 # Idempotent: returns in about a second if tf2_msgs is already usable.
 set -euo pipefail

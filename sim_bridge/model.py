@@ -1,6 +1,6 @@
 """MuJoCo model of iCub built from the icub-models URDF with `mujoco.MjSpec` (no ROS).
 
-What the builder does (DESIGN.md section 6 has the verified facts behind each step):
+What the builder does (docs/design.md, "MuJoCo iCub model facts" has the verified facts behind each step):
 
 - loads the URDF with ``<mujoco><compiler discardvisual="false" fusestatic="true"
   strippath="false"/></mujoco>`` injected right after ``<robot name="iCub">``;
@@ -145,7 +145,7 @@ _INTEGRATORS = {'euler': mujoco.mjtIntegrator.mjINT_EULER,
 
 
 def default_model_config(**overrides) -> ModelConfig:
-    """The values verified in DESIGN.md section 6 (stands 10 s); overrides by keyword."""
+    """The values verified in docs/design.md, "MuJoCo iCub model facts" (stands 10 s); overrides by keyword."""
     cfg = dict(
         robot_name='iCubGazeboV2_7', timestep=0.002, integrator='implicitfast',
         actuation='position',

@@ -42,7 +42,7 @@ Sensor profiles (`SensorConfig`, all numbers are config fields; `default_sensor_
 
 - F/T white noise sigma 0.25 N (forces) and 0.005 N m (torques): the "typical effective
   resolution" of iCub's 6-axis F/T sensors, obtained after dropping 3 counts of noise (iCub tech
-  documentation, "F/T sensors" page; DESIGN.md section 6). Range (saturation): 1500 N Fx/Fy,
+  documentation, "F/T sensors" page; docs/design.md, "MuJoCo iCub model facts"). Range (saturation): 1500 N Fx/Fy,
   2000 N Fz, 35 N m Tx/Ty, 25 N m Tz.
 - F/T bias: zero at start (iCub removes F/T offsets at start-up) then an Ornstein-Uhlenbeck
   drift with stationary sigma 1.0 N / 0.02 N m and time constant 60 s. The magnitude is our
@@ -132,7 +132,7 @@ class SimConfig:
     fall_base_height: float          #: fallen if the root_link origin goes below this [m]
 
 
-#: knees-bent seed for the standing IK (DESIGN.md section 6), arms slightly away from the body
+#: knees-bent seed for the standing IK (docs/design.md, "MuJoCo iCub model facts"), arms slightly away from the body
 STANDING_SEED = (('l_hip_pitch', 0.54), ('r_hip_pitch', 0.54), ('l_knee', -1.04),
                  ('r_knee', -1.04), ('l_ankle_pitch', -0.5), ('r_ankle_pitch', -0.5),
                  ('l_shoulder_pitch', -0.16), ('r_shoulder_pitch', -0.16),

@@ -57,7 +57,7 @@ def _rclpy_class(type_name):
     except ImportError as exc:
         if pkg == 'tf2_msgs':
             pytest.skip('tf2_msgs is not importable in this rclpy install (%s): it is not on the '
-                        'package index (DESIGN.md section 4). TFMessage has no sequence of '
+                        'package index (docs/design.md, "rclpy and the ROS 2 wheels"). TFMessage has no sequence of '
                         '8-byte primitives, see test_classification.' % exc)
         raise
     return getattr(mod, name)

@@ -30,8 +30,8 @@ got = []
 for t in ('/joint_states', '/clock'):
     node.create_subscription(ros.get_message({'/joint_states': 'sensor_msgs/msg/JointState',
                                                   '/clock': 'rosgraph_msgs/msg/Clock'}[t]), t,
-                             lambda m, t=t: got.append((t, time.monotonic(), ros.serialize(m).hex())),
-                             ros.qos_from_contract(t))
+                             lambda m, t=t: got.append((t, time.monotonic(), bytes(m).hex())),
+                             ros.qos_from_contract(t), raw=True)
 print('ready', flush=True)
 end = time.monotonic() + timeout
 while sum(1 for g in got if g[0] == '/joint_states') < n and time.monotonic() < end:
@@ -55,9 +55,10 @@ def _bag(path):
         m.name, m.position = ['a', 'b'], [0.001 * i, -0.002 * i]
         c = Clock()
         c.clock.sec, c.clock.nanosec = divmod(t, 1_000_000_000)
+        data = ros.serialize(m)    # once: Fast CDR leaves padding bytes unset, so two calls differ
         w.write('/clock', ros.serialize(c), log_time_ns=t)
-        w.write('/joint_states', ros.serialize(m), log_time_ns=t)
-        js_data.append(ros.serialize(m).hex())
+        w.write('/joint_states', data, log_time_ns=t)
+        js_data.append(data.hex())
     w.close()
     return js_data
 
@@ -85,8 +86,7 @@ def test_replay_republishes_every_message_with_its_timing(tmp_path):
     clock = [h for topic, t, h in rows if topic == '/clock']
     assert [h for _, h in js] == js_data                     # all, in order, the recorded bytes
     assert len(clock) >= N - 3       # /clock is best effort, depth 1 (as ROS 2's): rare losses allowed
-    Clock = ros.get_message('rosgraph_msgs/msg/Clock')
-    stamps = [Clock.deserialize(bytes.fromhex(h), has_header=True).clock for h in clock]
+    stamps = [ros.deserialize(bytes.fromhex(h), 'rosgraph_msgs/msg/Clock').clock for h in clock]
     ns = [s.sec * 1_000_000_000 + s.nanosec for s in stamps]
     assert all(b > a for a, b in zip(ns, ns[1:]))            # in order, none twice
     assert all((t - 1_000_000_000) % DT_NS == 0 and 0 <= t - 1_000_000_000 < N * DT_NS for t in ns)

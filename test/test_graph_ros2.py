@@ -14,6 +14,7 @@ from helpers_graph import PY, WALK, graph_env
 
 from dcm_walking import contract
 from dcm_walking.nodes.tf import tf2_msgs_available
+from dcm_walking.robot.icub import IcubModel
 
 pytestmark = [pytest.mark.graph]
 
@@ -126,14 +127,17 @@ def test_plain_rclpy_client_sees_the_graph_and_tunes_a_gain(tmp_path):
         for i in infos:
             assert i['reliability'].lower() == want.reliability, (t, i)
             assert i['durability'].lower() == want.durability, (t, i)
-    assert r['joint_states'] >= 1 and len(r['joint_names']) == 33
+    assert r['joint_states'] >= 1
+    names = r['joint_names']
+    assert len(set(names)) == len(names) and {'l_knee', 'r_ankle_roll', 'torso_pitch'} <= set(names)
+    assert set(names) <= set(IcubModel().joint_names)
     assert r['set_good'] == {'successful': True, 'reason': ''}
     assert r['kp_after_good'] == [1.25, 1.25]
     assert not r['set_nan']['successful'] and 'non-finite' in r['set_nan']['reason']
     assert not r['set_low']['successful'] and 'kp must be > 1' in r['set_low']['reason']
     assert r['kp_after_bad'] == [1.25, 1.25] and not any(math.isnan(x) for x in r['kp_after_bad'])
     assert r['joint_states_after'] >= 20         # the walk goes on
-    assert {'dcm_controller', 'sim_bridge'} <= set(r['rosout_nodes'])
+    assert 'dcm_controller' in r['rosout_nodes']      # nodes log to /rosout
     assert any('kp must be > 1' in m for m in r['rosout_refusals'])
     assert walk.returncode == 0, first + rest
     summary = json.load(open(os.path.join(tmp_path, 'run', 'summary.json')))

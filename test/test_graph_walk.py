@@ -2,7 +2,8 @@
 
 (a) a node process killed mid-run (the planner, SIGKILL): walk.py exits 1 naming the node, the
     other nodes are stopped and the bag is finalized;
-(b) SIGINT to walk.py (Ctrl-C): exit 130, the graph stopped, the bag finalized;
+(b) SIGINT to walk.py (Ctrl-C): exit 130, SIGTERM: exit 143; the graph stopped, every node exits
+    0, the bag finalized;
 (c) a short run writes summary.json (status, fall, distance, speed, tracking errors, node exit
     codes, ...) and scripts/analyze.py turns the run into metrics.json + compute.json (+ plots);
 (d) determinism: the same short walking run (4 s, 0.2 m/s, instantaneous / position, ideal
@@ -68,15 +69,16 @@ def test_killed_node_makes_walk_exit_1_naming_it(tmp_path):
     assert rep.topics['/joint_states'] >= 100
 
 
-def test_sigint_to_walk_exits_130_with_a_finalized_bag(tmp_path):
+@pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_stop_signal_to_walk_exits_128_plus_signal_with_a_finalized_bag(tmp_path, sig, code):
     w = WalkRun(tmp_path, 'interrupted', SHORT + ['--speed', '0.2', '--duration', '30'])
     try:
         _started(w)
-        w.proc.send_signal(signal.SIGINT)
+        w.proc.send_signal(sig)
         rc = w.wait(120)
     finally:
         w.cleanup()
-    assert rc == 130, (rc, w.stdout[-2000:], w.stderr[-3000:])
+    assert rc == code, (rc, w.stdout[-2000:], w.stderr[-3000:])
     s = w.summary()
     assert s['status'] == 'interrupted'
     assert s['exit_codes'] == {n: 0 for n in NODES}, s['exit_codes']

@@ -7,7 +7,7 @@ profile (F/T noise and bias, 12-bit encoders with finite-difference velocities, 
 seeded, so deterministic). The bag of every run is analysed with the same code as
 `scripts/analyze.py`.
 
-Bounds, from measurements (README "Closed-loop tests"):
+Bounds, from measurements (docs/results.md "Closed-loop tests"):
 - distance >= 0.8 m with 6 s of 0.2 m/s goal (the plan's first 0.6 s is double support);
 - DCM RMS error < 3 cm, the issue's bound. Measured on these walks: 2.26 / 2.65 / 2.21 /
   2.88 cm (instantaneous/position, instantaneous/velocity, predictive/position,

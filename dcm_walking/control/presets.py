@@ -1,4 +1,4 @@
-"""Paper presets (Humanoids 2018, walking-controllers branch Humanoids2018; DESIGN §7) as
+"""Paper presets (Humanoids 2018, walking-controllers branch Humanoids2018; docs/design.md, Paper presets) as
 ready-made configs, for tests, the benchmark and as the suggested params YAML values.
 Nodes should build their configs from ROS parameters, not from here.
 """

@@ -1,6 +1,6 @@
 """Measured ZMP from the two foot F/T sensors.
 
-Input convention (iCub, DESIGN §6, as published by sim_bridge on /ft/{l,r}_foot/wrench): each foot
+Input convention (iCub, docs/design.md, MuJoCo iCub model facts, as published by sim_bridge on /ft/{l,r}_foot/wrench): each foot
 sensor gives the wrench [f (3), tau (3)] that the foot (the URDF child link, below the sensor)
 applies on the leg (the parent) -- the URDF's ``measure_direction child_to_parent`` -- expressed in
 the sensor frame (`l_foot_ft_sensor`, `r_foot_ft_sensor`, whose z axis points down), torque about

@@ -250,6 +250,11 @@ class DcmControllerNode:
         self._run()
 
     def _on_ref(self, data):
+        with self.timers.stage('reference'):    # decode + checks + hand-over (a replan's cost)
+            self._take_reference(data)
+        self._run()
+
+    def _take_reference(self, data):
         try:
             ref = decode_reference_cdr(data)
         except CdrError as e:
@@ -265,7 +270,6 @@ class DcmControllerNode:
             self.throttle.warn('/walking/reference: %s; reference dropped' % reason)
             return
         self.gate.put_reference(ref)
-        self._run()
 
     # -- tick ---------------------------------------------------------------------------------
     def _run(self):

@@ -168,6 +168,11 @@ class WbcNode:
         self._run()
 
     def _on_ref(self, data):
+        with self.timers.stage('reference'):    # decode + checks + hand-over (a replan's cost)
+            self._take_reference(data)
+        self._run()
+
+    def _take_reference(self, data):
         try:
             ref = decode_reference_cdr(data)
         except CdrError as e:
@@ -181,7 +186,6 @@ class WbcNode:
             self.throttle.warn('/walking/reference: missing %s; reference dropped' % missing)
             return
         self.gate.put_reference(ref)
-        self._run()
 
     # -- tick ---------------------------------------------------------------------------------
     def _run(self):

@@ -2,7 +2,7 @@
 
 Every field is required (no silent defaults). ``PAPER_PRESET`` holds suggested values
 matching the paper's own presets (walking-controllers, branch Humanoids2018, see
-DESIGN.md section 7); the node fills the configs from the ROS params YAML and
+docs/design.md, "Paper presets"); the node fills the configs from the ROS params YAML and
 ``PlannerConfig.from_dict`` checks that nothing is missing or unknown.
 
 Conventions
@@ -236,7 +236,7 @@ class PlannerConfig:
         return dataclasses.asdict(self)
 
 
-#: Suggested values (paper presets, DESIGN.md sec. 7). Use explicitly:
+#: Suggested values (paper presets, docs/design.md, "Paper presets"). Use explicitly:
 #: ``PlannerConfig.from_dict(PAPER_PRESET)``; nothing falls back to it silently.
 PAPER_PRESET: dict = {
     "foot": {"foot_front": 0.126, "foot_back": 0.064, "foot_width": 0.09},

@@ -34,7 +34,7 @@ ARM_JOINTS = ['l_shoulder_pitch', 'l_shoulder_roll', 'l_shoulder_yaw', 'l_elbow'
               'r_shoulder_pitch', 'r_shoulder_roll', 'r_shoulder_yaw', 'r_elbow']
 
 #: iCub's foot sole (paper Sec. IV: 19 x 9 cm). The sole frame lies under the ankle, so the foot
-#: rectangle spans x in [-0.064, +0.126] in the sole frame (DESIGN §6), y in [-0.045, 0.045].
+#: rectangle spans x in [-0.064, +0.126] in the sole frame (docs/design.md, MuJoCo iCub model facts), y in [-0.045, 0.045].
 FOOT_X_MIN = -0.064
 FOOT_X_MAX = 0.126
 FOOT_Y_HALF = 0.045
@@ -193,7 +193,7 @@ def standing_posture(robot: IcubModel, cfg: StandingPostureConfig, max_iter: int
     s = robot.neutral_s()
     for name, val in cfg.s_seed:
         s[robot.joint_index(name)] = val
-    # iCub's root_link x axis points backward: yaw pi so the robot faces +x (DESIGN §6).
+    # iCub's root_link x axis points backward: yaw pi so the robot faces +x (docs/design.md, MuJoCo iCub model facts).
     R_base = pin.utils.rpyToMatrix(0.0, 0.0, np.pi)
     q = robot.make_q([0.0, 0.0, cfg.com_height + 0.1], R_base, s)
     fl, fr, ft = robot.frame_id(L_SOLE), robot.frame_id(R_SOLE), robot.frame_id(TORSO)

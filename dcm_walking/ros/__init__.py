@@ -272,8 +272,11 @@ class Node(rclpy.node.Node):
             except ParameterNotDeclaredError:
                 return SetParametersResult(successful=False, reason='%s: not a parameter of node %s'
                                            % (p.name, self.get_name()))
+            value = p.value
+            if hasattr(value, 'tolist'):      # array.array / numpy from the service request
+                value = value.tolist()
             try:
-                v = check_value(p.value, decl.type_)
+                v = check_value(value, decl.type_)
             except TypeError as e:
                 return SetParametersResult(successful=False, reason='%s: %s' % (p.name, e))
             if not _finite(v):

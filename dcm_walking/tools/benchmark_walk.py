@@ -166,7 +166,8 @@ def timing(a) -> int:
             cmd = [sys.executable, os.path.join(REPO, 'scripts', 'walk.py'), '--controller', controller,
                    '--mode', mode, '--speed', str(a.speed), '--duration', str(a.duration),
                    '--out', out, '--name', name, '--quiet'] + (['--realtime'] if rt else []) + \
-                  (['--params'] + list(a.params) if a.params else [])
+                  (['--params'] + list(a.params) if a.params else []) + \
+                  (['--sensors', a.sensors] if a.sensors else [])
             p = subprocess.run(cmd, capture_output=True, text=True)
             try:
                 with open(os.path.join(out, name, 'summary.json')) as f:
