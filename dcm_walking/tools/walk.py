@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import math
 import signal
 import os
 import sys
@@ -40,6 +41,24 @@ def params_dir() -> str:
     return os.path.join(sysconfig.get_paths()['data'], 'share', 'dcm_walking', 'params')
 
 
+def _number(lo=None, hi=None, lo_open=False):
+    """argparse type: a finite float within [lo, hi] (or (lo, hi] with lo_open); otherwise the
+    parser exits 2 with the reason (a NaN speed used to run with status ok and do nothing)."""
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError('%r is not a number' % text) from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError('%r is not finite' % text)
+        if lo is not None and (v <= lo if lo_open else v < lo):
+            raise argparse.ArgumentTypeError('%g must be %s %g' % (v, '>' if lo_open else '>=', lo))
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError('%g must be <= %g' % (v, hi))
+        return v
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog='walk.py', formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -56,15 +75,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help='simplified-model DCM law: eq. (7) or the MPC eq. (9)-(12) (default: %(default)s)')
     ap.add_argument('--mode', choices=('position', 'velocity'), default='position',
                     help='whole-body QP output / robot actuation (default: %(default)s)')
-    ap.add_argument('--speed', type=float, default=0.3, metavar='M_PER_S',
+    ap.add_argument('--speed', type=_number(-2.0, 2.0), default=0.3, metavar='M_PER_S',
                     help='forward speed goal of the default scenario (default: %(default)s)')
-    ap.add_argument('--yaw-rate', type=float, default=0.0, metavar='RAD_PER_S',
+    ap.add_argument('--yaw-rate', type=_number(-3.0, 3.0), default=0.0, metavar='RAD_PER_S',
                     help='yaw rate goal of the default scenario (default: %(default)s)')
-    ap.add_argument('--duration', type=float, default=None, metavar='S',
+    ap.add_argument('--duration', type=_number(0.0, 3600.0, lo_open=True), default=None, metavar='S',
                     help='sim seconds to run (default: the scenario\'s, or 20 for the default one)')
-    ap.add_argument('--start', type=float, default=1.0, metavar='S',
+    ap.add_argument('--start', type=_number(0.0, 3600.0), default=1.0, metavar='S',
                     help='default scenario: sim time at which walking starts (default: %(default)s)')
-    ap.add_argument('--stop-before-end', type=float, default=4.0, metavar='S',
+    ap.add_argument('--stop-before-end', type=_number(0.0, 3600.0), default=4.0, metavar='S',
                     help='default scenario: send the stop goal this long before the end (default: %(default)s)')
     ap.add_argument('--scenario', metavar='FILE', help='scenario YAML (timeline of goals and pushes)')
     ap.add_argument('--params', metavar='FILE', nargs='+', default=[],
@@ -77,9 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help='pace physics to the wall clock (default: lockstep, deterministic)')
     ap.add_argument('--video', action='store_true', help='render RUN/video.mp4 from the bag afterwards')
     ap.add_argument('--seed', type=int, default=None, help='sensor noise seed (default: params file)')
-    ap.add_argument('--stop-on-fall', type=float, default=0.5, metavar='S',
+    ap.add_argument('--stop-on-fall', type=_number(0.0, 3600.0), default=0.5, metavar='S',
                     help='end the run this many sim seconds after a fall (default: %(default)s)')
-    ap.add_argument('--wall-timeout', type=float, default=None, metavar='S',
+    ap.add_argument('--wall-timeout', type=_number(0.0, None, lo_open=True), default=None, metavar='S',
                     help='abort if the run takes longer than this (default: 60 + 30 x duration)')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
     return ap
