@@ -37,6 +37,7 @@ def main(argv=None) -> int:
         os.environ['ROS_DOMAIN_ID'] = str(a.domain)
     from dcm_walking import contract, ros
     from dcm_walking.bag import inspect, read_messages
+    ros.local_discovery_default(os.environ)   # as walk.py: the graph on this host
     rep = inspect(bag)
     if rep.truncated:
         print('warning: %s is truncated; playing the %d messages it holds' % (bag, rep.messages_recovered),

@@ -17,7 +17,6 @@ import sys
 import time
 from dataclasses import dataclass
 
-import numpy as np
 
 from dcm_walking import validation
 from dcm_walking.nodes import tf

@@ -1,12 +1,12 @@
 """The walk as ROS 2 sees it: a plain rclpy process (no dcm_walking import) in the run's domain
 lists the five nodes and the contract's topics with their types and QoS, receives /joint_states
 and /rosout, sets an eq. (7) gain through dcm_controller's parameter service (accepted), sets a
-NaN gain (refused with a reason, old value kept), and the walk goes on to the end."""
+NaN gain (refused with a reason, old value kept), and the walk goes on to the end;
+scripts/send_goal.py reaches the planner."""
 import json
 import math
 import os
 import subprocess
-import sys
 
 import pytest
 
@@ -91,6 +91,7 @@ node.destroy_node()
 rclpy.shutdown()
 '''
 
+SEND_GOAL = os.path.join(os.path.dirname(WALK), 'send_goal.py')
 NODES = ('planner', 'dcm_controller', 'wbc', 'sim_bridge', 'recorder')
 
 
@@ -107,6 +108,8 @@ def test_plain_rclpy_client_sees_the_graph_and_tunes_a_gain(tmp_path):
         peer_env['ROS_DOMAIN_ID'] = str(domain)
         peer = subprocess.run([PY, '-c', PEER, ','.join(NODES)], env=peer_env, capture_output=True,
                               text=True, timeout=240)
+        send = subprocess.run([PY, SEND_GOAL, '--domain', str(domain), '--vx', '0.25'], env=env,
+                              capture_output=True, text=True, timeout=60)
         rest, _ = walk.communicate(timeout=400)
     finally:
         if walk.poll() is None:
@@ -139,6 +142,7 @@ def test_plain_rclpy_client_sees_the_graph_and_tunes_a_gain(tmp_path):
     assert r['joint_states_after'] >= 20         # the walk goes on
     assert 'dcm_controller' in r['rosout_nodes']      # nodes log to /rosout
     assert any('kp must be > 1' in m for m in r['rosout_refusals'])
+    assert send.returncode == 0 and 'sent goal vx=0.250' in send.stdout, send.stdout + send.stderr
     assert walk.returncode == 0, first + rest
     summary = json.load(open(os.path.join(tmp_path, 'run', 'summary.json')))
     assert summary['status'] == 'ok' and summary['fell'] is False, summary

@@ -19,7 +19,6 @@ import pytest
 from helpers_graph import (WalkRun, bag_is_complete, mcap_ros2_count, node_pid, rosbags_counts,
                            run_analyze, run_walk, wait_bag_messages)
 
-from dcm_walking import ros
 
 pytestmark = [pytest.mark.graph]
 

@@ -6,7 +6,8 @@ from rosbags.typesys import Stores, get_typestore
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from dcm_walking.ros import deserialize_message, serialize as serialize_message
-from dcm_walking.nodes.refs import CdrError, Reference, decode_reference_cdr, encode_reference_cdr
+from dcm_walking.nodes.refs import (CdrError, Reference, decode_reference_cdr, encode_reference_cdr,
+                                    read_reference)
 
 NS = 1_000_000_000
 
@@ -82,3 +83,13 @@ def test_malformed_bytes_refused():
     msg.points = [MultiDOFJointTrajectoryPoint()]
     with pytest.raises(CdrError):
         decode_reference_cdr(serialize_message(msg))
+
+
+def test_read_reference_checks_names_and_values():
+    ref = _ref(3, ['dcm', 'com'])
+    got, reason = read_reference(encode_reference_cdr(ref), ('dcm',))
+    assert reason is None and got.names == ['dcm', 'com']
+    assert read_reference(encode_reference_cdr(ref), ('dcm', 'zmp'))[1] == '/walking/reference: missing zmp'
+    ref.pos['com'][1, 2] = float('nan')
+    assert read_reference(encode_reference_cdr(ref), ())[1] == '/walking/reference: non-finite values'
+    assert read_reference(b'\x00\x01\x00\x00', ())[0] is None

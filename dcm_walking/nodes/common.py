@@ -57,7 +57,7 @@ class Params:
         self.node.check_parameters_complete()
 
 
-def read_posture(P: Params) -> "StandingPostureConfig":
+def read_posture(P: Params):
     """The standing posture shared by the bridge (initial state) and the wbc (walking posture)."""
     from dcm_walking.robot.icub import StandingPostureConfig
     seed_names = P.strs('posture.seed_joints')

@@ -24,7 +24,7 @@ from dcm_walking.estimation.state_estimator import EstimatorInput, StateEstimato
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig, ZmpValidity
 from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
                                       set_quat_xyzw, set_stamp, stamp_to_ns, sub)
-from dcm_walking.nodes.refs import CdrError, TickGate, decode_reference_cdr, reference_is_finite
+from dcm_walking.nodes.refs import TickGate, read_reference
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
 from diagnostic_msgs.msg import DiagnosticArray
@@ -251,25 +251,15 @@ class DcmControllerNode:
 
     def _on_ref(self, data):
         with self.timers.stage('reference'):    # decode + checks + hand-over (a replan's cost)
-            self._take_reference(data)
+            ref, reason = read_reference(data, ('dcm', 'com', 'zmp', 'l_sole', 'r_sole', 'contact'))
+            if ref is not None:
+                reason = self.pipe.set_reference(dcm_reference(ref))
+                reason = reason and '/walking/reference: ' + reason
+            if reason:
+                self.throttle.warn(reason + '; reference dropped')
+            else:
+                self.gate.put_reference(ref)
         self._run()
-
-    def _take_reference(self, data):
-        try:
-            ref = decode_reference_cdr(data)
-        except CdrError as e:
-            self.throttle.warn('%s; reference dropped' % e)
-            return
-        missing = [k for k in ('dcm', 'com', 'zmp', 'l_sole', 'r_sole', 'contact') if k not in ref.names]
-        if missing or not reference_is_finite(ref):
-            self.throttle.warn('/walking/reference: %s; reference dropped'
-                               % ('missing %s' % missing if missing else 'non-finite values'))
-            return
-        reason = self.pipe.set_reference(dcm_reference(ref))
-        if reason:
-            self.throttle.warn('/walking/reference: %s; reference dropped' % reason)
-            return
-        self.gate.put_reference(ref)
 
     # -- tick ---------------------------------------------------------------------------------
     def _run(self):

@@ -20,7 +20,6 @@ tick); the replan then runs at the next /joint_states, with a warning.
 """
 from __future__ import annotations
 
-import math
 import sys
 
 import numpy as np

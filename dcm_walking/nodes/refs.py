@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dcm_walking.nodes.common import NS, stamp_to_ns
+from dcm_walking.nodes.common import NS
 
 
 @dataclass
@@ -198,6 +198,21 @@ def decode_reference_cdr(data) -> Reference:
                      lin={k: vel[:, j, :3] for j, k in enumerate(names)},
                      ang={k: vel[:, j, 3:] for j, k in enumerate(names)},
                      acc={k: acc[:, j, :3] for j, k in enumerate(names)})
+
+
+def read_reference(data, required) -> tuple:
+    """(Reference, None) from /walking/reference bytes that decode, carry every name of
+    `required` and are finite; else (None, the reason)."""
+    try:
+        ref = decode_reference_cdr(data)
+    except CdrError as e:
+        return None, str(e)
+    missing = [k for k in required if k not in ref.names]
+    if missing:
+        return None, '/walking/reference: missing %s' % ', '.join(missing)
+    if not reference_is_finite(ref):
+        return None, '/walking/reference: non-finite values'
+    return ref, None
 
 
 def reference_is_finite(ref: Reference) -> bool:

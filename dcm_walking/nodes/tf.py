@@ -23,7 +23,7 @@ def _typestore():
 def tf2_msgs_available() -> bool:
     """True when rclpy can create /tf endpoints (tf2_msgs is importable)."""
     try:
-        import tf2_msgs.msg  # noqa: F401
+        import tf2_msgs.msg  # noqa: F401  (rclpy's type support for /tf)
         return True
     except ImportError:
         return False

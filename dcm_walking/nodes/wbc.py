@@ -18,7 +18,7 @@ import pinocchio as pin
 from dcm_walking import validation
 from dcm_walking.nodes.common import (read_posture, NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
                                       stamp_to_ns, sub)
-from dcm_walking.nodes.refs import CdrError, TickGate, decode_reference_cdr, reference_is_finite
+from dcm_walking.nodes.refs import TickGate, read_reference
 from dcm_walking.robot import icub
 from dcm_walking.robot.icub import IcubModel, R_world_torso_upright, standing_posture
 from dcm_walking.ros import Node, spin
@@ -169,23 +169,12 @@ class WbcNode:
 
     def _on_ref(self, data):
         with self.timers.stage('reference'):    # decode + checks + hand-over (a replan's cost)
-            self._take_reference(data)
+            ref, reason = read_reference(data, ('l_sole', 'r_sole', 'torso'))
+            if reason:
+                self.throttle.warn(reason + '; reference dropped')
+            else:
+                self.gate.put_reference(ref)
         self._run()
-
-    def _take_reference(self, data):
-        try:
-            ref = decode_reference_cdr(data)
-        except CdrError as e:
-            self.throttle.warn('%s; reference dropped' % e)
-            return
-        if not reference_is_finite(ref):
-            self.throttle.warn('/walking/reference: non-finite values; reference dropped')
-            return
-        missing = [k for k in ('l_sole', 'r_sole', 'torso') if k not in ref.names]
-        if missing:
-            self.throttle.warn('/walking/reference: missing %s; reference dropped' % missing)
-            return
-        self.gate.put_reference(ref)
 
     # -- tick ---------------------------------------------------------------------------------
     def _run(self):

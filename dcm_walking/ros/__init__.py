@@ -25,16 +25,17 @@ import rclpy.qos
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter as _RclpyParameter
 
-from ._common import (MAX_DOMAIN_ID, PROFILES, QoSProfile, as_qos, pick_domain_id,
-                      qos_from_contract, qos_profile)
+from ._common import (MAX_DOMAIN_ID, PROFILES, QoSProfile, as_qos, local_discovery_default,
+                      pick_domain_id, qos_from_contract, qos_profile)
 from ._params import (ParameterError, ParameterNotDeclaredError, ParameterStore, ParameterType,
-                      RosArgs, _PT, check_value, parse_ros_args)
+                      RosArgs, check_value, parse_ros_args)
 
 __all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'Node',
            'SingleThreadedExecutor', 'QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES',
            'to_rclpy_qos', 'from_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
-           'install_stop_signals', 'full_name', 'wait_acked', 'deserialize_message']
+           'install_stop_signals', 'full_name', 'wait_acked', 'deserialize_message',
+           'local_discovery_default']
 
 _state = {'args': RosArgs(), 'stop': False}
 

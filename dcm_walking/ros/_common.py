@@ -4,7 +4,6 @@ from __future__ import annotations
 import fcntl
 import os
 import random
-import sys
 import tempfile
 import time
 from dataclasses import dataclass
@@ -12,7 +11,14 @@ from dataclasses import dataclass
 from dcm_walking import contract
 
 __all__ = ['QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES', 'pick_domain_id',
-           'MAX_DOMAIN_ID']
+           'MAX_DOMAIN_ID', 'local_discovery_default']
+
+
+def local_discovery_default(environ) -> None:
+    """Jazzy's ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST in `environ` unless the user set a
+    range: a run's graph stays on this host (walk.py, send_goal.py and replay.py agree on it).
+    Export SUBNET to reach it from another machine."""
+    environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
 # ------------------------------------------------------------------------------ QoS

@@ -39,6 +39,7 @@ def main(argv=None) -> int:
     if a.domain is not None:
         os.environ['ROS_DOMAIN_ID'] = str(a.domain)
     from dcm_walking import ros
+    ros.local_discovery_default(os.environ)   # as walk.py: the graph on this host
     from dcm_walking.nodes.common import pub
     from geometry_msgs.msg import TwistStamped
     from dcm_walking.tools.monitor import goal_message
@@ -54,7 +55,7 @@ def main(argv=None) -> int:
         ros.shutdown()
         return 1
     p.publish(goal_message(a.at, a.vx, a.vy, a.wz))
-    wait_acked(p, 2.0)
+    ros.wait_acked(p, 2.0)
     print('sent goal vx=%.3f vy=%.3f wz=%.3f at t=%.3f to %d subscriber(s) on domain %s'
           % (a.vx, a.vy, a.wz, a.at, p.get_subscription_count(), os.environ['ROS_DOMAIN_ID']))
     ros.shutdown()

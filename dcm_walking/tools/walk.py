@@ -184,7 +184,7 @@ def run(a) -> int:
     # Jazzy: discovery stays on this host unless the user chose otherwise (e.g. SUBNET for a
     # robot on another machine; see README "Two hosts")
     for e in (env, os.environ):
-        e.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        ros.local_discovery_default(e)
     print('run %s: domain id %d (send goals with: scripts/send_goal.py --domain %d ...)'
           % (name, domain, domain), flush=True)
     sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'))
