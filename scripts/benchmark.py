@@ -3,7 +3,7 @@
 
   table1   the paper's Table I (max straight speed of the four architectures) through the graph
   timing   per node/stage compute time, real-time factor, real-time-mode deadlines
-  graph    DDS transport latency (JointState, 3 s reference) between two processes
+  graph    rclpy transport latency (JointState, 3 s reference) between two processes
   planner  time to plan 10 s of walking / to replan
   control  DCM laws, MPC (horizon / knots), ZMP-CoM, estimation per tick
   ik       whole-body QP IK per tick, both modes, with pin-pink as yardstick

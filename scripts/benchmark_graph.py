@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Latency of the ROS 2 graph layer between two processes (dcm_walking.ros, DDS or rclpy backend).
+"""Latency of the ROS 2 graph layer between two processes (rclpy on Fast DDS).
 
 A client process publishes a message on /bench/ping; an echo process (started by this script)
 receives it and publishes it back on /bench/pong. Reported, per message kind:
@@ -193,12 +193,11 @@ def main(argv=None):
     if args.echo:
         run_echo(args)
         return 0
-    from dcm_walking import ros
     res = run_client(args)
     if args.json:
-        print(json.dumps({'backend': ros.BACKEND, 'raw_echo': args.raw, **res}, indent=1))
+        print(json.dumps({'middleware': 'rclpy (rmw_fastrtps_cpp)', 'raw_echo': args.raw, **res}, indent=1))
         return 0
-    print(f'backend: {ros.BACKEND}   echo: {"raw bytes" if args.raw else "deserialize + publish"}'
+    print(f'middleware: rclpy (rmw_fastrtps_cpp)   echo: {"raw bytes" if args.raw else "deserialize + publish"}'
           f'   ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID")}')
     for kind, r in res.items():
         print(f'{kind} ({r["bytes"]} bytes):')

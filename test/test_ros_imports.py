@@ -1,10 +1,11 @@
-"""Only dcm_walking/ros/ may import the middleware (rclpy, cyclonedds, rmw, rosidl...)."""
+"""Only dcm_walking/ros/ may import the middleware (rclpy, rmw, rosidl_runtime_py); nodes import
+only the rosidl message packages."""
 import ast
 import os
 
 from helpers_ros import ROOT
 
-FORBIDDEN = ('rclpy', 'cyclonedds', 'rosidl_runtime_py', 'rmw')
+FORBIDDEN = ('rclpy', 'rosidl_runtime_py', 'rmw')
 SKIP_DIRS = {'.venv', '.git', 'build', 'install', 'log', 'node_modules', '__pycache__', '.pytest_cache'}
 
 

@@ -2,7 +2,7 @@
 
 Why: Python runs a signal handler between bytecodes, also inside Python code that C calls (an
 rclpy callback, a solver, a bag write). A KeyboardInterrupt raised there can leave a half-written
-chunk or, in C code that does not expect it, crash (the Cyclone backend's take did: exit -11 in
+chunk or, in C code that does not expect it, crash (the old homemade DDS backend's take did: exit -11 in
 CI). rclpy's own handlers are off (dcm_walking.ros.init); ours set a flag that ok() reports and
 spin() sees within 0.1 s.
 """

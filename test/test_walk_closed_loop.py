@@ -2,7 +2,7 @@
 architectures of the paper, and turns.
 
 Each run is `scripts/walk.py` as a subprocess (sim_bridge, planner, dcm_controller, wbc and
-recorder as separate processes on Cyclone DDS), lockstep, with the default `realistic` sensor
+recorder as separate rclpy processes), lockstep, with the default `realistic` sensor
 profile (F/T noise and bias, 12-bit encoders with finite-difference velocities, IMU noise;
 seeded, so deterministic). The bag of every run is analysed with the same code as
 `scripts/analyze.py`.

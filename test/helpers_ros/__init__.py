@@ -9,11 +9,10 @@ if ROOT not in sys.path:
 
 
 def subprocess_env(domain_id: int) -> dict:
-    """Environment for a peer process: its own ROS_DOMAIN_ID, the DDS backend, repo importable."""
+    """Environment for a peer process: its own ROS_DOMAIN_ID, discovery on this host, repo
+    importable."""
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['DCM_WALKING_BACKEND'] = 'dds'
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONPATH'] = os.pathsep.join([ROOT, TEST_DIR] + ([env['PYTHONPATH']] if env.get('PYTHONPATH') else []))
-    env.pop('CYCLONEDDS_URI', None)
-    env.pop('DCM_WALKING_DDS_ALLOW_NETWORK', None)
     return env
