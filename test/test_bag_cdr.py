@@ -24,7 +24,6 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-rclpy_serialization = pytest.importorskip('rclpy.serialization')
 from rosidl_parser import definition as idl  # noqa: E402  (comes with rclpy)
 
 from mcap.records import Schema  # noqa: E402
@@ -34,7 +33,7 @@ from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from dcm_walking.bag import cdr  # noqa: E402
 
-serialize_message = rclpy_serialization.serialize_message
+from dcm_walking.ros import serialize as serialize_message  # noqa: E402  (rclpy's)
 
 with open(os.path.join(ROOT, 'msgs_spec', 'contract.yaml'), encoding='utf-8') as _f:
     CONTRACT_TYPES = sorted({t['type'] for t in yaml.safe_load(_f)['topics'].values()})
