@@ -190,7 +190,8 @@ def test_corrupted_chunk_is_skipped(tmp_path):
     rep = inspect(bad)
     assert rep.truncated and rep.bad_chunks == 1
     assert rep.messages_recovered == 4 * per_chunk
-    got = list(read_messages(bad))
+    with pytest.warns(RuntimeWarning, match='1 damaged chunk'):   # skipped, but not silently
+        got = list(read_messages(bad))
     assert got == msgs[:2 * per_chunk] + msgs[3 * per_chunk:]
     out = recover(bad)
     _check_readable(out.out_path, 4 * per_chunk)

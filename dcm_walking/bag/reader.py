@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import glob
 import os
+import warnings
 from typing import Iterable, Iterator
 
 from . import _meta
@@ -58,18 +59,25 @@ def read_messages(bag_path: str | os.PathLike, topics: Iterable[str] | str | Non
     wanted = set(topics) if topics is not None else None
     meta_types = _metadata_types(bag_path)
     for f in mcap_files(bag_path):
+        res, unattributed = None, 0
         for kind, res, m in scan(f):
             if kind != 'message':
                 continue
             cid, _seq, tlog, _tpub, data = m
             ch = res.channels.get(cid)
             if ch is None:
-                continue  # channel record lost with a damaged chunk: cannot attribute the message
+                unattributed += 1   # channel record lost with a damaged chunk: cannot attribute it
+                continue
             if wanted is not None and ch.topic not in wanted:
                 continue
             sc = res.schemas.get(ch.schema_id)
             msgtype = sc.name if sc is not None else meta_types.get(ch.topic, '')
             yield ch.topic, msgtype, tlog, data
+        bad = getattr(res, 'bad_chunks', 0) if res is not None else 0
+        if bad or unattributed:   # never drop messages silently
+            warnings.warn('%s: %d damaged chunk(s) skipped, %d message(s) without a channel record '
+                          'skipped (python -m dcm_walking.bag recover)' % (f, bad, unattributed),
+                          RuntimeWarning, stacklevel=2)
 
 
 def bag_schemas(bag_path: str | os.PathLike) -> dict:
