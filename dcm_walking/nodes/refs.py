@@ -223,13 +223,11 @@ def reference_is_finite(ref: Reference) -> bool:
 class TickGate:
     """Holds the inputs of pending ticks; `ready()` yields ticks that can be computed, in order."""
 
-    def __init__(self, required: tuple, replan_ns: int, lockstep: bool, wait_timeout_s: float,
-                 uses_reference: bool = True):
+    def __init__(self, required: tuple, replan_ns: int, lockstep: bool, wait_timeout_s: float):
         self.required = tuple(required)
         self.replan_ns = replan_ns
         self.lockstep = lockstep
         self.wait_timeout_s = wait_timeout_s
-        self.uses_reference = uses_reference
         self.pending: dict = {}
         self.refs: list = []          # newest last
         self.last_done = -1
@@ -261,8 +259,8 @@ class TickGate:
             inputs = self.pending[t]
             if not all(k in inputs for k in self.required):
                 continue
-            ref, scheduled = self.reference_for(t) if self.uses_reference else (None, True)
-            if self.uses_reference and self.lockstep and not scheduled:
+            ref, scheduled = self.reference_for(t)
+            if self.lockstep and not scheduled:
                 now = time.monotonic()
                 if self._waiting_since is None:
                     self._waiting_since = now
