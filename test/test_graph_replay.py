@@ -77,7 +77,8 @@ def test_replay_republishes_every_message_with_its_timing(tmp_path):
     lis = _listener(env, 60)
     rate = 2.0
     r = subprocess.run([sys.executable, REPLAY, str(tmp_path / 'bag'), '--domain', str(domain), '--rate', str(rate),
-                        '--start-delay', '1.5'], env=env, capture_output=True, text=True, timeout=120)
+                        '--start-delay', '5'],   # discovery takes seconds on a loaded machine
+                       env=env, capture_output=True, text=True, timeout=120)
     out, err = lis.communicate(timeout=90)
     assert r.returncode == 0, r.stderr
     assert 'replayed %d messages' % (2 * N) in r.stdout
