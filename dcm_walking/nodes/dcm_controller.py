@@ -117,15 +117,16 @@ def read_config(P: Params) -> dict:
     return c
 
 
-def _yaw(q_xyzw) -> float:
-    x, y, z, w = q_xyzw
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+def _yaw(q_xyzw) -> np.ndarray:
+    """Yaw of xyzw quaternion(s) (..., 4), vectorized."""
+    q = np.asarray(q_xyzw, float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
 def dcm_reference(ref) -> DcmReference:
     """The planner's /walking/reference (decoded) as the control layer's DcmReference."""
-    yl = np.array([_yaw(q) for q in ref.quat['l_sole']])
-    yr = np.array([_yaw(q) for q in ref.quat['r_sole']])
+    yl, yr = _yaw(ref.quat['l_sole']), _yaw(ref.quat['r_sole'])
     return DcmReference(
         t0=ref.t0_ns / NS, dt=ref.dt_ns / NS, xi=ref.pos['dcm'][:, :2].copy(),
         xi_dot=ref.lin['dcm'][:, :2].copy(), com=ref.pos['com'][:, :2].copy(),

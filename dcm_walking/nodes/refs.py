@@ -33,6 +33,7 @@ class Reference:
     lin: dict      # name -> (N, 3) linear velocity
     ang: dict      # name -> (N, 3) angular velocity
     acc: dict      # name -> (N, 3) linear acceleration
+    finite: bool | None = None   # set by decode_reference_cdr (one check of the whole block)
 
     @property
     def n(self) -> int:
@@ -192,12 +193,13 @@ def decode_reference_cdr(data) -> Reference:
     i32v = np.frombuffer(padded, np.int32)
     t_ns = i32v[stamp // 4].astype(np.int64) * NS + u32v[stamp // 4 + 1]
     dt_ns = int(t_ns[1] - t_ns[0]) if n > 1 else 0
+    finite = bool(np.isfinite(tf).all() and np.isfinite(vel).all() and np.isfinite(acc[:, :, :3]).all())
     return Reference(t0_ns=int(sec) * NS + int(nsec), dt_ns=max(dt_ns, 1), names=names,
                      pos={k: tf[:, j, :3] for j, k in enumerate(names)},
                      quat={k: tf[:, j, 3:] for j, k in enumerate(names)},
                      lin={k: vel[:, j, :3] for j, k in enumerate(names)},
                      ang={k: vel[:, j, 3:] for j, k in enumerate(names)},
-                     acc={k: acc[:, j, :3] for j, k in enumerate(names)})
+                     acc={k: acc[:, j, :3] for j, k in enumerate(names)}, finite=finite)
 
 
 def read_reference(data, required) -> tuple:
@@ -216,6 +218,8 @@ def read_reference(data, required) -> tuple:
 
 
 def reference_is_finite(ref: Reference) -> bool:
+    if ref.finite is not None:
+        return ref.finite
     return all(np.all(np.isfinite(d[k])) for d in (ref.pos, ref.quat, ref.lin, ref.ang, ref.acc)
                for k in ref.names)
 
