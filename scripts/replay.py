@@ -60,10 +60,10 @@ def main(argv=None) -> int:
     n = 0
     try:
         while ros.ok():
-            t_first, wall0 = None, time.monotonic()
+            t_first = wall0 = None
             for topic, typ, t_ns, data in read_messages(bag, topics=topics):
-                if t_first is None:
-                    t_first = t_ns
+                if t_first is None:   # the clock starts at the first message, not before the
+                    t_first, wall0 = t_ns, time.monotonic()   # bag is opened (no start burst)
                 target = wall0 + (t_ns - t_first) / 1e9 / a.rate
                 d = target - time.monotonic()
                 if d > 0:
