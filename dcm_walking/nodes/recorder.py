@@ -22,6 +22,7 @@ whether or not the live /tf exists.
 from __future__ import annotations
 
 import os
+import struct
 import time
 
 from dcm_walking import contract
@@ -31,14 +32,15 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-from dcm_walking.nodes.common import NS, Params, deep_qos, run_main, stamp_to_ns
+from dcm_walking.nodes.common import NS, Params, deep_qos, run_main
 from dcm_walking.nodes.tf import q_from_state, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
-from dcm_walking.ros import Node, deserialize_message, get_message, spin
+from dcm_walking.ros import Node, deserialize_message, get_message, spin, spin_once
 
 
 NODE_NAME = 'recorder'
 TF_TOPICS = ('/tf', '/tf_static')
+_STAMP = struct.Struct('<iI')
 TF_SOURCES = {'/joint_states': 'js', '/ground_truth/odom': 'odom'}   # /tf is made from these
 
 
@@ -99,7 +101,7 @@ class Recorder:
         self.node.get_logger().info('recording %d topics to %s' % (len(topics), bag_path))
 
     def _tf_input(self, key, raw: bytes):
-        data = self.tf.put(key, deserialize_message(raw, JointState if key == 'js' else Odometry))
+        data = self.tf.put(key, raw)
         if data is not None:
             self.writer.write('/tf', data, time.time_ns())
             self.counts['/tf'] = self.counts.get('/tf', 0) + 1
@@ -119,6 +121,20 @@ class Recorder:
             self.counts[topic] = self.counts.get(topic, 0) + 1
         return cb
 
+    def drain(self, max_s: float = 5.0, idle_slices: int = 3) -> None:
+        """After a stop request: take what the middleware still holds (a recorder that fell
+        behind on a loaded machine had hundreds of messages queued), until `idle_slices` empty
+        50 ms waits in a row or max_s."""
+        t_end, idle = time.monotonic() + max_s, 0
+        while idle < idle_slices and time.monotonic() < t_end:
+            n0 = sum(self.counts.values())
+            spin_once(self.node, timeout_sec=0.05)
+            idle = idle + 1 if sum(self.counts.values()) == n0 else 0
+
+    def run(self):
+        spin(self.node)       # until the stop request
+        self.drain()
+
     def close(self):
         if not self.writer.closed:
             self.writer.close()
@@ -134,12 +150,15 @@ class TfFromStates:
         self.pending = {}     # stamp -> {'js': msg, 'odom': msg}
         self.next_ns = 0
 
-    def put(self, key, msg):
-        t = stamp_to_ns(msg.header.stamp)
+    def put(self, key, raw: bytes):
+        """raw: the CDR of a /joint_states ('js') or /ground_truth/odom ('odom'); only those on
+        the period grid are deserialized."""
+        sec, nsec = _STAMP.unpack_from(raw, 4)     # header.stamp, the first field of both
+        t = sec * NS + nsec
         if t < self.next_ns:
             return None
         got = self.pending.setdefault(t, {})
-        got[key] = msg
+        got[key] = deserialize_message(raw, JointState if key == 'js' else Odometry)
         if len(got) < 2:
             return None
         for old in [k for k in self.pending if k <= t]:
@@ -159,7 +178,7 @@ class TfFromStates:
 
 def main(args=None):
     import sys
-    sys.exit(run_main(Recorder, lambda r: spin(r.node), args))
+    sys.exit(run_main(Recorder, lambda r: r.run(), args))
 
 
 if __name__ == '__main__':
