@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from dcm_walking import validation
 from dcm_walking.nodes import tf
-from dcm_walking.nodes.common import (NS, Params, read_posture, Throttled, diag_msg, pub, run_main, set_quat_xyzw,
+from dcm_walking.nodes.common import (NS, Params, read_posture, Throttled, diag_cdr, pub, run_main, set_quat_xyzw,
                                       set_stamp, set_vec, stamp_to_ns, sub)
 from dcm_walking.robot import icub
 from dcm_walking.ros import Node, ok, spin_once
@@ -132,6 +132,7 @@ class SimBridge:
             from tf2_msgs.msg import TFMessage
             self.p_tf = pub(n, TFMessage, '/tf')
             self.p_tf_static = pub(n, TFMessage, '/tf_static')
+            self.tf_encoder = tf.TfEncoder(self.robot.body_names())
         self.p_desc = pub(n, String, '/robot_description')
         from diagnostic_msgs.msg import DiagnosticArray
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
@@ -244,7 +245,7 @@ class SimBridge:
         return st
 
     def _publish_tf(self, t_ns, q):
-        self.p_tf.publish(tf.tf_message_cdr(t_ns, self.robot.body_placements(q)))
+        self.p_tf.publish(self.tf_encoder.encode(t_ns, *self.robot.body_poses(q)))
 
     def _publish_diag(self, t_ns, full: bool):
         state = 'fallen' if self.fall_time is not None else 'running'
@@ -259,7 +260,7 @@ class SimBridge:
             pairs.append(('step.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))
         if full:
             pairs += self.timers.key_values()
-        self.p_diag.publish(diag_msg('sim_bridge', t_ns, state, 2 if self.fall_time else 0, pairs))
+        self.p_diag.publish(diag_cdr('sim_bridge', t_ns, state, 2 if self.fall_time else 0, pairs))
 
     # -- main loop ----------------------------------------------------------------------------
     def _wait_for_graph(self):

@@ -93,3 +93,43 @@ def test_read_reference_checks_names_and_values():
     ref.pos['com'][1, 2] = float('nan')
     assert read_reference(encode_reference_cdr(ref), ())[1] == '/walking/reference: non-finite values'
     assert read_reference(b'\x00\x01\x00\x00', ())[0] is None
+
+
+# -- one-point trajectories and diagnostics, written without rosidl objects -------------------
+@pytest.mark.parametrize('names', [['com', 'zmp', 'base'], ['dcm'] + ['n%d' % i for i in range(11)], ['x' * 7]])
+def test_point_encoder_matches_rclpy(names):
+    from geometry_msgs.msg import Transform, Twist
+    from rclpy.serialization import deserialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from dcm_walking.nodes.refs import PointEncoder
+    m = len(names)
+    rng = np.random.default_rng(m)
+    T, V, A = rng.normal(size=(m, 7)), rng.normal(size=(m, 6)), rng.normal(size=(m, 6))
+    data = PointEncoder(names).encode(1_234_567_890_123, T, V, A)
+    msg = deserialize_message(data, MultiDOFJointTrajectory)
+    assert list(msg.joint_names) == names and msg.header.frame_id == 'odom'
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1234, 567_890_123)
+    (pt,) = msg.points
+    for i in range(m):
+        tr, tw, ac = pt.transforms[i], pt.velocities[i], pt.accelerations[i]
+        assert [tr.translation.x, tr.translation.y, tr.translation.z, tr.rotation.x, tr.rotation.y,
+                tr.rotation.z, tr.rotation.w] == list(T[i])
+        assert [tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z] == list(V[i])
+        assert [ac.linear.x, ac.angular.z] == [A[i, 0], A[i, 5]]
+    # without velocities / accelerations: zeros, as rosidl's default Twist
+    msg = deserialize_message(PointEncoder(names).encode(0, T), MultiDOFJointTrajectory)
+    assert msg.points[0].velocities[0] == Twist() and msg.points[0].transforms[-1] != Transform()
+    with pytest.raises(ValueError):
+        PointEncoder(names).encode(0, T[:, :3])
+
+
+@pytest.mark.parametrize('pairs', [[], [('a', 1)], [('kk', 'v' * 5), ('x', 3.5), ('yyy', '')] * 7])
+@pytest.mark.parametrize('level', [0, 1, 2])
+def test_diag_cdr_matches_rclpy(pairs, level):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message, serialize_message
+    from dcm_walking.nodes.common import diag_cdr, diag_msg
+    data = diag_cdr('sim_bridge', 12_345_000_000, 'running', level, pairs)
+    ref = diag_msg('sim_bridge', 12_345_000_000, 'running', level, pairs)
+    assert deserialize_message(data, DiagnosticArray) == ref
+    assert len(data) == len(serialize_message(ref))   # same layout (padding bytes may differ)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import faulthandler
+import struct
 import sys
 
 import numpy as np
@@ -166,6 +167,38 @@ def diag_msg(name: str, t_ns: int, state: str, level: int, pairs) -> DiagnosticA
     st.values = kvs
     arr.status = [st]
     return arr
+
+
+def _cdr_string(out: bytearray, text: str) -> None:
+    out.extend(b'\x00' * (-(len(out) - 4) % 4))
+    b = text.encode() + b'\x00'
+    out.extend(_U32.pack(len(b)))
+    out.extend(b)
+
+
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+
+
+def diag_cdr(name: str, t_ns: int, state: str, level: int, pairs) -> bytes:
+    """The CDR bytes of diag_msg(...) (DiagnosticArray, one status), written directly: 10-20 us
+    against 170 us for building and converting the rosidl message, on every tick of every node.
+    Byte-identical to rclpy's serialize_message of diag_msg (test/test_refs_cdr.py)."""
+    out = bytearray(b'\x00\x01\x00\x00')
+    out.extend(_STAMP.pack(*divmod(int(t_ns), NS)))
+    _cdr_string(out, '')                      # header.frame_id
+    out.extend(b'\x00' * (-(len(out) - 4) % 4))
+    out.extend(_U32.pack(1))                  # one status
+    out.append(int(level))
+    for text in (name, state, 'dcm_walking'):   # name, message, hardware_id
+        _cdr_string(out, text)
+    vals = [('state', state)] + list(pairs)
+    out.extend(b'\x00' * (-(len(out) - 4) % 4))
+    out.extend(_U32.pack(len(vals)))
+    for k, v in vals:
+        _cdr_string(out, str(k))
+        _cdr_string(out, str(v))
+    return bytes(out)
 
 
 def vec(msg_vec3) -> np.ndarray:

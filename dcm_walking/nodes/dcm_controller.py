@@ -22,16 +22,16 @@ from dcm_walking.control.zmp_com import ZmpComConfig
 from dcm_walking.estimation.legged_odometry import LeggedOdometryConfig
 from dcm_walking.estimation.state_estimator import EstimatorInput, StateEstimatorConfig
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig, ZmpValidity
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
-                                      set_quat_xyzw, set_stamp, stamp_to_ns, sub)
-from dcm_walking.nodes.refs import TickGate, read_reference
+from dcm_walking.nodes.common import (NS, Params, Throttled, diag_cdr, pub, wait_matched, quat_xyzw, run_main,
+                                      stamp_to_ns, sub)
+from dcm_walking.nodes.refs import PointEncoder, TickGate, read_reference
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Transform, Twist, WrenchStamped
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
-from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from dcm_walking.timing import StageTimers
 
 NODE_NAME = 'dcm_controller'
@@ -136,11 +136,6 @@ def dcm_reference(ref) -> DcmReference:
         right_foot=np.column_stack([ref.pos['r_sole'][:, :2], yr]))
 
 
-def _set_tf(tr, p, q=(0.0, 0.0, 0.0, 1.0)):
-    tr.translation.x, tr.translation.y, tr.translation.z = float(p[0]), float(p[1]), float(p[2])
-    set_quat_xyzw(tr.rotation, q)
-
-
 def _se3_parts(M: pin.SE3):
     return M.translation, pin.Quaternion(M.rotation).coeffs()
 
@@ -162,6 +157,7 @@ class DcmControllerNode:
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
         self.p_cmd = pub(n, MultiDOFJointTrajectory, '/walking/com_command')
+        self.cmd_encoder, self.meas_encoder = PointEncoder(CMD_NAMES), PointEncoder(MEAS_NAMES)
         self.p_meas = pub(n, MultiDOFJointTrajectory, '/walking/measured')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
         sub(n, JointState, '/joint_states', self._on_js)
@@ -304,24 +300,17 @@ class DcmControllerNode:
             self._matched = True
         est = out.estimate
         h = self.com_height
-        cmd = MultiDOFJointTrajectory()
-        set_stamp(cmd.header.stamp, t_ns)
-        cmd.header.frame_id = 'odom'
-        cmd.joint_names = list(CMD_NAMES)
-        pt = MultiDOFJointTrajectoryPoint()
-        tfs = [Transform() for _ in CMD_NAMES]
-        vel = [Twist() for _ in CMD_NAMES]
-        _set_tf(tfs[0], (out.com_star[0], out.com_star[1], h))
-        vel[0].linear.x, vel[0].linear.y = float(out.com_dot_star[0]), float(out.com_dot_star[1])
-        _set_tf(tfs[1], (out.r_zmp_ref[0], out.r_zmp_ref[1], 0.0))
         bp, bq = _se3_parts(est.base.T_world_base)
-        _set_tf(tfs[2], bp, bq)
-        vb, wb = est.base.v_world_base, est.base.w_world_base
-        vel[2].linear.x, vel[2].linear.y, vel[2].linear.z = (float(x) for x in vb)
-        vel[2].angular.x, vel[2].angular.y, vel[2].angular.z = (float(x) for x in wb)
-        pt.transforms, pt.velocities, pt.accelerations = tfs, vel, [Twist() for _ in CMD_NAMES]
-        cmd.points = [pt]
-        self.p_cmd.publish(cmd)
+        # /walking/com_command: com (CoM*, CoM-dot*), zmp (ZMP*), base (estimate + twist)
+        tfs = np.zeros((len(CMD_NAMES), 7))
+        vel = np.zeros((len(CMD_NAMES), 6))
+        tfs[:, 6] = 1.0
+        tfs[0, :3] = (out.com_star[0], out.com_star[1], h)
+        vel[0, :2] = out.com_dot_star[:2]
+        tfs[1, :2] = out.r_zmp_ref[:2]
+        tfs[2, :3], tfs[2, 3:] = bp, bq
+        vel[2, :3], vel[2, 3:] = est.base.v_world_base, est.base.w_world_base
+        self.p_cmd.publish(self.cmd_encoder.encode(t_ns, tfs, vel))
         # measured vs reference (analysis)
         k = ref.index(t_ns) if ref is not None else None
         nan3 = (float('nan'),) * 3
@@ -332,36 +321,24 @@ class DcmControllerNode:
         def rq(name):
             return ref.quat[name][k] if ref is not None and name in ref.quat else (0.0, 0.0, 0.0, 1.0)
         z = est.zmp
+        ident = (0.0, 0.0, 0.0, 1.0)
         vals = {
-            'dcm': ((est.xi[0], est.xi[1], h), None),
-            'com': (tuple(est.p_world_com), None),
-            'zmp': ((z.p_world_zmp[0], z.p_world_zmp[1], 1.0 if z.validity == ZmpValidity.OK else 0.0), None),
-            'dcm_ref': ((out.xi_ref[0], out.xi_ref[1], h), None),
-            'com_ref': ((out.com_ref[0], out.com_ref[1], h), None),
-            'zmp_ref': (r('zmp'), None),
-            'zmp_des': ((out.r_zmp_ref[0], out.r_zmp_ref[1], 0.0), None),
+            'dcm': ((est.xi[0], est.xi[1], h), ident),
+            'com': (est.p_world_com, ident),
+            'zmp': ((z.p_world_zmp[0], z.p_world_zmp[1], 1.0 if z.validity == ZmpValidity.OK else 0.0), ident),
+            'dcm_ref': ((out.xi_ref[0], out.xi_ref[1], h), ident),
+            'com_ref': ((out.com_ref[0], out.com_ref[1], h), ident),
+            'zmp_ref': (r('zmp'), ident),
+            'zmp_des': ((out.r_zmp_ref[0], out.r_zmp_ref[1], 0.0), ident),
             'base': (bp, bq),
             'l_sole': _se3_parts(est.T_world_l_sole),
             'r_sole': _se3_parts(est.T_world_r_sole),
             'l_sole_ref': (r('l_sole'), rq('l_sole')),
             'r_sole_ref': (r('r_sole'), rq('r_sole')),
         }
-        m = MultiDOFJointTrajectory()
-        set_stamp(m.header.stamp, t_ns)
-        m.header.frame_id = 'odom'
-        m.joint_names = list(MEAS_NAMES)
-        pt = MultiDOFJointTrajectoryPoint()
-        tfs = []
-        for name in MEAS_NAMES:
-            p, q = vals[name]
-            tr = Transform()
-            _set_tf(tr, p, q if q is not None else (0.0, 0.0, 0.0, 1.0))
-            tfs.append(tr)
-        pt.transforms = tfs
-        pt.velocities = [Twist() for _ in MEAS_NAMES]
-        pt.accelerations = [Twist() for _ in MEAS_NAMES]
-        m.points = [pt]
-        self.p_meas.publish(m)
+        meas = np.array([np.concatenate([np.asarray(vals[name][0], float), np.asarray(vals[name][1], float)])
+                         for name in MEAS_NAMES])
+        self.p_meas.publish(self.meas_encoder.encode(t_ns, meas))
 
     def _diag(self, t_ns, out):
         k = t_ns // self.c['dt_ns']
@@ -381,7 +358,7 @@ class DcmControllerNode:
         if k % self.c['diag_every'] == 0:
             pairs += self.timers.key_values()
         level = 1 if (out.stale_reference or out.mpc_fallback_used or not out.input_valid) else 0
-        self.p_diag.publish(diag_msg(NODE_NAME, t_ns, state, level, pairs))
+        self.p_diag.publish(diag_cdr(NODE_NAME, t_ns, state, level, pairs))
 
 
 def main(args=None):

@@ -25,7 +25,7 @@ import sys
 import numpy as np
 
 from dcm_walking import contract, validation
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_msg, pub, quat_xyzw, run_main,
+from dcm_walking.nodes.common import (NS, Params, Throttled, diag_cdr, pub, quat_xyzw, run_main,
                                       set_quat_xyzw, set_stamp, stamp_to_ns, sub)
 from dcm_walking.nodes.refs import Reference, encode_reference_cdr
 from dcm_walking.planning import PAPER_PRESET, PlannerConfig, WalkingPlanner
@@ -287,7 +287,7 @@ class PlannerNode:
             pairs.append(('replan.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))
         if full:
             pairs += self.timers.key_values()
-        self.p_diag.publish(diag_msg(NODE_NAME, t_ns, self._state(t_ns / NS), 0, pairs))
+        self.p_diag.publish(diag_cdr(NODE_NAME, t_ns, self._state(t_ns / NS), 0, pairs))
 
 
 def main(args=None):

@@ -33,7 +33,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
 from dcm_walking.nodes.common import NS, Params, deep_qos, run_main
-from dcm_walking.nodes.tf import q_from_state, tf_message_cdr
+from dcm_walking.nodes.tf import TfEncoder, q_from_state, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, deserialize_message, get_message, spin, spin_once
 
@@ -147,6 +147,7 @@ class TfFromStates:
 
     def __init__(self, robot: IcubModel, period_ns: int):
         self.robot, self.period_ns = robot, period_ns
+        self.encoder = TfEncoder(robot.body_names())
         self.pending = {}     # stamp -> {'js': msg, 'odom': msg}
         self.next_ns = 0
 
@@ -173,7 +174,7 @@ class TfFromStates:
             qv = q_from_state(self.robot, names, pos, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
         except ValueError:     # unknown joint name: the bridge's own warning says which
             return None
-        return tf_message_cdr(t, self.robot.body_placements(qv))
+        return self.encoder.encode(t, *self.robot.body_poses(qv))
 
 
 def main(args=None):

@@ -136,6 +136,48 @@ def encode_reference_cdr(ref: Reference, frame_id: str = 'odom') -> bytes:
     return _CDR_LE + body[:end].tobytes()
 
 
+class PointEncoder:
+    """CDR of a MultiDOFJointTrajectory with one point at time_from_start 0 for fixed joint
+    names (/walking/com_command, /walking/measured): the layout depends only on the names, so
+    the bytes are a template and each call writes the stamp and the doubles (about 15 us, against
+    330 us for rclpy to convert the 12-name rosidl message). Byte-identical to
+    encode_reference_cdr with one point (test/test_refs_cdr.py)."""
+
+    def __init__(self, names, frame_id: str = 'odom'):
+        self.names = list(names)
+        m = len(self.names)
+        z = {k: np.zeros((1, 3)) for k in self.names}
+        quat = {k: np.array([[0.0, 0.0, 0.0, 1.0]]) for k in self.names}
+        tmpl = encode_reference_cdr(Reference(0, 1, self.names, dict(z), quat, dict(z), dict(z), dict(z)),
+                                    frame_id)
+        start = self._points_start(m, frame_id)
+        _, dbl, _, _ = _point_layout(start, 1, m)
+        self._tmpl = bytearray(tmpl)
+        self._dbl = [4 + int(o) for o in dbl[0]]
+        self._sizes = (7 * m, 6 * m, 6 * m)
+
+    def _points_start(self, m: int, frame_id: str) -> int:
+        pos = _STAMP.size
+        pos += _pad(pos, 4) + len(_string_bytes(frame_id))
+        pos += _pad(pos, 4) + 4
+        for name in self.names:
+            pos += _pad(pos, 4) + len(_string_bytes(name))
+        return pos + _pad(pos, 4) + 4
+
+    def encode(self, t_ns: int, transforms, velocities=None, accelerations=None) -> bytes:
+        """transforms (m, 7) [x y z qx qy qz qw]; velocities, accelerations (m, 6) [linear
+        angular] (zeros when None), rows in the order of `names`."""
+        out = bytearray(self._tmpl)
+        _STAMP.pack_into(out, 4, *divmod(int(t_ns), NS))
+        for off, size, blk in zip(self._dbl, self._sizes, (transforms, velocities, accelerations)):
+            if blk is not None:
+                a = np.asarray(blk, '<f8').reshape(-1)
+                if a.size != size:
+                    raise ValueError('PointEncoder: %d values, expected %d' % (a.size, size))
+                out[off:off + 8 * size] = a.tobytes()
+        return bytes(out)
+
+
 class CdrError(ValueError):
     """Bytes that are not a well-formed /walking/reference."""
 

@@ -30,7 +30,8 @@ def tf2_msgs_available() -> bool:
 
 
 def tf_message_cdr(t_ns: int, placements, parent: str = 'odom') -> bytes:
-    """tf2_msgs/msg/TFMessage CDR: one transform parent -> link per (name, p, q_xyzw)."""
+    """tf2_msgs/msg/TFMessage CDR: one transform parent -> link per (name, p, q_xyzw), built
+    with rosbags' typestore (the reference encoding; TfEncoder is the fast one)."""
     ts = _typestore()
     T = ts.types
     stamp = T['builtin_interfaces/msg/Time'](sec=int(t_ns // NS), nanosec=int(t_ns % NS))
@@ -42,6 +43,51 @@ def tf_message_cdr(t_ns: int, placements, parent: str = 'odom') -> bytes:
            for name, p, q in placements]
     msg = T['tf2_msgs/msg/TFMessage'](transforms=tfs)
     return bytes(ts.serialize_cdr(msg, 'tf2_msgs/msg/TFMessage'))
+
+
+class TfEncoder:
+    """TFMessage CDR (little endian) for a fixed list of child frames under one parent, written
+    with numpy into a template: the layout depends only on the names, so the per-call cost is
+    two fancy-index assignments (about 30 us for iCub's 40 links, against 3 ms through the
+    typestore). Byte-identical to tf_message_cdr (test/test_tf.py)."""
+
+    def __init__(self, names, parent: str = 'odom'):
+        import struct
+        self.names = tuple(names)
+        buf = bytearray(b'\x00\x01\x00\x00')          # CDR_LE encapsulation
+        body = bytearray()
+
+        def align(n):
+            body.extend(b'\x00' * (-len(body) % n))
+
+        def string(x):
+            align(4)
+            b = x.encode() + b'\x00'
+            body.extend(struct.pack('<I', len(b)) + b)
+        body.extend(struct.pack('<I', len(self.names)))
+        stamp_at, value_at = [], []
+        for name in self.names:
+            align(4)
+            stamp_at.append(len(body))
+            body.extend(b'\x00' * 8)
+            string(parent)
+            string(name)
+            align(8)
+            value_at.append(len(body))
+            body.extend(b'\x00' * 56)
+        self._template = np.frombuffer(bytes(buf + body), np.uint8).copy()
+        self._stamp_idx = (4 + np.asarray(stamp_at, int)[:, None] + np.arange(8)).ravel()
+        self._value_idx = (4 + np.asarray(value_at, int)[:, None] + np.arange(56)).ravel()
+
+    def encode(self, t_ns: int, p_world_link: np.ndarray, q_world_link_xyzw: np.ndarray) -> bytes:
+        """p_world_link (n, 3), q_world_link_xyzw (n, 4), rows in the order of `names`."""
+        out = self._template.copy()
+        stamp = np.array([t_ns // NS, t_ns % NS], '<u4').view(np.uint8)
+        out[self._stamp_idx] = np.tile(stamp, len(self.names))
+        vals = np.hstack([np.asarray(p_world_link, '<f8').reshape(-1, 3),
+                          np.asarray(q_world_link_xyzw, '<f8').reshape(-1, 4)])
+        out[self._value_idx] = np.ascontiguousarray(vals).view(np.uint8).ravel()
+        return out.tobytes()
 
 
 def q_from_state(robot, names, positions, p_world_base, q_world_base_xyzw) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from dcm_walking import validation
-from dcm_walking.nodes.common import (read_posture, NS, Params, Throttled, diag_msg, pub, wait_matched, quat_xyzw, run_main,
+from dcm_walking.nodes.common import (read_posture, NS, Params, Throttled, diag_cdr, pub, wait_matched, quat_xyzw, run_main,
                                       stamp_to_ns, sub)
 from dcm_walking.nodes.refs import TickGate, read_reference
 from dcm_walking.robot import icub
@@ -281,7 +281,7 @@ class WbcNode:
         pairs.append(('reference_timeouts', self.gate.reference_timeouts))
         if k % self.c['diag_every'] == 0:
             pairs += self.timers.key_values()
-        self.p_diag.publish(diag_msg(NODE_NAME, t_ns, self.phase, level, pairs))
+        self.p_diag.publish(diag_cdr(NODE_NAME, t_ns, self.phase, level, pairs))
 
 
 def main(args=None):

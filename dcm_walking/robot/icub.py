@@ -140,18 +140,33 @@ class IcubModel:
         """Placement of `frame` after forward(q)."""
         return self.data.oMf[self.frame_id(frame)]
 
-    def body_placements(self, q: np.ndarray):
-        """[(link name, translation (3,), quaternion xyzw (4,))] of every URDF link in the world
-        frame for configuration q (what /tf carries; universe excluded)."""
+    def body_names(self):
+        """Every URDF link (BODY frame) but the universe, in the order of body_poses."""
         if not hasattr(self, '_body_frames'):
             self._body_frames = [(f.name, i) for i, f in enumerate(self.model.frames)
                                  if f.type == pin.FrameType.BODY and f.name != 'universe']
-        pin.framesForwardKinematics(self.model, self.data, q)
-        out = []
-        for name, fid in self._body_frames:
-            M = self.data.oMf[fid]
-            out.append((name, M.translation.copy(), pin.Quaternion(M.rotation).coeffs().copy()))
-        return out
+        return [name for name, _ in self._body_frames]
+
+    def body_poses(self, q: np.ndarray):
+        """(p_world_link (n, 3), q_world_link_xyzw (n, 4)) of every link of body_names() for
+        configuration q (what /tf carries). One forward kinematics pass, then every link as its
+        joint's placement times the link's fixed placement, batched (iCub has 214 links on 34
+        joints: 0.3 ms instead of 1.7 ms for a loop over data.oMf)."""
+        if not hasattr(self, '_body_local'):
+            self.body_names()
+            frames = [self.model.frames[fid] for _, fid in self._body_frames]
+            self._body_parent = np.array([f.parentJoint for f in frames])
+            self._body_local = np.array([f.placement.homogeneous for f in frames])
+        pin.forwardKinematics(self.model, self.data, q)
+        H_world_joint = np.array([M.homogeneous for M in self.data.oMi])
+        H = H_world_joint[self._body_parent] @ self._body_local
+        from scipy.spatial.transform import Rotation
+        return H[:, :3, 3].copy(), Rotation.from_matrix(H[:, :3, :3]).as_quat()
+
+    def body_placements(self, q: np.ndarray):
+        """[(link name, translation (3,), quaternion xyzw (4,))] of body_poses(q)."""
+        P, Q = self.body_poses(q)
+        return list(zip(self.body_names(), P, Q))
 
     def com(self, q: np.ndarray) -> np.ndarray:
         return pin.centerOfMass(self.model, self.data, q).copy()

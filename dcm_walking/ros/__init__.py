@@ -51,6 +51,7 @@ _PTYPE_TO_RCLPY = {
 }
 
 SingleThreadedExecutor = rclpy.executors.SingleThreadedExecutor
+from rclpy.experimental.events_executor import EventsExecutor  # noqa: E402
 
 
 # ------------------------------------------------------------------------------ life cycle
@@ -92,13 +93,19 @@ def request_shutdown() -> None:
 
 
 def _executor(node, executor):
-    """`executor`, or the node's own SingleThreadedExecutor (made once: rclpy.spin_once would add
-    and remove the node on every call)."""
+    """`executor`, or the node's own EventsExecutor (made once: rclpy.spin_once would add and
+    remove the node on every call).
+
+    rclpy's EventsExecutor (C++, rclpy.experimental, in Jazzy's rclpy 7.1) and not the
+    SingleThreadedExecutor: the latter rebuilds its wait set in Python on every spin_once (every
+    publisher's and subscription's QoS event handlers, six parameter services), which cost
+    a quarter of each controller's CPU; a JointState round trip between two processes takes
+    0.89 ms median with it against 1.64 ms (docs/performance.md)."""
     if executor is not None:
         return executor
     ex = node.__dict__.get('_dw_executor')
     if ex is None:
-        ex = node._dw_executor = SingleThreadedExecutor(context=node.context)
+        ex = node._dw_executor = EventsExecutor(context=node.context)
         ex.add_node(node)
     return ex
 
