@@ -68,4 +68,6 @@ class StageTimers:
                 v = s[k]
                 out.append(('%s.%s%s' % (name, k, '' if k == 'count' else '_ms'),
                             'nan' if v is None else ('%d' % v if k == 'count' else '%.4f' % v)))
+        # the process's CPU time (every thread: DDS included), for CPU per tick between two reports
+        out.append(('process.cpu_s', '%.4f' % time.process_time()))
         return out

@@ -288,8 +288,9 @@ class SimBridge:
         max_k = -(-int(round(self.max_sim_time * NS)) // self.dt_ns) if self.max_sim_time > 0 else None
         while ok():       # a stop request (SIGTERM, Ctrl-C) ends the loop between ticks
             t_ns = self.k * self.dt_ns
-            self._publish_state(t_ns)
-            self._publish_diag(t_ns, full=(self.k % self.diag_every == 0))
+            with self.timers.stage('publish'):
+                self._publish_state(t_ns)
+                self._publish_diag(t_ns, full=(self.k % self.diag_every == 0))
             if max_k is not None and self.k >= max_k:
                 # stay alive (the orchestrator stops the graph); keep answering the graph, without
                 # publishing the state of this last tick again (consumers would see it twice)

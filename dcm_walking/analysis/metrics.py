@@ -7,6 +7,7 @@ cannot disagree.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,6 +43,10 @@ class RunData:
     diagnostics: dict = field(default_factory=dict)  # node -> list of (t, {key: value})
     counts: dict = field(default_factory=dict)
     sim_time_end: float = 0.0
+    log_ns: dict = field(default_factory=dict)   # topic -> {header stamp ns: recorder receive ns}
+
+
+STAMP_ONLY = ('/joint_states', '/joint_command')
 
 
 def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
@@ -54,10 +59,14 @@ def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
     meas_t, meas = [], {n: [] for n in meas_names}
     meas_yaw = {n: [] for n in meas_names}
     want = ['/ground_truth/odom', '/walking/measured', '/walking/cmd_vel', '/walking/footsteps',
-            '/diagnostics', '/clock']
+            '/diagnostics', '/clock'] + list(STAMP_ONLY)
     steps_by_key = {}
     for topic, typ, log_ns, data in read_messages(bag_path, topics=want):
         rd.counts[topic] = rd.counts.get(topic, 0) + 1
+        if topic in STAMP_ONLY:      # header.stamp only, read from the bytes (no deserialization)
+            sec, nsec = struct.unpack_from('<iI', data, 4)
+            rd.log_ns.setdefault(topic, {}).setdefault(sec * 1_000_000_000 + nsec, log_ns)
+            continue
         if topic == '/clock':
             m = ts.deserialize_cdr(data, typ)
             rd.sim_time_end = max(rd.sim_time_end, _t(m.clock))
@@ -261,4 +270,33 @@ def compute_times(rd: RunData) -> dict:
                     stages.setdefault(stage, {})[stat[:-3]] = None
         if stages:
             compute[node] = stages
+    for node, cpu in cpu_per_tick(rd).items():
+        compute.setdefault(node, {})['cpu_per_tick'] = {'mean': cpu}
+    path = control_path_ms(rd)
+    if path:
+        compute['graph'] = {'control_path': path}
     return compute
+
+
+def cpu_per_tick(rd: RunData, t_from: float = 1.0, period_s: float = 0.01) -> dict:
+    """{node: CPU ms per control tick} between the node's first statistics report at or after
+    t_from (start-up excluded) and its last one, from `process.cpu_s` (every thread)."""
+    out = {}
+    for node, series in rd.diagnostics.items():
+        pts = [(t, float(kv['process.cpu_s'])) for t, kv in series
+               if 'process.cpu_s' in kv and t >= t_from - 1e-9]
+        if len(pts) >= 2 and pts[-1][0] > pts[0][0]:
+            out[node] = 1e3 * (pts[-1][1] - pts[0][1]) / ((pts[-1][0] - pts[0][0]) / period_s)
+    return out
+
+
+def control_path_ms(rd: RunData) -> dict:
+    """Control path: from the recorder's receipt of /joint_states stamped t_k to its receipt of
+    /joint_command stamped t_k (bridge -> dcm_controller -> wbc -> bridge, as one more reader
+    sees it), over every tick with both: {mean, median, p99, max} in ms."""
+    js, jc = rd.log_ns.get('/joint_states', {}), rd.log_ns.get('/joint_command', {})
+    d = np.array([(jc[t] - js[t]) / 1e6 for t in js if t in jc])
+    if d.size == 0:
+        return {}
+    return {'mean': float(d.mean()), 'median': float(np.median(d)), 'p99': float(np.percentile(d, 99)),
+            'max': float(d.max())}

@@ -321,6 +321,9 @@ def print_summary(s: dict):
         print('%-*s  %s' % (width, k, v))
     for node, stages in sorted((s.get('compute_ms') or {}).items()):
         for stage, v in sorted(stages.items()):
+            if stage == 'cpu_per_tick':
+                print('%-*s  %s ms of CPU per 10 ms tick' % (width, 'cpu %s' % node, f(v.get('mean'))))
+                continue
             print('%-*s  mean %s  p99 %s  max %s ms' % (width, 'compute %s/%s' % (node, stage),
                                                         f(v.get('mean')), f(v.get('p99')), f(v.get('max'))))
     print('-' * 60)
