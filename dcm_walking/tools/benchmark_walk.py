@@ -177,7 +177,8 @@ def timing(a) -> int:
             rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'exit': p.returncode,
                          'rtf': s.get('rtf'), 'fell': s.get('fell'), 'sim_time_s': s.get('sim_time_s'),
                          'missed_ticks': s.get('missed_ticks'), 'deadline_misses': s.get('deadline_misses'),
-                         'stale_commands': s.get('stale_commands'), 'compute_ms': s.get('compute_ms') or {}})
+                         'stale_commands': s.get('stale_commands'), 'distance_m': s.get('distance_m'),
+                         'rms_dcm_m': s.get('rms_dcm_m'), 'compute_ms': s.get('compute_ms') or {}})
             print('%s/%s %s: rtf %s, fell %s' % (controller, mode, 'real-time' if rt else 'lockstep',
                                                  s.get('rtf'), s.get('fell')), flush=True)
     with open(os.path.join(out, 'timing.json'), 'w') as f:
@@ -201,25 +202,41 @@ def timing_markdown(rows, a) -> str:
         arch = '%s/%s' % (r['controller'], r['mode'])
         for node, stages in sorted(r['compute_ms'].items()):
             for st, v in sorted(stages.items()):
+                if st == 'cpu_per_tick':
+                    continue
                 med = v.get('median')
                 out.append('| %s | %s/%s | %s | %s | %s | %s |' % (
                     arch, node, st, _f(med), _f(v.get('p99')), _f(v.get('max')),
                     '-' if med is None else '%.1f%%' % (100 * med / period_ms)))
-    out += ['', '| architecture | lockstep RTF | real-time mode: RTF | deadline misses | ticks without fresh command | fell |',
-            '|---|---|---|---|---|---|']
+    out += ['', 'Per architecture: lockstep RTF (recorder on); the control path (the recorder\'s receipt of '
+            '/joint_states(t_k) to that of /joint_command(t_k)), ms median / p99 / max; CPU ms per 10 ms tick '
+            '(every thread of the process); the real-time run: deadline misses of the bridge, fall, '
+            'distance and DCM RMS against the lockstep run.', '',
+            '| architecture | lockstep RTF | control path ms | CPU/tick ms: bridge, planner, dcm_controller, wbc '
+            '| real-time RTF | deadline misses | fell | distance m: lockstep / real-time | DCM RMS m: lockstep / real-time |',
+            '|---|---|---|---|---|---|---|---|---|']
     by = {}
     for r in rows:
         by.setdefault((r['controller'], r['mode']), {})[r['realtime']] = r
     for (c, m), d in by.items():
         ls, rt = d.get(False, {}), d.get(True, {})
-        out.append('| %s/%s | %s | %s | %s | %s | %s |' % (c, m, _f(ls.get('rtf')), _f(rt.get('rtf')),
-                                                          rt.get('deadline_misses'), rt.get('stale_commands'),
-                                                          rt.get('fell')))
+        cm = ls.get('compute_ms') or {}
+        path = (cm.get('graph') or {}).get('control_path') or {}
+        cpu = ', '.join(_f((cm.get(n) or {}).get('cpu_per_tick', {}).get('mean'), '%.1f')
+                        for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc'))
+        ticks = (rt.get('sim_time_s') or 0.0) / 0.01
+        misses = rt.get('deadline_misses')
+        miss = '-' if misses is None else '%d (%.1f%%)' % (misses, 100.0 * misses / max(ticks, 1.0))
+        out.append('| %s/%s | %s | %s / %s / %s | %s | %s | %s | %s | %s / %s | %s / %s |' % (
+            c, m, _f(ls.get('rtf'), '%.2f'), _f(path.get('median'), '%.1f'), _f(path.get('p99'), '%.1f'),
+            _f(path.get('max'), '%.1f'), cpu, _f(rt.get('rtf'), '%.2f'), miss, rt.get('fell'),
+            _f(ls.get('distance_m'), '%.2f'), _f(rt.get('distance_m'), '%.2f'),
+            _f(ls.get('rms_dcm_m'), '%.4f'), _f(rt.get('rms_dcm_m'), '%.4f')))
     return '\n'.join(out) + '\n'
 
 
-def _f(v):
-    return '-' if v is None else '%.3f' % v
+def _f(v, fmt='%.3f'):
+    return '-' if v is None else fmt % v
 
 
 def add_common(ap):
@@ -250,8 +267,9 @@ def main(argv=None) -> int:
                     help='run only these rows, e.g. instantaneous/position')
     tm = sub.add_parser('timing', help='per node/stage compute time and real-time factor')
     add_common(tm)
-    tm.add_argument('--speed', type=float, default=0.3)
-    tm.add_argument('--duration', type=float, default=10.0)
+    tm.add_argument('--speed', type=float, default=0.3, help='forward speed goal (m/s, default 0.3)')
+    tm.add_argument('--duration', type=float, default=20.0,
+                    help='sim seconds per run (default 20: the real-time goal of issue 13)')
     a = ap.parse_args(argv)
     if a.out is None:
         a.out = os.path.join('runs', 'benchmark_%s_%s' % (a.cmd, datetime.datetime.now().strftime('%Y%m%d-%H%M%S')))
