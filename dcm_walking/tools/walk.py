@@ -101,7 +101,31 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--wall-timeout', type=_number(0.0, None, lo_open=True), default=None, metavar='S',
                     help='abort if the run takes longer than this (default: 60 + 30 x duration)')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
+    ap.add_argument('--node-prefix', nargs=2, action='append', default=[], metavar=('NODE', 'PREFIX'),
+                    help='start NODE behind the command PREFIX (split as a shell would), which must '
+                         'exec the node with this environment: e.g. --node-prefix sim_bridge '
+                         '"ip netns exec robot" (the two-host test), "taskset -c 1", "nice -n 5". '
+                         'Nodes: %s. Repeatable' % ', '.join(NODES))
     return ap
+
+
+def node_prefixes(pairs) -> dict:
+    """{node: [prefix argv]} from --node-prefix pairs; ValueError names a bad one."""
+    import shlex
+    out = {}
+    for node, prefix in pairs:
+        if node not in NODES:
+            raise ValueError('--node-prefix: unknown node %r (nodes: %s)' % (node, ', '.join(NODES)))
+        if node in out:
+            raise ValueError('--node-prefix: %s given twice' % node)
+        try:
+            argv = shlex.split(prefix)
+        except ValueError as e:
+            raise ValueError('--node-prefix %s: %s' % (node, e)) from None
+        if not argv:
+            raise ValueError('--node-prefix %s: empty prefix' % node)
+        out[node] = argv
+    return out
 
 
 def _scenario(a):
@@ -132,7 +156,8 @@ def run(a) -> int:
 
     try:
         scen = _scenario(a)
-    except scmod.ScenarioError as e:
+        prefixes = node_prefixes(a.node_prefix)
+    except (scmod.ScenarioError, ValueError) as e:
         print('error: %s' % e, file=sys.stderr)
         return 2
     files = [os.path.join(params_dir(), 'dcm_walking.yaml'), _variant_file(a.controller, a.mode)]
@@ -175,7 +200,8 @@ def run(a) -> int:
     ov['sim_bridge']['startup_wait_imu_subscribers'] = imu_readers(configs)
     os.makedirs(run_dir)
     with open(os.path.join(run_dir, 'command.json'), 'w') as f:
-        json.dump({'argv': sys.argv, 'params_files': files, 'overrides': ov}, f, indent=1)
+        json.dump({'argv': sys.argv, 'params_files': files, 'overrides': ov, 'node_prefixes': prefixes},
+                  f, indent=1)
     domain = ros.pick_domain_id()
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain)
@@ -205,7 +231,7 @@ def run(a) -> int:
         signal.signal(signal.SIGINT, _on_signal)
     try:
         for n in NODES:
-            sup.start(n, node_argv(n, files, ov[n]))
+            sup.start(n, prefixes.get(n, []) + node_argv(n, files, ov[n]))
         ros.init(args=['walk'])
         from dcm_walking.tools.monitor import RunMonitor
         monitor = RunMonitor(scen, quiet=a.quiet)
