@@ -93,8 +93,9 @@ def request_shutdown() -> None:
 
 
 def _executor(node, executor):
-    """`executor`, or the node's own EventsExecutor (made once: rclpy.spin_once would add and
-    remove the node on every call).
+    """`executor`, else the process's shared one (use_shared_executor: a composed process), else
+    the node's own EventsExecutor (made once: rclpy.spin_once would add and remove the node on
+    every call).
 
     rclpy's EventsExecutor (C++, rclpy.experimental, in Jazzy's rclpy 7.1) and not the
     SingleThreadedExecutor: the latter rebuilds its wait set in Python on every spin_once (every
@@ -105,9 +106,29 @@ def _executor(node, executor):
         return executor
     ex = node.__dict__.get('_dw_executor')
     if ex is None:
-        ex = node._dw_executor = EventsExecutor(context=node.context)
+        ex = _state.get('shared_executor') or EventsExecutor(context=node.context)
+        node._dw_executor = ex
         ex.add_node(node)
     return ex
+
+
+def use_shared_executor() -> None:
+    """Every node of this process spins one EventsExecutor (a composed process: a node's
+    spin_once also runs the other nodes' callbacks). Call after init, before making nodes."""
+    _state['shared_executor'] = EventsExecutor()
+
+
+def add_to_executor(node) -> None:
+    """Attach `node` to its executor now (the shared one in a composed process), so its callbacks
+    run when any node of the process spins."""
+    _executor(node, None)
+
+
+def set_node_arguments(node_name: str, cli_args) -> None:
+    """ROS arguments of one node of this process (a composed process: each node has its own
+    params files and -p overrides, as its own process would); Node(node_name) uses them instead
+    of the process's global arguments."""
+    _state.setdefault('node_args', {})[node_name] = list(cli_args)
 
 
 def spin(node, executor=None) -> None:
@@ -226,6 +247,9 @@ class Node(rclpy.node.Node):
 
     def __init__(self, node_name, *, cli_args=None, use_global_arguments=True,
                  parameter_overrides=None, **kw):
+        own = _state.get('node_args', {}).get(node_name)
+        if cli_args is None and own is not None:     # a node of a composed process
+            cli_args, use_global_arguments = own, False
         super().__init__(node_name, cli_args=cli_args, use_global_arguments=use_global_arguments,
                          parameter_overrides=parameter_overrides, **kw)
         args = RosArgs()

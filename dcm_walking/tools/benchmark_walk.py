@@ -167,7 +167,9 @@ def timing(a) -> int:
                    '--mode', mode, '--speed', str(a.speed), '--duration', str(a.duration),
                    '--out', out, '--name', name, '--quiet'] + (['--realtime'] if rt else []) + \
                   (['--params'] + list(a.params) if a.params else []) + \
-                  (['--sensors', a.sensors] if a.sensors else [])
+                  (['--sensors', a.sensors] if a.sensors else []) + \
+                  (['--composed'] if a.composed else []) + \
+                  (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else [])
             p = subprocess.run(cmd, capture_output=True, text=True)
             try:
                 with open(os.path.join(out, name, 'summary.json')) as f:
@@ -183,7 +185,8 @@ def timing(a) -> int:
                                                  s.get('rtf'), s.get('fell')), flush=True)
     with open(os.path.join(out, 'timing.json'), 'w') as f:
         json.dump({'date': datetime.date.today().isoformat(), 'commit': _commit(), 'speed': a.speed,
-                   'rows': rows}, f, indent=1)
+                   'duration_s': a.duration, 'composed': a.composed, 'realtime_factor': a.realtime_factor,
+                   'machine': _machine(), 'rows': rows}, f, indent=1)
     md = timing_markdown(rows, a)
     with open(os.path.join(out, 'timing.md'), 'w') as f:
         f.write(md)
@@ -193,8 +196,10 @@ def timing(a) -> int:
 
 def timing_markdown(rows, a) -> str:
     period_ms = 10.0
-    out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs; budget = share of the %.0f ms control period (date %s, commit %s)'
-           % (a.speed, a.duration, period_ms, datetime.date.today().isoformat(), _commit()), '',
+    out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs%s; budget = share of the %.0f ms control period '
+           '(date %s, commit %s, %s)'
+           % (a.speed, a.duration, ', composed' if a.composed else '', period_ms,
+              datetime.date.today().isoformat(), _commit(), _machine()), '',
            '| architecture | node/stage | median | p99 | max | budget (median) |', '|---|---|---|---|---|---|']
     for r in rows:
         if r['realtime']:
@@ -235,6 +240,11 @@ def timing_markdown(rows, a) -> str:
     return '\n'.join(out) + '\n'
 
 
+def _machine() -> str:
+    import platform
+    return '%d cpus, %s, python %s' % (os.cpu_count() or 0, platform.machine(), platform.python_version())
+
+
 def _f(v, fmt='%.3f'):
     return '-' if v is None else fmt % v
 
@@ -268,6 +278,10 @@ def main(argv=None) -> int:
     tm = sub.add_parser('timing', help='per node/stage compute time and real-time factor')
     add_common(tm)
     tm.add_argument('--speed', type=float, default=0.3, help='forward speed goal (m/s, default 0.3)')
+    tm.add_argument('--composed', action='store_true',
+                    help='walk.py --composed: planner, controllers and bridge in one process')
+    tm.add_argument('--realtime-factor', type=float, default=None, metavar='F',
+                    help='real-time runs at F sim seconds per wall second (default: the params file, 1.0)')
     tm.add_argument('--duration', type=float, default=20.0,
                     help='sim seconds per run (default 20: the real-time goal of issue 13)')
     a = ap.parse_args(argv)

@@ -30,7 +30,8 @@ NODES = {'recorder': 'dcm_walking.nodes.recorder', 'planner': 'dcm_walking.nodes
          'dcm_controller': 'dcm_walking.nodes.dcm_controller', 'wbc': 'dcm_walking.nodes.wbc',
          'sim_bridge': 'sim_bridge.node'}
 #: stop order: the clock first, the recorder last (so it records everything and finalizes)
-STOP_ORDER = ['sim_bridge', 'wbc', 'dcm_controller', 'planner', 'recorder']
+STOP_ORDER = ['composed', 'sim_bridge', 'wbc', 'dcm_controller', 'planner', 'recorder']
+COMPOSED = ('planner', 'dcm_controller', 'wbc', 'sim_bridge')   # --composed: one process
 
 
 def params_dir() -> str:
@@ -94,6 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--name', metavar='RUN', default=None, help='run folder name (default: timestamped)')
     ap.add_argument('--realtime', action='store_true',
                     help='pace physics to the wall clock (default: lockstep, deterministic)')
+    ap.add_argument('--realtime-factor', type=_number(0.0, 1.0, lo_open=True), default=None, metavar='F',
+                    help='with --realtime: sim seconds per wall second (default: the params file, 1.0); '
+                         'below 1 for a machine that cannot keep up with the wall clock')
     ap.add_argument('--video', action='store_true', help='render RUN/video.mp4 from the bag afterwards')
     ap.add_argument('--seed', type=int, default=None, help='sensor noise seed (default: params file)')
     ap.add_argument('--stop-on-fall', type=_number(0.0, 3600.0), default=0.5, metavar='S',
@@ -101,6 +105,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--wall-timeout', type=_number(0.0, None, lo_open=True), default=None, metavar='S',
                     help='abort if the run takes longer than this (default: 60 + 30 x duration)')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
+    ap.add_argument('--composed', action='store_true',
+                    help='run planner, dcm_controller, wbc and sim_bridge as four rclpy nodes in one '
+                         'process on one executor (the recorder stays in its own); the same topics, '
+                         'parameters and metrics, less CPU per tick (docs/performance.md)')
     ap.add_argument('--node-prefix', nargs=2, action='append', default=[], metavar=('NODE', 'PREFIX'),
                     help='start NODE behind the command PREFIX (split as a shell would), which must '
                          'exec the node with this environment: e.g. --node-prefix sim_bridge '
@@ -109,13 +117,18 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def node_prefixes(pairs) -> dict:
-    """{node: [prefix argv]} from --node-prefix pairs; ValueError names a bad one."""
+def node_prefixes(pairs, composed: bool = False) -> dict:
+    """{process: [prefix argv]} from --node-prefix pairs; ValueError names a bad one. With
+    --composed the processes are the recorder and 'composed'."""
     import shlex
     out = {}
+    procs = ['recorder', 'composed'] if composed else list(NODES)
     for node, prefix in pairs:
-        if node not in NODES:
-            raise ValueError('--node-prefix: unknown node %r (nodes: %s)' % (node, ', '.join(NODES)))
+        if node not in procs:
+            raise ValueError('--node-prefix: unknown %s %r (%s: %s)'
+                             % ('process' if composed else 'node', node,
+                                'with --composed the processes are' if composed else 'nodes',
+                                ', '.join(procs)))
         if node in out:
             raise ValueError('--node-prefix: %s given twice' % node)
         try:
@@ -143,6 +156,17 @@ def _variant_file(controller, mode) -> str:
     return os.path.join(params_dir(), 'variants', '%s_%s.yaml' % (controller, mode))
 
 
+def processes(files, ov, composed: bool) -> dict:
+    """{process name: argv}: one process per node, or (composed) the recorder and one process
+    holding the COMPOSED nodes, each with the ROS arguments its own process would get."""
+    if not composed:
+        return {n: node_argv(n, files, ov[n]) for n in NODES}
+    argv = [sys.executable, '-m', 'dcm_walking.nodes.composed']
+    for n in COMPOSED:
+        argv += [n] + node_argv(n, files, ov[n])[3:] + ['--']
+    return {'recorder': node_argv('recorder', files, ov['recorder']), 'composed': argv}
+
+
 def node_argv(name, files, overrides):
     from dcm_walking.tools.supervisor import python_node_argv
     return python_node_argv(NODES[name], files, overrides)
@@ -156,7 +180,7 @@ def run(a) -> int:
 
     try:
         scen = _scenario(a)
-        prefixes = node_prefixes(a.node_prefix)
+        prefixes = node_prefixes(a.node_prefix, a.composed)
     except (scmod.ScenarioError, ValueError) as e:
         print('error: %s' % e, file=sys.stderr)
         return 2
@@ -186,6 +210,11 @@ def run(a) -> int:
     ov['sim_bridge']['max_sim_time'] = float(scen.duration)
     if a.sensors:
         ov['sim_bridge']['sensors'] = a.sensors
+    if a.realtime_factor is not None:
+        if not a.realtime:
+            print('error: --realtime-factor needs --realtime', file=sys.stderr)
+            return 2
+        ov['sim_bridge']['realtime_factor'] = a.realtime_factor
     if a.seed is not None:
         ov['sim_bridge']['seed'] = a.seed
     ov['recorder']['bag_path'] = bag
@@ -230,8 +259,8 @@ def run(a) -> int:
     if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
         signal.signal(signal.SIGINT, _on_signal)
     try:
-        for n in NODES:
-            sup.start(n, prefixes.get(n, []) + node_argv(n, files, ov[n]))
+        for n, argv in processes(files, ov, a.composed).items():
+            sup.start(n, prefixes.get(n, []) + argv)
         ros.init(args=['walk'])
         from dcm_walking.tools.monitor import RunMonitor
         monitor = RunMonitor(scen, quiet=a.quiet)
