@@ -136,6 +136,30 @@ topics:
       twist.linear.x: forward speed goal.
       twist.linear.y: lateral speed goal (see planning docs).
       twist.angular.z: yaw rate goal.
+  /walking/goal_pose:
+    type: geometry_msgs/msg/PoseStamped
+    qos: default
+    publishers: [scenario, user, send_goal]
+    subscribers: [planner, recorder]
+    rate_hz: 0
+    frame: odom
+    units: m, quaternion
+    fields:
+      header.stamp: sim time at which the goal applies (zero = as soon as possible), as /walking/cmd_vel.
+      header.frame_id: must be odom.
+      pose.position: x, y of the goal for the unicycle point (mid feet); z is ignored.
+      pose.orientation: a unit quaternion about the vertical (the final heading); tilted or non-unit ones are refused.
+      meaning: walk there within the planner's speed, yaw-rate and step limits, turn to the heading, stop and stand. A later /walking/cmd_vel cancels it, a later pose replaces it.
+  /walking/state:
+    type: std_msgs/msg/String
+    qos: transient_local
+    depth: 1
+    publishers: [planner]
+    subscribers: [send_goal, recorder]
+    rate_hz: 0
+    units: JSON
+    fields:
+      data: 'JSON object: state (preparing | standing | walking | stopping | fallen), stamp_s (sim time), goal ({type: velocity, vx, vy, wz, accepted_s} or {type: pose, x, y, yaw, accepted_s}), fallen_at_s once fallen. Published on every change; transient-local, so a late subscriber gets the current one.'
   /walking/footsteps:
     type: nav_msgs/msg/Path
     qos: transient_local
@@ -184,7 +208,7 @@ topics:
     type: trajectory_msgs/msg/MultiDOFJointTrajectory
     qos: default
     publishers: [dcm_controller]
-    subscribers: [recorder]
+    subscribers: [recorder, send_goal]
     rate_hz: 100
     frame: odom
     fields:

@@ -95,7 +95,12 @@ planner:
     replan_period: 0.5              # [s] sim time between published references (consumers wait for them)
     reference_duration: 2.6         # [s] covered by each reference: MPC horizon 2 s + replan period + margin
     diagnostics_every_ticks: 50
-    robot_name: iCubGazeboV2_7      # for the IMU mounting (heading hold)
+    robot_name: iCubGazeboV2_7      # for the IMU mounting (heading hold, fall detection)
+    prepare_duration: 0.5           # [s] /walking/state is 'preparing' before this (= wbc.prepare_duration)
+    fall_tilt: 0.6                  # [rad] /walking/state turns 'fallen' (latched) when the pelvis tilts more (IMU)
+    state_every_ticks: 10           # check the walking state every N ticks (and at every replan); published on change
+    goal_pose:
+      max_distance: 20.0            # [m] a /walking/goal_pose farther than this from the robot is refused (unreachable)
     heading:
       # Heading hold from the IMU (planning/heading.py; our addition, the paper's planner is open loop in
       # yaw): the odometry cannot see a stance foot turning on the floor, so the plan turns with it.
@@ -111,7 +116,10 @@ planner:
       com_x_offset: 0.0
     plan:
       horizon: 3.0                  # [s] the plan always covers t + horizon (2 s MPC + one step)
-      goal_pose_tolerance: 0.02     # [m]
+      goal_pose_tolerance: 0.02     # [m] goal-pose mode: the plan stops this close (then turns to the heading)
+      goal_pose_speed: 0.25         # [m/s] goal-pose mode: cruise speed (a standing start at the 0.6 m/s
+                                    # limit while turning fell after 2 s)
+      goal_pose_yaw_rate: 0.3       # [rad/s] goal-pose mode: largest turn rate
       foot: {foot_front: 0.126, foot_back: 0.064, foot_width: 0.09}   # [m] iCub sole in the sole frame
       footsteps:
         # Short fast steps (the paper preset was 0.85 s / 0.20 m): the CoM gets less far ahead of the

@@ -348,8 +348,8 @@ def test_generated_docs_are_up_to_date():
 
 def test_start_barrier_counts_the_imu_readers_of_the_run():
     """walk.py sets sim_bridge.startup_wait_imu_subscribers from the nodes' own parameters: the
-    recorder (records every topic), the planner with the heading hold, the dcm_controller with IMU
-    roll/pitch; the bridge waits for all of them before tick 0."""
+    recorder (records every topic), the planner (heading hold and fall detection, always), the
+    dcm_controller with IMU roll/pitch; the bridge waits for all of them before tick 0."""
     from dcm_walking.tools import walk
     files = [PARAMS, os.path.join(VARIANTS_DIR, 'instantaneous_position.yaml')]
     ov = {n: {} for n in walk.NODES}
@@ -360,7 +360,8 @@ def test_start_barrier_counts_the_imu_readers_of_the_run():
         return walk.imu_readers(configs)
     assert readers() == 2
     ov['planner']['heading.enabled'] = False
-    assert readers() == 1
+    assert readers() == 2
     ov['dcm_controller']['estimation.use_imu_roll_pitch'] = True
+    assert readers() == 3
     ov['recorder']['topics'] = ['/joint_states']
-    assert readers() == 1
+    assert readers() == 2

@@ -44,9 +44,13 @@ class RunData:
     counts: dict = field(default_factory=dict)
     sim_time_end: float = 0.0
     log_ns: dict = field(default_factory=dict)   # topic -> {header stamp ns: recorder receive ns}
+    goal_poses: list = field(default_factory=list)   # (t_apply, x, y, yaw) from /walking/goal_pose
+    states: list = field(default_factory=list)       # (stamp_s, record) from /walking/state
+    tf_grid: dict = field(default_factory=dict)      # whole-second stamp ns -> raw /tf (ground truth)
 
 
 STAMP_ONLY = ('/joint_states', '/joint_command')
+TF_GRID_NS = 1_000_000_000    # /tf kept every second of sim time (for the goal-pose errors)
 
 
 def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
@@ -59,13 +63,29 @@ def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
     meas_t, meas = [], {n: [] for n in meas_names}
     meas_yaw = {n: [] for n in meas_names}
     want = ['/ground_truth/odom', '/walking/measured', '/walking/cmd_vel', '/walking/footsteps',
-            '/diagnostics', '/clock'] + list(STAMP_ONLY)
+            '/diagnostics', '/clock', '/walking/goal_pose', '/walking/state', '/tf'] + list(STAMP_ONLY)
     steps_by_key = {}
     for topic, typ, log_ns, data in read_messages(bag_path, topics=want):
         rd.counts[topic] = rd.counts.get(topic, 0) + 1
         if topic in STAMP_ONLY:      # header.stamp only, read from the bytes (no deserialization)
             sec, nsec = struct.unpack_from('<iI', data, 4)
             rd.log_ns.setdefault(topic, {}).setdefault(sec * 1_000_000_000 + nsec, log_ns)
+            continue
+        if topic == '/tf':           # the first transform's stamp; kept on the whole-second grid
+            if len(data) >= 16:
+                sec, nsec = struct.unpack_from('<iI', data, 8)
+                t_ns = sec * 1_000_000_000 + nsec
+                if t_ns % TF_GRID_NS == 0:
+                    rd.tf_grid[t_ns] = bytes(data)
+            continue
+        if topic == '/walking/state':
+            import json
+            m = ts.deserialize_cdr(data, typ)
+            try:
+                rec = json.loads(m.data)
+                rd.states.append((float(rec.get('stamp_s', 0.0)), rec))
+            except (ValueError, TypeError):
+                pass
             continue
         if topic == '/clock':
             m = ts.deserialize_cdr(data, typ)
@@ -93,6 +113,9 @@ def load_run(bag_path: str, with_diag_series: bool = True) -> RunData:
                     meas_yaw[n].append(np.nan)
         elif topic == '/walking/cmd_vel':
             rd.goals.append((_t(m.header.stamp), m.twist.linear.x, m.twist.linear.y, m.twist.angular.z))
+        elif topic == '/walking/goal_pose':
+            rd.goal_poses.append((_t(m.header.stamp), m.pose.position.x, m.pose.position.y,
+                                  _yaw(m.pose.orientation)))
         elif topic == '/walking/footsteps':
             # each message is the current plan from its first kept step on (past steps are
             # dropped on replanning): it replaces the stored steps from its first impact time on
@@ -243,6 +266,7 @@ def compute_metrics(rd: RunData) -> dict:
     else:
         out.update(rms_dcm_m=None, rms_com_m=None, rms_zmp_m=None, foot_position_error={},
                    max_foot_position_error_m=None)
+    out['goal_poses'] = goal_pose_errors(rd)
     # -- compute times (cumulative stats from each node's last diagnostics) -----------------------
     out['compute_ms'] = compute_times(rd)
     return out
@@ -276,6 +300,57 @@ def compute_times(rd: RunData) -> dict:
     if path:
         compute['graph'] = {'control_path': path}
     return compute
+
+
+def _mid_feet(tf_raw: bytes):
+    """(x, y, yaw) of the mid-feet point (the unicycle point) from a /tf message: the soles'
+    ground-truth poses (the recorder builds /tf from the simulator's state)."""
+    m = _typestore().deserialize_cdr(tf_raw, 'tf2_msgs/msg/TFMessage')
+    soles = {t.child_frame_id: t.transform for t in m.transforms if t.child_frame_id in ('l_sole', 'r_sole')}
+    if len(soles) != 2:
+        return None
+    l, r = soles['l_sole'], soles['r_sole']
+    yl, yr = _yaw(l.rotation), _yaw(r.rotation)
+    yaw = yl + 0.5 * math.atan2(math.sin(yr - yl), math.cos(yr - yl))
+    return 0.5 * (l.translation.x + r.translation.x), 0.5 * (l.translation.y + r.translation.y), yaw
+
+
+def goal_pose_errors(rd: RunData) -> list:
+    """Per /walking/goal_pose: where the robot's mid feet ended, at the last whole second
+    before the next goal (pose or velocity) or the end of the run, and the walking state then:
+    [{t, x, y, yaw, evaluated_at_s, position_error_m, heading_error_rad, state,
+    odometry_position_error_m, odometry_heading_error_rad}]. position/heading: ground truth (the
+    simulator's soles, /tf); odometry_*: the robot's own estimate (/walking/measured l_sole,
+    r_sole), in whose odom frame the goal is given -- their difference is the odometry's drift."""
+    out = []
+    starts = sorted([g[0] for g in rd.goals] + [g[0] for g in rd.goal_poses])
+    for t, x, y, yaw in rd.goal_poses:
+        later = [s for s in starts if s > t + 1e-9]
+        t_end = min(later) if later else rd.sim_time_end
+        grid = [k for k in rd.tf_grid if k <= t_end * 1e9 + 1]
+        rec = {'t': t, 'x': x, 'y': y, 'yaw': yaw, 'evaluated_at_s': None, 'position_error_m': None,
+               'heading_error_rad': None, 'state': None, 'odometry_position_error_m': None,
+               'odometry_heading_error_rad': None}
+        if grid:
+            k = max(grid)
+            mid = _mid_feet(rd.tf_grid[k])
+            if mid is not None:
+                dyaw = mid[2] - yaw
+                rec.update(evaluated_at_s=k / 1e9, position_error_m=math.hypot(mid[0] - x, mid[1] - y),
+                           heading_error_rad=abs(math.atan2(math.sin(dyaw), math.cos(dyaw))))
+            st = [r for ts, r in rd.states if ts <= k / 1e9 + 1e-9]
+            rec['state'] = st[-1]['state'] if st else None
+            i = int(np.searchsorted(rd.meas_t, k / 1e9 + 1e-9)) - 1 if rd.meas_t.size else -1
+            if i >= 0 and 'l_sole' in rd.meas and 'r_sole' in rd.meas:
+                pl, pr = rd.meas['l_sole'][i], rd.meas['r_sole'][i]
+                yl, yr = rd.meas_yaw['l_sole'][i], rd.meas_yaw['r_sole'][i]
+                ym = yl + 0.5 * math.atan2(math.sin(yr - yl), math.cos(yr - yl)) - yaw
+                if np.all(np.isfinite([pl[0], pl[1], pr[0], pr[1], ym])):
+                    rec.update(odometry_position_error_m=float(math.hypot(0.5 * (pl[0] + pr[0]) - x,
+                                                                           0.5 * (pl[1] + pr[1]) - y)),
+                               odometry_heading_error_rad=float(abs(math.atan2(math.sin(ym), math.cos(ym)))))
+        out.append(rec)
+    return out
 
 
 def cpu_per_tick(rd: RunData, t_from: float = 1.0, period_s: float = 0.01) -> dict:

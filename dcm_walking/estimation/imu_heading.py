@@ -29,15 +29,25 @@ class ImuHeading:
         # the robot's forward axis (root_link's -x) in the IMU frame
         self.forward_in_imu = R_base_imu.T @ np.array([math.cos(BASE_YAW_OFFSET),
                                                        math.sin(BASE_YAW_OFFSET), 0.0])
+        self.up_in_imu = R_base_imu.T @ np.array([0.0, 0.0, 1.0])   # the pelvis' vertical axis
+
+    def tilt(self, q_xyzw) -> float:
+        """Angle [rad] between the pelvis' vertical axis and the world's (0 upright); ValueError
+        as heading()."""
+        R = self._rotation(q_xyzw)
+        return math.acos(min(1.0, max(-1.0, float((R @ self.up_in_imu)[2]))))
 
     def heading(self, q_xyzw) -> float:
         """Raises ValueError for a non-finite or non-unit quaternion (norm outside 0.5-1.5) and
         for an IMU whose forward axis points straight up or down."""
+        return heading_from_rotation(self._rotation(q_xyzw), self.forward_in_imu)
+
+    @staticmethod
+    def _rotation(q_xyzw) -> np.ndarray:
         q = np.asarray(q_xyzw, float).reshape(4)
         if not np.all(np.isfinite(q)):
             raise ValueError('orientation is not finite')
         n = float(np.linalg.norm(q))
         if not 0.5 < n < 1.5:
             raise ValueError('orientation is not a unit quaternion (norm %.3g)' % n)
-        R = pin.Quaternion(q[3], q[0], q[1], q[2]).normalized().matrix()
-        return heading_from_rotation(R, self.forward_in_imu)
+        return pin.Quaternion(q[3], q[0], q[1], q[2]).normalized().matrix()

@@ -20,6 +20,7 @@ tick); the replan then runs at the next /joint_states, with a warning.
 """
 from __future__ import annotations
 
+import json
 import sys
 
 import numpy as np
@@ -33,11 +34,13 @@ from dcm_walking.planning.geometry import yaw_to_quat_xyzw
 from dcm_walking.planning.heading import GoalSender, HeadingConfig, HeadingFeedback
 from dcm_walking.planning.footsteps import VelocityGoal
 from dcm_walking.planning.walking_planner import InitialState, SolePose
+from dcm_walking.planning.walking_state import Goal, WalkingStateTracker, check_goal_pose
 from dcm_walking.ros import Node, spin
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Path
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from dcm_walking.timing import StageTimers
 
@@ -74,6 +77,10 @@ def read_config(P: Params) -> dict:
         com_height=P.float('posture.com_height'),
         diag_every=P.int('diagnostics_every_ticks'),
         robot_name=P.str('robot_name'),
+        prepare_duration=P.float('prepare_duration'),
+        fall_tilt=P.float('fall_tilt'),
+        state_every=P.int('state_every_ticks'),
+        goal_pose_max_distance=P.float('goal_pose.max_distance'),
         planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')),
         heading=HeadingConfig(enabled=P.bool('heading.enabled'), gain=P.float('heading.gain'),
                               max_correction=P.float('heading.max_correction'),
@@ -89,6 +96,10 @@ def read_config(P: Params) -> dict:
     if abs(c['planner'].dcm.com_height - c['com_height']) > 1e-9:
         raise ValueError('plan.dcm.com_height (%g) differs from posture.com_height (%g)'
                          % (c['planner'].dcm.com_height, c['com_height']))
+    if c['state_every'] < 1:
+        raise ValueError('state_every_ticks must be >= 1')
+    if not 0.0 < c['fall_tilt'] < 3.1416 or c['goal_pose_max_distance'] <= 0.0:
+        raise ValueError('fall_tilt must be in (0, pi) and goal_pose.max_distance > 0')
     c['dt_ns'], c['replan_ns'] = dt_ns, rp_ns
     return c
 
@@ -155,28 +166,32 @@ class PlannerNode:
         self.p_ref = pub(n, MultiDOFJointTrajectory, '/walking/reference')
         self.p_steps = pub(n, Path, '/walking/footsteps')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
-        self.goals = []           # (t_apply_ns, seq, vx, vy, wz) not yet handed to the library
+        self.p_state = pub(n, String, '/walking/state')
+        self.goals = []           # (t_apply_ns, seq, kind, a, b, c) not yet handed to the library:
+        #                           kind 'velocity' (vx, vy, wz) or 'pose' (x, y, yaw)
         self._seq = 0
         self.last_tick_ns = -1
         self.next_replan_ns = 0
         self.n_ref = int(round(self.c['reference_duration'] * NS / self.c['dt_ns'])) + 1
-        self.goal = (0.0, 0.0, 0.0)        # the user's goal (after saturation)
+        self.goal = (0.0, 0.0, 0.0)        # the user's velocity goal (after saturation)
+        self.pose_goal = None              # (x, y, yaw) while a goal pose is active
+        self.tracker = WalkingStateTracker(self.c['prepare_duration'])
+        self.tracker.set_goal(Goal('velocity', self.goal, 0.0))
         self.heading = HeadingFeedback(self.c['heading'])
         self.sender = GoalSender(self.planner, self.heading)
         self.imu_ns = -1                   # stamp of the last /imu/data sample taken in
         self.deferred = []                 # replan ticks waiting for their IMU sample (lockstep)
-        if self.c['heading'].enabled:
-            from dcm_walking.estimation.imu_heading import ImuHeading
-            from dcm_walking.robot.icub import IcubModel
-            self.imu_heading = ImuHeading(IcubModel(self.c['robot_name']))
-            # every sample counts (low-pass): a reader history deeper than the ticks between two
-            # replans, so none is dropped while a replan is being computed. Created before the
-            # /joint_states reader, which the bridge's start barrier counts: a walk that starts
-            # at t = 0 waits for IMU sample 0, which must not go out before this reader matched.
-            sub(n, Imu, '/imu/data', self._on_imu,
-                min_depth=2 * (self.c['replan_ns'] // self.c['dt_ns']) + 10)
+        from dcm_walking.estimation.imu_heading import ImuHeading
+        from dcm_walking.robot.icub import IcubModel
+        self.imu_heading = ImuHeading(IcubModel(self.c['robot_name']))   # heading hold, fall (tilt)
+        # every sample counts (low-pass): a reader history deeper than the ticks between two
+        # replans, so none is dropped while a replan is being computed. Created before the
+        # /joint_states reader, which the bridge's start barrier counts: a walk that starts
+        # at t = 0 waits for IMU sample 0, which must not go out before this reader matched.
+        sub(n, Imu, '/imu/data', self._on_imu, min_depth=2 * (self.c['replan_ns'] // self.c['dt_ns']) + 10)
         sub(n, JointState, '/joint_states', self._on_tick)
         sub(n, TwistStamped, '/walking/cmd_vel', self._on_goal)
+        sub(n, PoseStamped, '/walking/goal_pose', self._on_goal_pose)
         n.get_logger().info('planner ready: replan every %.2f s, reference %d samples'
                             % (self.c['replan_period'], self.n_ref))
 
@@ -186,11 +201,27 @@ class PlannerNode:
         if reason is not None:
             self.throttle.warn(reason + '; previous goal kept')
             return
+        self._queue(msg, ('velocity',) + v)
+
+    def _on_goal_pose(self, msg):
+        """/walking/goal_pose: walk the unicycle (mid feet) to the pose, then stand; refused with
+        the reason (and the current goal kept) when malformed or unreachable."""
+        p, q = msg.pose.position, msg.pose.orientation
+        here = self.planner.state_at(max(self.last_tick_ns, 0) / NS)
+        mid = 0.5 * (np.asarray(here.p_world_lsole)[:2] + np.asarray(here.p_world_rsole)[:2])
+        goal, reason = check_goal_pose(p.x, p.y, p.z, (q.x, q.y, q.z, q.w), msg.header.frame_id, 'odom',
+                                       mid, self.c['goal_pose_max_distance'])
+        if reason is not None:
+            self.throttle.warn('/walking/goal_pose refused: %s; current goal kept' % reason)
+            return
+        self._queue(msg, ('pose',) + goal)
+
+    def _queue(self, msg, goal):
         t_ns = stamp_to_ns(msg.header.stamp)
         if t_ns == 0:
             t_ns = max(self.last_tick_ns, 0)
         self._seq += 1
-        self.goals.append((t_ns, self._seq) + v)
+        self.goals.append((t_ns, self._seq) + goal)
         self.goals.sort()
 
     def _on_imu(self, msg):
@@ -199,10 +230,18 @@ class PlannerNode:
             return
         self.imu_ns = t_ns
         try:
-            self.heading.add_measurement(t_ns / NS, self.imu_heading.heading(quat_xyzw(msg.orientation)))
+            q = quat_xyzw(msg.orientation)
+            if self.c['heading'].enabled:
+                self.heading.add_measurement(t_ns / NS, self.imu_heading.heading(q))
+            if self.tracker.fallen_at is None and self.imu_heading.tilt(q) > self.c['fall_tilt']:
+                self.tracker.set_fallen(t_ns / NS)
+                self.node.get_logger().warn('fallen: the pelvis is tilted more than %.2f rad (t=%.3f s)'
+                                            % (self.c['fall_tilt'], t_ns / NS))
+                self._publish_state(t_ns)
         except ValueError as e:
             self.throttle.warn('/imu/data: %s; sample skipped (heading held)' % e)
-        self._run_deferred(self.imu_ns)
+        if self.c['heading'].enabled:
+            self._run_deferred(self.imu_ns)
 
     def _on_tick(self, msg):
         t_ns = stamp_to_ns(msg.header.stamp)
@@ -227,6 +266,8 @@ class PlannerNode:
             self._run_deferred(None)
         if k % self.c['diag_every'] == 0:
             self._publish_diag(t_ns, full=True)
+        if k % self.c['state_every'] == 0:
+            self._publish_state(t_ns)
 
     def _run_deferred(self, upto_ns):
         """Replan the deferred ticks in order: those stamped <= upto_ns (None: all), and those whose
@@ -239,21 +280,34 @@ class PlannerNode:
     def _goal_at(self, t_ns: int):
         """The user's goal in force at replan tick t_ns (before saturation)."""
         due = [g for g in self.goals if g[0] <= t_ns]
-        return due[-1][2:] if due else self.goal
+        if due and due[-1][2] == 'pose':
+            return (1.0, 0.0, 0.0)     # walking to a pose: a walking goal
+        return due[-1][3:] if due else (self.goal if self.pose_goal is None else (1.0, 0.0, 0.0))
 
     def _replan(self, t_ns: int):
         t = t_ns / NS
         with self.timers.stage('replan'):
             while self.goals and self.goals[0][0] <= t_ns:
-                _, _, vx, vy, wz = self.goals.pop(0)
-                g, _ = self.planner.footstep_planner.saturate(VelocityGoal(vx, wz, vy))
+                _, _, kind, a, b, c = self.goals.pop(0)
+                if kind == 'pose':
+                    # the library's goal-pose mode (its speed, yaw-rate and step limits apply); a
+                    # later velocity goal cancels it, a later pose replaces it
+                    self.pose_goal = (a, b, c)
+                    self.planner.set_goal_pose(a, b, c, t)
+                    self.sender.sent = self.sender.sent_user = None
+                    self.tracker.set_goal(Goal('pose', self.pose_goal, t))
+                    continue
+                vx, vy, wz = a, b, c
+                g, _ = self.planner.footstep_planner.saturate(VelocityGoal(forward=vx, yaw_rate=wz, lateral=vy))
                 applied = (g.forward, g.lateral, g.yaw_rate)
-                if any(abs(a - b) > 1e-12 for a, b in zip(applied, (vx, vy, wz))):
+                if any(abs(x - y) > 1e-12 for x, y in zip(applied, (vx, vy, wz))):
                     self.node.get_logger().warn(
                         '/walking/cmd_vel: goal (vx=%.3f, vy=%.3f, wz=%.3f) outside the limits; '
                         'saturated to (%.3f, %.3f, %.3f)' % ((vx, vy, wz) + tuple(applied)))
-                self.goal = applied
-            self.sender.update(t, self.goal)   # + the heading correction (planning/heading.py)
+                self.goal, self.pose_goal = applied, None
+                self.tracker.set_goal(Goal('velocity', applied, t))
+            if self.pose_goal is None:
+                self.sender.update(t, self.goal)   # + the heading correction (planning/heading.py)
             self.planner.advance(t)            # also extends the plan to cover t + horizon
         with self.timers.stage('sample'):
             sample = self.planner.sample(t, self.n_ref, self.c['dt_ns'] / NS)
@@ -264,15 +318,28 @@ class PlannerNode:
             self.p_steps.publish(steps)
         self.planner.forget_before(t - 5.0)
         self._publish_diag(t_ns, full=False)
+        self._publish_state(t_ns)
 
-    def _state(self, t):
+    def _plan_state(self, t):
+        """(standing, moving goal) of the plan at t."""
         s = self.planner.state_at(t)
-        moving = abs(self.goal[0]) + abs(self.goal[1]) + abs(self.goal[2]) > 0
+        if self.pose_goal is not None:
+            moving = not np.isfinite(self.planner.t_standing)   # not reached yet
+        else:
+            moving = abs(self.goal[0]) + abs(self.goal[1]) + abs(self.goal[2]) > 0
         both = bool(s.contact_left) and bool(s.contact_right)
         still = float(np.linalg.norm(np.asarray(s.xi_dot_ref)[:2])) < 1e-4
-        if both and still:
-            return 'standing'
-        return 'walking' if moving else 'stopping'
+        return both and still, moving
+
+    def _state(self, t):
+        return self.tracker.state(t, *self._plan_state(t))
+
+    def _publish_state(self, t_ns):
+        rec = self.tracker.update(t_ns / NS, *self._plan_state(t_ns / NS))
+        if rec is not None:
+            msg = String()
+            msg.data = json.dumps(rec, sort_keys=True)
+            self.p_state.publish(msg)
 
     def _publish_diag(self, t_ns, full):
         pairs = [('goal_vx', '%.3f' % self.goal[0]), ('goal_vy', '%.3f' % self.goal[1]),

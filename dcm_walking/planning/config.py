@@ -196,6 +196,8 @@ class PlannerConfig:
     swing: SwingConfig
     horizon: float  # [s] the plan always covers walking up to t + horizon (2 s MPC + one step: 3.0)
     goal_pose_tolerance: float  # [m] goal-pose mode: stop when the unicycle is this close (0.02)
+    goal_pose_speed: float  # [m/s] goal-pose mode: cruise speed (<= footsteps.max_forward_speed)
+    goal_pose_yaw_rate: float  # [rad/s] goal-pose mode: largest turn rate (<= footsteps.max_yaw_rate)
 
     def __post_init__(self) -> None:
         for n, t in (("foot", FootGeometryConfig), ("footsteps", FootstepConfig),
@@ -204,6 +206,8 @@ class PlannerConfig:
                 raise ValueError(f"PlannerConfig.{n} must be a {t.__name__}")
         _positive(self, "horizon")
         _positive(self, "goal_pose_tolerance")
+        _positive(self, "goal_pose_speed")
+        _positive(self, "goal_pose_yaw_rate")
         fs, ft = self.footsteps, self.foot
         if fs.min_step_width <= ft.foot_width:
             raise ValueError("FootstepConfig.min_step_width must exceed FootGeometryConfig.foot_width "
@@ -230,6 +234,8 @@ class PlannerConfig:
             swing=SwingConfig.from_dict(data["swing"]),
             horizon=data["horizon"],
             goal_pose_tolerance=data["goal_pose_tolerance"],
+            goal_pose_speed=data["goal_pose_speed"],
+            goal_pose_yaw_rate=data["goal_pose_yaw_rate"],
         )
 
     def to_dict(self) -> dict:
@@ -263,4 +269,6 @@ PAPER_PRESET: dict = {
     "swing": {"step_height": 0.02, "apex_time_ratio": 0.5, "interpolation": "cubic", "torso_pitch": 0.0},
     "horizon": 3.0,
     "goal_pose_tolerance": 0.02,
+    "goal_pose_speed": 0.25,
+    "goal_pose_yaw_rate": 0.3,
 }

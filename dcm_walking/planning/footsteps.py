@@ -299,9 +299,13 @@ class UnicycleFootstepPlanner:
             steps.append(Footstep(side, float(imp), float(lift), float(dt), px, py, float(ground_z), pth))
         return steps, stopped
 
-    def pose_goal_fn(self, target: PoseGoal, tolerance: float) -> GoalFn:
-        """Goal-pose mode: proportional unicycle controller (saturated), evaluated once per step."""
+    def pose_goal_fn(self, target: PoseGoal, tolerance: float, speed: float = math.inf,
+                     yaw_rate: float = math.inf) -> GoalFn:
+        """Goal-pose mode: proportional unicycle controller (saturated to the step limits and to
+        `speed`, `yaw_rate`), evaluated once per step."""
         c = self.cfg
+        v_fwd, v_back = min(c.max_forward_speed, speed), min(c.max_backward_speed, speed)
+        w_max = min(c.max_yaw_rate, yaw_rate)
 
         def fn(u: UnicycleState) -> Optional[VelocityGoal]:
             dx, dy = target.x - u.x, target.y - u.y
@@ -310,15 +314,15 @@ class UnicycleFootstepPlanner:
                 e = float(wrap_angle(math.atan2(dy, dx) - u.theta))
                 if abs(e) > math.pi / 2:  # behind: walk backwards
                     e = float(wrap_angle(e + math.pi))
-                    v = -min(c.max_backward_speed, d / c.nominal_step_duration)
+                    v = -min(v_back, d / c.nominal_step_duration)
                 else:
-                    v = min(c.max_forward_speed, d / c.nominal_step_duration)
+                    v = min(v_fwd, d / c.nominal_step_duration)
                 v *= max(math.cos(e), 0.0)
-                w = min(max(e / c.nominal_step_duration, -c.max_yaw_rate), c.max_yaw_rate)
+                w = min(max(e / c.nominal_step_duration, -w_max), w_max)
                 return VelocityGoal(v, w, 0.0)
             e = float(wrap_angle(target.yaw - u.theta))
             if abs(e) > 0.02:
-                w = min(max(e / c.nominal_step_duration, -c.max_yaw_rate), c.max_yaw_rate)
+                w = min(max(e / c.nominal_step_duration, -w_max), w_max)
                 return VelocityGoal(0.0, w, 0.0)
             return None
 

@@ -225,7 +225,9 @@ class WalkingPlanner:
                 g: VelocityGoal = key[1]
                 self._goal_fn = None if g.is_zero() else (lambda u, g=g: g)
             else:
-                self._goal_fn = self.footstep_planner.pose_goal_fn(key[1], self.config.goal_pose_tolerance)
+                c = self.config
+                self._goal_fn = self.footstep_planner.pose_goal_fn(key[1], c.goal_pose_tolerance,
+                                                                   c.goal_pose_speed, c.goal_pose_yaw_rate)
             if self._goal_fn is None and self._stopped:
                 continue  # already stopping / standing
             self._replan(self._merge_time(t))

@@ -7,7 +7,7 @@ import time
 from dcm_walking.nodes.common import NS, pub, set_stamp, stamp_to_ns, sub
 from dcm_walking.ros import Node, ok, spin_once, wait_acked
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import TwistStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
@@ -17,6 +17,17 @@ def goal_message(t_apply: float, vx: float, vy: float, wz: float) -> TwistStampe
     set_stamp(m.header.stamp, int(round(t_apply * NS)))
     m.header.frame_id = 'base_unicycle'
     m.twist.linear.x, m.twist.linear.y, m.twist.angular.z = float(vx), float(vy), float(wz)
+    return m
+
+
+def goal_pose_message(t_apply: float, x: float, y: float, yaw: float) -> PoseStamped:
+    """/walking/goal_pose: (x, y) and heading yaw in the odom frame, applied at t_apply."""
+    import math
+    m = PoseStamped()
+    set_stamp(m.header.stamp, int(round(t_apply * NS)))
+    m.header.frame_id = 'odom'
+    m.pose.position.x, m.pose.position.y = float(x), float(y)
+    m.pose.orientation.z, m.pose.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
     return m
 
 
@@ -38,6 +49,7 @@ class RunMonitor:
         self.node = Node('walk')
         self.p_goal = pub(self.node, TwistStamped, '/walking/cmd_vel')
         self.p_push = pub(self.node, WrenchStamped, '/sim/push')
+        self.p_pose = pub(self.node, PoseStamped, '/walking/goal_pose')
         sub(self.node, DiagnosticArray, '/diagnostics', self._on_diag)
         sub(self.node, Odometry, '/ground_truth/odom', self._on_odom)
         self.sim_time = 0.0
@@ -60,17 +72,20 @@ class RunMonitor:
             spin_once(self.node, timeout_sec=0.05)
             if sup.dead() is not None:
                 return False
-            if (self.p_goal.get_subscription_count() >= 2 and
-                    self.p_push.get_subscription_count() >= 2):
+            if (self.p_goal.get_subscription_count() >= 2 and self.p_push.get_subscription_count() >= 2
+                    and self.p_pose.get_subscription_count() >= 2):
                 break
         else:
             return False
         for g in self.scenario.goals:
             self.p_goal.publish(goal_message(g.t, g.vx, g.vy, g.wz))
+        for g in self.scenario.poses:
+            self.p_pose.publish(goal_pose_message(g.t, g.x, g.y, g.yaw))
         for p in self.scenario.pushes:
             for m in push_messages(p):
                 self.p_push.publish(m)
         wait_acked(self.p_goal, 5.0)
+        wait_acked(self.p_pose, 5.0)
         wait_acked(self.p_push, 5.0)
         sub(self.node, JointState, '/joint_states', lambda m: None)
         self._wall0 = time.monotonic()

@@ -8,8 +8,10 @@ Format (YAML)::
       - {t: 1.0,  cmd_vel: {vx: 0.3, vy: 0.0, wz: 0.0}}   # m/s, m/s, rad/s; vy, wz optional (0)
       - {t: 6.0,  push: {body: root_link, force: [0, 50, 0], torque: [0, 0, 0], duration: 0.2}}
       - {t: 15.0, cmd_vel: {vx: 0.0}}                       # zero goal = stop and stand
+      - {t: 16.0, goal_pose: {x: 4.0, y: 1.0, yaw: 1.57}}   # m, m, rad (odom): walk there, stand
 
-Goals go out as geometry_msgs/TwistStamped on /walking/cmd_vel with header.stamp = t; pushes as
+Goals go out as geometry_msgs/TwistStamped on /walking/cmd_vel with header.stamp = t, goal poses as
+geometry_msgs/PoseStamped on /walking/goal_pose (frame odom, stamp t); pushes as
 two geometry_msgs/WrenchStamped on /sim/push (the wrench at t, a zero wrench at t + duration).
 All events are sent at the start of the run, so in lockstep mode they take effect at exactly their
 stamp regardless of wall-clock timing.
@@ -35,6 +37,14 @@ class GoalEvent:
 
 
 @dataclass(frozen=True)
+class PoseEvent:
+    t: float
+    x: float
+    y: float
+    yaw: float
+
+
+@dataclass(frozen=True)
 class PushEvent:
     t: float
     body: str
@@ -49,6 +59,7 @@ class Scenario:
     duration: float
     goals: list = field(default_factory=list)
     pushes: list = field(default_factory=list)
+    poses: list = field(default_factory=list)
 
 
 def _num(v, where):
@@ -78,7 +89,7 @@ def parse(doc: dict, source: str = '<scenario>') -> Scenario:
     for i, ev in enumerate(doc.get('events') or []):
         where = '%s: events[%d]' % (source, i)
         if not isinstance(ev, dict) or 't' not in ev:
-            raise ScenarioError('%s: each event needs t and one of cmd_vel, push' % where)
+            raise ScenarioError('%s: each event needs t and one of cmd_vel, goal_pose, push' % where)
         t = _num(ev['t'], where + '.t')
         if t < 0 or t > duration:
             raise ScenarioError('%s.t = %g outside [0, duration=%g]' % (where, t, duration))
@@ -91,6 +102,14 @@ def parse(doc: dict, source: str = '<scenario>') -> Scenario:
             sc.goals.append(GoalEvent(t, _num(c.get('vx', 0.0), where + '.vx'),
                                       _num(c.get('vy', 0.0), where + '.vy'),
                                       _num(c.get('wz', 0.0), where + '.wz')))
+        elif kinds == {'goal_pose'}:
+            c = ev['goal_pose'] or {}
+            bad = set(c) - {'x', 'y', 'yaw'}
+            if bad or not {'x', 'y'} <= set(c):
+                raise ScenarioError('%s.goal_pose: needs x, y (and yaw, default 0); unknown key(s) %s'
+                                    % (where, sorted(bad)))
+            sc.poses.append(PoseEvent(t, _num(c['x'], where + '.x'), _num(c['y'], where + '.y'),
+                                      _num(c.get('yaw', 0.0), where + '.yaw')))
         elif kinds == {'push'}:
             p = ev['push'] or {}
             bad = set(p) - {'body', 'force', 'torque', 'duration'}
@@ -102,8 +121,10 @@ def parse(doc: dict, source: str = '<scenario>') -> Scenario:
             sc.pushes.append(PushEvent(t, str(p['body']), _vec3(p.get('force', [0, 0, 0]), where + '.force'),
                                        _vec3(p.get('torque', [0, 0, 0]), where + '.torque'), d))
         else:
-            raise ScenarioError('%s: expected exactly one of cmd_vel, push (got %s)' % (where, sorted(kinds)))
+            raise ScenarioError('%s: expected exactly one of cmd_vel, goal_pose, push (got %s)'
+                                % (where, sorted(kinds)))
     sc.goals.sort(key=lambda g: g.t)
+    sc.poses.sort(key=lambda g: g.t)
     sc.pushes.sort(key=lambda p: p.t)
     return sc
 
