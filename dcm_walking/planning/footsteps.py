@@ -74,6 +74,10 @@ class PoseGoal:
                 raise ValueError(f"PoseGoal.{n} must be a finite number, got {v!r}")
 
 
+POSE_WALK_HEADING = 0.35      # [rad] goal-pose mode: turn on the spot above this heading error
+POSE_BACKWARD_DISTANCE = 0.5  # [m] goal-pose mode: a target behind and closer is walked to backwards
+
+
 @dataclass(frozen=True)
 class Footstep:
     """A footprint: sole pose (world frame) held from ``impact_time`` until the next lift-off.
@@ -301,29 +305,34 @@ class UnicycleFootstepPlanner:
 
     def pose_goal_fn(self, target: PoseGoal, tolerance: float, speed: float = math.inf,
                      yaw_rate: float = math.inf) -> GoalFn:
-        """Goal-pose mode: proportional unicycle controller (saturated to the step limits and to
-        `speed`, `yaw_rate`), evaluated once per step."""
+        """Goal-pose mode, evaluated once per step: a unicycle that turns on the spot towards the
+        target while it points more than POSE_WALK_HEADING away, then walks to it (speed
+        min(`speed`, distance / step time) x cos(heading error), steering proportionally), walks
+        backwards to a target behind it that is closer than POSE_BACKWARD_DISTANCE, and within
+        `tolerance` turns to the target heading and stops. All saturated to the step limits and
+        to `speed`, `yaw_rate`. (Walking while turning hard made the unicycle orbit the target.)"""
         c = self.cfg
         v_fwd, v_back = min(c.max_forward_speed, speed), min(c.max_backward_speed, speed)
         w_max = min(c.max_yaw_rate, yaw_rate)
+
+        def turn(e: float) -> float:
+            return min(max(e / c.nominal_step_duration, -w_max), w_max)
 
         def fn(u: UnicycleState) -> Optional[VelocityGoal]:
             dx, dy = target.x - u.x, target.y - u.y
             d = math.hypot(dx, dy)
             if d > tolerance:
                 e = float(wrap_angle(math.atan2(dy, dx) - u.theta))
-                if abs(e) > math.pi / 2:  # behind: walk backwards
+                backwards = abs(e) > math.pi / 2 and d < POSE_BACKWARD_DISTANCE
+                if backwards:
                     e = float(wrap_angle(e + math.pi))
-                    v = -min(v_back, d / c.nominal_step_duration)
-                else:
-                    v = min(v_fwd, d / c.nominal_step_duration)
-                v *= max(math.cos(e), 0.0)
-                w = min(max(e / c.nominal_step_duration, -w_max), w_max)
-                return VelocityGoal(v, w, 0.0)
+                if abs(e) > POSE_WALK_HEADING:
+                    return VelocityGoal(0.0, turn(e), 0.0)
+                v = min(v_back if backwards else v_fwd, d / c.nominal_step_duration) * math.cos(e)
+                return VelocityGoal(-v if backwards else v, turn(e), 0.0)
             e = float(wrap_angle(target.yaw - u.theta))
             if abs(e) > 0.02:
-                w = min(max(e / c.nominal_step_duration, -w_max), w_max)
-                return VelocityGoal(0.0, w, 0.0)
+                return VelocityGoal(0.0, turn(e), 0.0)
             return None
 
         return fn
