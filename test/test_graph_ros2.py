@@ -142,7 +142,7 @@ def test_plain_rclpy_client_sees_the_graph_and_tunes_a_gain(tmp_path):
     assert r['joint_states_after'] >= 20         # the walk goes on
     assert 'dcm_controller' in r['rosout_nodes']      # nodes log to /rosout
     assert any('kp must be > 1' in m for m in r['rosout_refusals'])
-    assert send.returncode == 0 and 'sent goal vx=0.250' in send.stdout, send.stdout + send.stderr
+    assert send.returncode == 0 and 'sent velocity goal vx=0.250' in send.stdout, send.stdout + send.stderr
     assert walk.returncode == 0, first + rest
     summary = json.load(open(os.path.join(tmp_path, 'run', 'summary.json')))
     assert summary['status'] == 'ok' and summary['fell'] is False, summary

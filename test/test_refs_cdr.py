@@ -99,8 +99,6 @@ def test_read_reference_checks_names_and_values():
 @pytest.mark.parametrize('names', [['com', 'zmp', 'base'], ['dcm'] + ['n%d' % i for i in range(11)], ['x' * 7]])
 def test_point_encoder_matches_rclpy(names):
     from geometry_msgs.msg import Transform, Twist
-    from rclpy.serialization import deserialize_message
-    from trajectory_msgs.msg import MultiDOFJointTrajectory
     from dcm_walking.nodes.refs import PointEncoder
     m = len(names)
     rng = np.random.default_rng(m)
@@ -127,7 +125,6 @@ def test_point_encoder_matches_rclpy(names):
 @pytest.mark.parametrize('level', [0, 1, 2])
 def test_diag_cdr_matches_rclpy(pairs, level):
     from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.serialization import deserialize_message, serialize_message
     from dcm_walking.nodes.common import diag_cdr, diag_msg
     data = diag_cdr('sim_bridge', 12_345_000_000, 'running', level, pairs)
     ref = diag_msg('sim_bridge', 12_345_000_000, 'running', level, pairs)
