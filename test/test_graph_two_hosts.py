@@ -3,7 +3,10 @@ joined by a veth pair; discovery and data over that link (UDPv4 only: no shared 
 loopback between the two), as when the controllers run on one machine and the robot on another.
 
 (a) a lockstep walk across the two namespaces gives the same metrics.json as on one host;
-(b) a real-time walk at 0.2 m/s across the two namespaces does not fall (slow suite).
+(b) a real-time walk at 0.2 m/s across the two namespaces does not fall. Paced at half the wall
+    clock (--realtime-factor 0.5): this 2-core machine cannot run the graph at full real time
+    even on one host (docs/performance.md); what the test checks is the link's latency inside a
+    paced loop.
 
 Needs root and iproute2 (CI runs as root); skipped otherwise, with the reason.
 """
@@ -105,7 +108,8 @@ def test_lockstep_walk_across_two_hosts_gives_the_one_host_metrics(tmp_path, hos
 def test_realtime_walk_across_two_hosts_does_not_fall(tmp_path, hosts):
     ctl, robot, _ = hosts
     s = _walk(tmp_path, 'two_hosts_rt', ['--controller', 'instantaneous', '--mode', 'position', '--speed', '0.2',
-                                         '--duration', '10', '--realtime'], ns=ctl, robot_ns=robot)
+                                         '--duration', '10', '--realtime', '--realtime-factor', '0.5'],
+              ns=ctl, robot_ns=robot)
     print('real time across two namespaces: rtf %.2f, deadline misses %s, distance %.2f m, DCM RMS %.4f m'
           % (s['rtf'], s['deadline_misses'], s['distance_m'], s['rms_dcm_m']))
     assert s['status'] == 'ok' and s['fell'] is False, s

@@ -299,7 +299,20 @@ def compute_times(rd: RunData) -> dict:
     path = control_path_ms(rd)
     if path:
         compute['graph'] = {'control_path': path}
+        rtf = steady_rtf(rd)
+        if rtf is not None:
+            compute['graph']['rtf_steady'] = {'mean': rtf}
     return compute
+
+
+def steady_rtf(rd: RunData, t_from: float = 1.0):
+    """Sim seconds per wall second from t_from to the end of the run, by the recorder's receive
+    times of /joint_states (start-up, imports and discovery excluded, unlike summary's rtf)."""
+    js = rd.log_ns.get('/joint_states', {})
+    ts = sorted(t for t in js if t >= t_from * 1e9 - 1)
+    if len(ts) < 2 or js[ts[-1]] <= js[ts[0]]:
+        return None
+    return (ts[-1] - ts[0]) / (js[ts[-1]] - js[ts[0]])
 
 
 def _mid_feet(tf_raw: bytes):

@@ -207,7 +207,7 @@ def timing_markdown(rows, a) -> str:
         arch = '%s/%s' % (r['controller'], r['mode'])
         for node, stages in sorted(r['compute_ms'].items()):
             for st, v in sorted(stages.items()):
-                if st == 'cpu_per_tick':
+                if st in ('cpu_per_tick', 'rtf_steady'):
                     continue
                 med = v.get('median')
                 out.append('| %s | %s/%s | %s | %s | %s | %s |' % (
@@ -217,7 +217,7 @@ def timing_markdown(rows, a) -> str:
             '/joint_states(t_k) to that of /joint_command(t_k)), ms median / p99 / max; CPU ms per 10 ms tick '
             '(every thread of the process); the real-time run: deadline misses of the bridge, fall, '
             'distance and DCM RMS against the lockstep run.', '',
-            '| architecture | lockstep RTF | control path ms | CPU/tick ms: bridge, planner, dcm_controller, wbc '
+            '| architecture | lockstep RTF (steady) | control path ms | CPU/tick ms: bridge, planner, dcm_controller, wbc '
             '| real-time RTF | deadline misses | fell | distance m: lockstep / real-time | DCM RMS m: lockstep / real-time |',
             '|---|---|---|---|---|---|---|---|---|']
     by = {}
@@ -232,8 +232,9 @@ def timing_markdown(rows, a) -> str:
         ticks = (rt.get('sim_time_s') or 0.0) / 0.01
         misses = rt.get('deadline_misses')
         miss = '-' if misses is None else '%d (%.1f%%)' % (misses, 100.0 * misses / max(ticks, 1.0))
-        out.append('| %s/%s | %s | %s / %s / %s | %s | %s | %s | %s | %s / %s | %s / %s |' % (
-            c, m, _f(ls.get('rtf'), '%.2f'), _f(path.get('median'), '%.1f'), _f(path.get('p99'), '%.1f'),
+        steady = ((cm.get('graph') or {}).get('rtf_steady') or {}).get('mean')
+        out.append('| %s/%s | %s (%s) | %s / %s / %s | %s | %s | %s | %s | %s / %s | %s / %s |' % (
+            c, m, _f(ls.get('rtf'), '%.2f'), _f(steady, '%.2f'), _f(path.get('median'), '%.1f'), _f(path.get('p99'), '%.1f'),
             _f(path.get('max'), '%.1f'), cpu, _f(rt.get('rtf'), '%.2f'), miss, rt.get('fell'),
             _f(ls.get('distance_m'), '%.2f'), _f(rt.get('distance_m'), '%.2f'),
             _f(ls.get('rms_dcm_m'), '%.4f'), _f(rt.get('rms_dcm_m'), '%.4f')))

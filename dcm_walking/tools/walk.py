@@ -376,6 +376,9 @@ def print_summary(s: dict):
         print('%-*s  %s' % (width, k, v))
     for node, stages in sorted((s.get('compute_ms') or {}).items()):
         for stage, v in sorted(stages.items()):
+            if stage == 'rtf_steady':
+                print('%-*s  %s (from t = 1 s, start-up excluded)' % (width, 'rtf steady', f(v.get('mean'), '%.2f')))
+                continue
             if stage == 'cpu_per_tick':
                 print('%-*s  %s ms of CPU per 10 ms tick' % (width, 'cpu %s' % node, f(v.get('mean'))))
                 continue
