@@ -90,7 +90,7 @@ def test_state_tracker_reports_changes_only():
     assert tr.update(0.1, True, False) is None
     assert tr.update(0.5, True, False)['state'] == 'standing'
     tr.set_goal(Goal('pose', (1.5, 0.5, 1.57), 2.0))
-    r = tr.update(2.0, False, True)
+    r = tr.update(2.0, True, True)      # accepted while still standing: walking already
     assert r['state'] == 'walking' and r['goal']['type'] == 'pose' and r['goal']['accepted_s'] == 2.0
     assert tr.update(9.0, False, False)['state'] == 'stopping'
     tr.set_fallen(9.5)

@@ -328,6 +328,25 @@ def _mid_feet(tf_raw: bytes):
     return 0.5 * (l.translation.x + r.translation.x), 0.5 * (l.translation.y + r.translation.y), yaw
 
 
+def _accepted_goals(rd: RunData):
+    """([(t, x, y, yaw)] of the goal poses the planner accepted, [start time of every accepted
+    goal]) from /walking/state (refused poses never appear there); without /walking/state in the
+    bag, every /walking/goal_pose and /walking/cmd_vel message."""
+    if not rd.states:
+        return list(rd.goal_poses), sorted([g[0] for g in rd.goals] + [g[0] for g in rd.goal_poses])
+    seen, poses, starts = set(), [], []
+    for _, rec in rd.states:
+        g = rec.get('goal') or {}
+        key = (g.get('type'), g.get('accepted_s'))
+        if g.get('accepted_s') is None or key in seen:
+            continue
+        seen.add(key)
+        starts.append(float(g['accepted_s']))
+        if g.get('type') == 'pose':
+            poses.append((float(g['accepted_s']), float(g['x']), float(g['y']), float(g['yaw'])))
+    return poses, sorted(starts)
+
+
 def goal_pose_errors(rd: RunData) -> list:
     """Per /walking/goal_pose: where the robot's mid feet ended, at the last whole second
     before the next goal (pose or velocity) or the end of the run, and the walking state then:
@@ -336,8 +355,8 @@ def goal_pose_errors(rd: RunData) -> list:
     simulator's soles, /tf); odometry_*: the robot's own estimate (/walking/measured l_sole,
     r_sole), in whose odom frame the goal is given -- their difference is the odometry's drift."""
     out = []
-    starts = sorted([g[0] for g in rd.goals] + [g[0] for g in rd.goal_poses])
-    for t, x, y, yaw in rd.goal_poses:
+    poses, starts = _accepted_goals(rd)
+    for t, x, y, yaw in poses:
         later = [s for s in starts if s > t + 1e-9]
         t_end = min(later) if later else rd.sim_time_end
         grid = [k for k in rd.tf_grid if k <= t_end * 1e9 + 1]

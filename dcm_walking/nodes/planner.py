@@ -321,15 +321,15 @@ class PlannerNode:
         self._publish_state(t_ns)
 
     def _plan_state(self, t):
-        """(standing, moving goal) of the plan at t."""
-        s = self.planner.state_at(t)
+        """(standing, moving goal) of the plan at t: standing once the plan stands for good
+        (t >= its t_standing); a pose goal moves until the plan reaches it, a velocity goal while
+        it is not zero."""
+        standing = t >= self.planner.t_standing - 1e-9
         if self.pose_goal is not None:
             moving = not np.isfinite(self.planner.t_standing)   # not reached yet
         else:
             moving = abs(self.goal[0]) + abs(self.goal[1]) + abs(self.goal[2]) > 0
-        both = bool(s.contact_left) and bool(s.contact_right)
-        still = float(np.linalg.norm(np.asarray(s.xi_dot_ref)[:2])) < 1e-4
-        return both and still, moving
+        return standing, moving
 
     def _state(self, t):
         return self.tracker.state(t, *self._plan_state(t))

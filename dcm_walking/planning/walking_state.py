@@ -57,7 +57,8 @@ class Goal:
 
 
 class WalkingStateTracker:
-    """state(t) = fallen (latched) | preparing (t < prepare_duration) | standing | walking |
+    """state(t) = fallen (latched) | preparing (t < prepare_duration) | walking (a goal that
+    moves: not yet reached, or a non-zero velocity) | standing (the plan stands for good) |
     stopping; `update` returns the record to publish when the state or the goal changed."""
 
     def __init__(self, prepare_duration: float) -> None:
@@ -78,9 +79,9 @@ class WalkingStateTracker:
             return 'fallen'
         if t < self.prepare_duration - 1e-9:
             return 'preparing'
-        if plan_standing:
-            return 'standing'
-        return 'walking' if moving_goal else 'stopping'
+        if moving_goal:
+            return 'walking'
+        return 'standing' if plan_standing else 'stopping'
 
     def update(self, t: float, plan_standing: bool, moving_goal: bool) -> Optional[dict]:
         st = self.state(t, plan_standing, moving_goal)

@@ -196,7 +196,7 @@ def _wait(node, follower, before, kind, values, timeout_s) -> int:
 
 def _print_pose_error(node, follower, goal):
     from dcm_walking import ros
-    t_end = time.monotonic() + 1.0
+    t_end = time.monotonic() + 5.0
     while follower.mid is None and time.monotonic() < t_end:
         ros.spin_once(node, timeout_sec=0.05)
     if follower.mid is None:
