@@ -26,6 +26,7 @@ SEND_GOAL = os.path.join(os.path.dirname(WALK), 'send_goal.py')
 PEER = r'''
 import json, sys, time
 import rclpy
+import rclpy.duration
 from rclpy.qos import QoSProfile, DurabilityPolicy, ReliabilityPolicy
 from geometry_msgs.msg import PoseStamped
 from std_msgs.msg import String
@@ -33,14 +34,17 @@ rclpy.init()
 node = rclpy.create_node('bad_goal_peer')
 pub = node.create_publisher(PoseStamped, '/walking/goal_pose', 10)
 t_end = time.monotonic() + 60
-while pub.get_subscription_count() < 1 and time.monotonic() < t_end:
+# both readers (the planner and the recorder): a volatile message reaches only matched readers
+while pub.get_subscription_count() < 2 and time.monotonic() < t_end:
     rclpy.spin_once(node, timeout_sec=0.1)
+time.sleep(0.5)
 for frame, q in (('odom', (0.0, 0.0, 0.0, 2.0)), ('map', (0.0, 0.0, 0.0, 1.0))):
     m = PoseStamped()
     m.header.frame_id = frame
     m.pose.position.x = 1.0
     m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = q
     pub.publish(m)
+pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5))
 # a late subscriber of /walking/state (transient-local) gets the current state
 got = []
 qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -132,20 +132,21 @@ def main(argv=None) -> int:
         follower = StateFollower(node) if a.wait else None
         p = pub(node, PoseStamped if kind == 'pose' else TwistStamped, topic)
         t_end = time.monotonic() + a.timeout
-        while p.get_subscription_count() < 1 and time.monotonic() < t_end and ros.ok():
+        # the planner's reader must be matched (a volatile goal reaches only matched readers; the
+        # recorder's may match first)
+        while not _planner_matched(node, p, topic) and time.monotonic() < t_end and ros.ok():
             ros.spin_once(node, timeout_sec=0.05)
-        if p.get_subscription_count() < 1:
-            print('error: no subscriber of %s on domain %s within %.1f s (is walk.py running?)'
+        if not _planner_matched(node, p, topic):
+            print('error: the planner does not read %s on domain %s within %.1f s (is walk.py running?)'
                   % (topic, os.environ['ROS_DOMAIN_ID'], a.timeout), file=sys.stderr)
             return 1
         before = None
         if follower is not None:     # the current state (transient-local) before the goal goes out
-            t_state = time.monotonic() + min(a.timeout, 2.0)
-            while not follower.records and time.monotonic() < t_state and ros.ok():
+            while not follower.records and time.monotonic() < t_end + a.timeout and ros.ok():
                 ros.spin_once(node, timeout_sec=0.05)
             before = follower.records[-1] if follower.records else None
         p.publish(goal_pose_message(a.at, *values) if kind == 'pose' else goal_message(a.at, *values))
-        ros.wait_acked(p, 2.0)
+        ros.wait_acked(p, 5.0)
         print('sent %s goal %s at t=%.3f to %d subscriber(s) on domain %s'
               % (kind, ' '.join('%s=%.3f' % kv for kv in zip(('x', 'y', 'yaw') if kind == 'pose'
                                                             else ('vx', 'vy', 'wz'), values)),
@@ -155,6 +156,13 @@ def main(argv=None) -> int:
         return _wait(node, follower, before, kind, values, a.wait_timeout)
     finally:
         ros.shutdown()
+
+
+def _planner_matched(node, publisher, topic) -> bool:
+    """The planner's reader of `topic` is discovered and every discovered reader is matched."""
+    infos = node.get_subscriptions_info_by_topic(topic)
+    return (any(i.node_name == 'planner' for i in infos)
+            and publisher.get_subscription_count() >= len(infos))
 
 
 def _wait(node, follower, before, kind, values, timeout_s) -> int:
@@ -174,7 +182,10 @@ def _wait(node, follower, before, kind, values, timeout_s) -> int:
                 print('fallen at t=%.3f s' % rec.get('fallen_at_s', rec.get('stamp_s', math.nan)))
                 return 1
             if accepted is None:
-                if goal.get('accepted_s', -1.0) > t0_acc or (_goal_matches(goal, kind, values) and before is None):
+                # a goal accepted after the one in force when ours went out (or, with no state
+                # seen before, ours by its values)
+                if (goal.get('accepted_s', -1.0) > t0_acc if before is not None
+                        else _goal_matches(goal, kind, values)):
                     accepted = goal
                     print('goal accepted at t=%.3f s' % goal.get('accepted_s', math.nan), flush=True)
                 else:
