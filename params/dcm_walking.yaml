@@ -240,9 +240,12 @@ dcm_controller:
       saturate_zmp: false           # clip the ZMP into the support polygon (paper: off)
     mpc:
       horizon: 2.0                  # [s] paper
-      knot_dt: 0.01                 # [s] paper: 10 ms knots
+      knot_dt: 0.05                 # [s] paper: 10 ms knots. 50 ms: the QP has 40 knots instead of 200, the
+                                    # solve takes 1.2 ms median instead of 5.5 (synthetic walk), and
+                                    # predictive/position walks 20 s at 0.3 m/s (seeds 0, 1) where 10 ms
+                                    # knots fell at 7.4 s (2026-12-16; 20 ms fell at 0.5 m/s too)
       q: [10.0, 10.0]               # DCM tracking weight per knot (11a)
-      r: [0.1, 0.1]                 # ZMP rate weight (11b)
+      r: [0.02, 0.02]               # ZMP rate weight (11b); 0.1 per 10 ms knot, / 5 for 50 ms knots
       q_terminal: [100.0, 100.0]    # terminal weight (11c)
       max_polygon_edges: 8
       max_iter: 4000
@@ -253,6 +256,11 @@ dcm_controller:
       polishing: true
       warm_starting: true
       accept_inaccurate: false
+      slack_weight: 1.0e+3          # [1/m^2] rho_2: quadratic weight of the ZMP-constraint slack (softened
+                                    # eq. 10, dcm_mpc.py). Without the slack OSQP called 3-8 % of the
+                                    # walking ticks "primal infeasible" (the hard optimum lets the DCM
+                                    # diverge to tens of metres over 2 s). 1e4-1e5 still hit max_iter
+      slack_linear_weight: 10.0     # [1/m] rho_1: exact (L1) part, keeps the slack 0 when (10) can hold
     zmp_com:
       walking_k_zmp: [1.5, 1.5]     # 0 < K_zmp < omega (eq. 13). 1.0 -> 1.5: instantaneous/position at 0.43-0.5 m/s
                                     # walks 5 m instead of falling after 5-9 s (it tracks the ZMP the DCM law asks for

@@ -24,6 +24,7 @@ from dcm_walking.control import presets  # noqa: E402
 from dcm_walking.control.dcm_instantaneous import DcmInstantaneousController  # noqa: E402
 from dcm_walking.control.dcm_mpc import DcmMpcController  # noqa: E402
 from dcm_walking.control.lipm import lipm_step  # noqa: E402
+from dcm_walking.control.knots import KnotSampler  # noqa: E402
 from dcm_walking.control.pipeline import DcmControllerPipeline  # noqa: E402
 from dcm_walking.control.synthetic import straight_walk  # noqa: E402
 from dcm_walking.control.zmp_com import ZmpComController  # noqa: E402
@@ -59,19 +60,16 @@ def bench_instantaneous(W, ticks):
     return times
 
 
-def knot_builder(cfg, mpc):
-    p = DcmControllerPipeline.__new__(DcmControllerPipeline)
-    p.config = presets.pipeline(mpc=cfg)
-    p._stride = int(round(cfg.knot_dt / presets.DT))
-    p._hs_cache = {}
-    p.mpc = mpc
-    return p
+def knot_builder(cfg):
+    """The pipeline's knot sampling (control/knots.py) for cfg, without a robot."""
+    return KnotSampler(cfg.n_knots, cfg.max_polygon_edges, int(round(cfg.knot_dt / presets.DT)),
+                       presets.pipeline(mpc=cfg).support_margin)
 
 
 def bench_mpc(W, ticks, horizon, knot_dt, time_limit):
     cfg = presets.mpc(horizon=horizon, knot_dt=knot_dt, time_limit=time_limit)
     m = DcmMpcController(cfg, presets.instantaneous())
-    p = knot_builder(cfg, m)
+    p = knot_builder(cfg)
     ref = W.reference()
     M = len(W.t)
     total, solve, osqp_t, iters, refac = [], [], [], [], 0
@@ -82,7 +80,7 @@ def bench_mpc(W, ticks, horizon, knot_dt, time_limit):
         if k == 0:
             x, xi = W.com[0].copy(), W.xi[0].copy()
         t0 = time.perf_counter()
-        xk, A, b = p.knot_constraints(ref, k)
+        xk, A, b = p.sample(ref, k)
         t1 = time.perf_counter()
         m.set_input(xi, xk, W.xi_dot[k], A, b)
         m.advance()

@@ -6,9 +6,9 @@ from scipy.optimize import LinearConstraint, minimize
 
 from dcm_walking.control import presets
 from dcm_walking.control.dcm_instantaneous import DcmInstantaneousController
+from dcm_walking.control.knots import KnotSampler
 from dcm_walking.control.dcm_mpc import DcmMpcController, polygons_to_halfspaces
 from dcm_walking.control.lipm import lipm_step
-from dcm_walking.control.pipeline import DcmControllerPipeline
 from dcm_walking.control.polygon import foot_rectangle, halfspaces, support_polygon
 from dcm_walking.control.synthetic import straight_walk
 
@@ -64,8 +64,9 @@ def test_unconstrained_first_zmp_equals_dense_least_squares():
 
 
 def test_constrained_solution_matches_independent_solver():
-    """Active ZMP constraints: compare with SLSQP on the condensed problem."""
-    m = small_mpc(horizon=0.2, knot_dt=0.04)
+    """Active ZMP constraints: compare with trust-constr on the condensed hard problem. A large
+    L1 slack weight makes the softened constraints exact (exact penalty)."""
+    m = small_mpc(horizon=0.2, knot_dt=0.04, r=(0.1, 0.1), slack_linear_weight=1e3)
     N = m.N
     poly = foot_rectangle(0.0, 0.0, 0.3, 0.0)
     xi_ref = np.tile([0.2, 0.1], (N + 1, 1))    # far outside: constraints active
@@ -87,6 +88,68 @@ def test_constrained_solution_matches_independent_solver():
     np.testing.assert_allclose(o.r_pred.reshape(-1), res.x, atol=2e-6)
 
 
+def test_softened_solution_matches_independent_solver():
+    """With the shipped slack weights the constraints give way a little when the reference is far
+    outside: compare with trust-constr on the condensed problem with one slack per knot."""
+    m = small_mpc(horizon=0.2, knot_dt=0.04)
+    c = m.config
+    N = m.N
+    poly = foot_rectangle(0.0, 0.0, 0.3, 0.0)
+    xi_ref = np.tile([0.2, 0.1], (N + 1, 1))
+    xi0, r_prev = np.array([0.01, 0.0]), np.zeros(2)
+    m.reset(r_prev)
+    A, b = polygons_to_halfspaces([poly] * N, m.E)
+    m.set_input(xi0, xi_ref, np.zeros(2), A, b)
+    m.advance()
+    o = m.output()
+    H, g = condensed(m, xi0, r_prev, xi_ref)
+    Ap, bp = halfspaces(poly)
+    E = len(bp)
+    # z = [r (2N), s (N)]: A r_j - s_j <= b, s >= 0, cost + rho2 s^2 + rho1 s
+    Hz = np.zeros((3 * N, 3 * N))
+    Hz[:2 * N, :2 * N] = H
+    Hz[2 * N:, 2 * N:] = 2 * c.slack_weight * np.eye(N)
+    gz = np.concatenate([g, np.full(N, c.slack_linear_weight)])
+    A_all = np.hstack([np.kron(np.eye(N), Ap), -np.kron(np.eye(N), np.ones((E, 1)))])
+    A_s = np.hstack([np.zeros((N, 2 * N)), np.eye(N)])
+    res = minimize(lambda z: 0.5 * z @ Hz @ z + gz @ z, np.zeros(3 * N), jac=lambda z: Hz @ z + gz,
+                   hess=lambda z: Hz, constraints=[LinearConstraint(A_all, -np.inf, np.tile(bp, N)),
+                                                   LinearConstraint(A_s, 0.0, np.inf)],
+                   method='trust-constr', options=dict(gtol=1e-12, xtol=1e-14, maxiter=5000))
+    assert res.success
+    s_ref = res.x[2 * N:]
+    assert s_ref.max() > 1e-4                                 # the slack is active here
+    np.testing.assert_allclose(o.r_pred.reshape(-1), res.x[:2 * N], atol=5e-6)
+    assert abs(o.slack_max - s_ref.max()) < 5e-6
+    assert o.slack_count == 1
+
+
+def test_no_false_infeasibility_on_a_disturbed_walk():
+    """Shipped horizon and knots, a synthetic walk with DCM kicks of 2 cm (impacts) and 1 cm
+    noise: before the softened constraints OSQP called tick 148 'primal infeasible' though every
+    knot's polygon is non-empty (scripts: the hard optimum lets xi diverge to tens of metres)."""
+    W = straight_walk(n_steps=14, step_length=0.14, step_width=0.14, step_time=0.45, ds_time=0.09,
+                      dt=presets.DT, com_height=0.52, gravity=presets.GRAVITY, t_start=1.0,
+                      t_end=1.0)
+    cfg = presets.mpc(time_limit=0.0)
+    m = DcmMpcController(cfg, presets.instantaneous())
+    p = knot_builder(cfg)
+    ref = W.reference()
+    rng = np.random.default_rng(0)
+    x, xi = W.com[0].copy(), W.xi[0].copy()
+    m.reset(W.zmp[0])
+    for k in range(320):
+        xk, A, b = p.sample(ref, k)
+        m.set_input(xi + rng.normal(0, 0.01, 2), xk, W.xi_dot[k], A, b)
+        m.advance()
+        x, _, xi = lipm_step(x, xi, m.output().r_zmp_ref, m.omega, W.dt)
+        if k % 50 == 0:
+            xi = xi + rng.normal(0, 0.02, 2)
+    o = m.output()
+    assert o.infeasible_count == 0 and o.fallback_count == 0
+    assert o.slack_count >= 1          # the kicks did push the DCM where (10) cannot hold
+
+
 def walk():
     return straight_walk(n_steps=10, step_length=0.1, step_width=0.14, step_time=0.85,
                          ds_time=0.2, dt=presets.DT, com_height=presets.COM_HEIGHT,
@@ -95,24 +158,20 @@ def walk():
 
 def knot_builder(cfg):
     """The pipeline's per-knot sampling of references and support polygons, without a robot."""
-    p = DcmControllerPipeline.__new__(DcmControllerPipeline)
-    p.config = presets.pipeline(mpc=cfg)
-    p._stride = int(round(cfg.knot_dt / presets.DT))
-    p._hs_cache = {}
-    return p
+    return KnotSampler(cfg.n_knots, cfg.max_polygon_edges, int(round(cfg.knot_dt / presets.DT)),
+                       presets.pipeline(mpc=cfg).support_margin)
 
 
 def run_mpc(cfg, W, e0):
     m = DcmMpcController(cfg, presets.instantaneous())
     p = knot_builder(cfg)
-    p.mpc = m
     ref = W.reference()
     x = W.com[0].copy()
     xi = W.xi[0] + e0
     m.reset(W.zmp[0])
     errs, viol = [], []
     for k in range(len(W.t)):
-        xk, A, b = p.knot_constraints(ref, k)
+        xk, A, b = p.sample(ref, k)
         m.set_input(xi, xk, W.xi_dot[k], A, b)
         m.advance()
         r = m.output().r_zmp_ref
@@ -158,8 +217,7 @@ def test_coarse_knots_prediction_model():
     assert m.N == 40 and np.isclose(m.F, np.exp(m.omega * 0.05))
     W = walk()
     p = knot_builder(cfg)
-    p.mpc = m
-    xk, A, b = p.knot_constraints(W.reference(), 150)
+    xk, A, b = p.sample(W.reference(), 150)
     np.testing.assert_allclose(xk, W.xi[np.minimum(150 + 5 * np.arange(41), len(W.t) - 1)])
     m.reset(W.zmp[150])
     m.set_input(W.xi[150], xk, W.xi_dot[150], A, b)
@@ -198,8 +256,12 @@ def test_fixed_sparsity_and_inplace_updates():
         m.advance()
         assert m.output().matrix_updated
         Ad = m.constraint_matrix_dense()
-        np.testing.assert_allclose(Ad[m.n_eq:, m._ir:].reshape(N, E, N, 2)[
+        ineq = Ad[m.n_eq:m.n_eq + N * E]
+        np.testing.assert_allclose(ineq[:, m._ir:m._is].reshape(N, E, N, 2)[
             np.arange(N), :, np.arange(N)], A)
+        # each knot's rows carry -s_j, and s >= 0 closes the matrix
+        np.testing.assert_array_equal(ineq[:, m._is:], -np.kron(np.eye(N), np.ones((E, 1))))
+        np.testing.assert_array_equal(Ad[m.n_eq + N * E:, m._is:], np.eye(N))
     m.set_input(np.ones(2) * 0.01, np.zeros((N + 1, 2)), np.zeros(2), A, b)
     m.advance()
     assert not m.output().matrix_updated            # same polygons: only q, l, u change

@@ -232,6 +232,12 @@ def compute_metrics(rd: RunData) -> dict:
     out['missed_ticks'] = int(bridge['missed_ticks']) if 'missed_ticks' in bridge else None
     for key in ('deadline_misses', 'stale_commands', 'rejected_commands'):
         out[key] = int(bridge[key]) if key in bridge else None
+    ctrl = _last_kv(rd, 'dcm_controller')
+    # MPC health: infeasible = OSQP said (primal/dual) infeasible, always false since the ZMP
+    # constraints are softened; fallback = eq. (7) used instead; slack = the softened (10) active
+    out['mpc'] = ({k: int(ctrl['mpc_' + k + '_count']) for k in ('infeasible', 'fallback', 'slack')
+                   if 'mpc_' + k + '_count' in ctrl}
+                  if ctrl.get('controller') == 'predictive' else None)
     # -- steps -------------------------------------------------------------------------------------
     if rd.footsteps:
         t_end = fall_t if fall_t is not None else rd.sim_time_end

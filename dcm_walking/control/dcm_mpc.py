@@ -9,7 +9,16 @@ Cost (11a-c), with r_{-1} = r_bar (the ZMP commanded at the previous tick):
 Constraints (10) and (12): A_cj r_j <= b_cj (support polygon planned at knot j), xi_0 = xi_bar
 (the measured DCM), the dynamics (9) as equalities.
 
-Decision vector, as in the paper: w = [xi_0 .. xi_N, r_0 .. r_{N-1}] (4N + 2 entries).
+Softened ZMP constraints (beyond the paper): A_cj r_j - s_j <= b_cj with one slack s_j >= 0 per
+knot, and  rho_2 s_j^2 + rho_1 s_j  added to J. The hard problem is always feasible in exact
+arithmetic (xi is unconstrained), but when the measured DCM is a few cm off the plan its optimum
+lets xi diverge as e^{omega t}: over a 2 s horizon xi_N reaches tens of metres, and OSQP then
+reports "primal infeasible" or runs out of iterations (3-8 % of the walking ticks before this).
+With the slack the optimum stays bounded; rho_1 (an exact L1 penalty) keeps s = 0 whenever the
+polygon constraints can hold at a moderate cost, so nominal solutions equal the paper's.
+
+Decision vector: w = [xi_0 .. xi_N, r_0 .. r_{N-1}, s_0 .. s_{N-1}] (5N + 2 entries); the
+paper's w is its first 4N + 2 entries.
 The QP is set up once with a fixed sparsity pattern. Each knot has `max_polygon_edges` rows of
 ZMP constraints; rows not used by a polygon get an infinite upper bound (and a copy of a used
 row's coefficients, so no row is structurally zero). Per tick only q, l, u and -- when the
@@ -28,6 +37,7 @@ import scipy.sparse as sp
 
 from dcm_walking.control.dcm_instantaneous import (DcmInstantaneousConfig,
                                                     DcmInstantaneousController)
+from dcm_walking.control.knots import pad_halfspaces
 from dcm_walking.control.lipm import as_vec2, dcm_transition, lipm_omega
 from dcm_walking.control.polygon import halfspaces
 
@@ -40,7 +50,7 @@ class DcmMpcConfig:
     0.02-0.05 is much cheaper), q (10, 10), r (0.1, 0.1) per 10 ms knot (scale r with knot_dt^-1
     to keep the same ZMP-rate penalty), q_terminal (100, 100), max_polygon_edges 8,
     max_iter 4000, time_limit 0.005, eps_abs 1e-5, eps_rel 1e-5, polishing True,
-    warm_starting True, accept_inaccurate False.
+    warm_starting True, accept_inaccurate False, slack_weight 1e3, slack_linear_weight 10.
     """
     dt: float                        #: control period [s] (the fallback's integration step)
     com_height: float                #: LIPM height z0 [m]
@@ -58,6 +68,8 @@ class DcmMpcConfig:
     polishing: bool                  #: OSQP solution polishing
     warm_starting: bool              #: OSQP warm start from the previous solution
     accept_inaccurate: bool          #: treat `solved inaccurate` as success
+    slack_weight: float              #: rho_2, quadratic weight of the ZMP-constraint slack [1/m^2]
+    slack_linear_weight: float       #: rho_1, linear (L1) weight of the slack [1/m]
 
     def __post_init__(self):
         validate_mpc(self)
@@ -72,7 +84,7 @@ class DcmMpcConfig:
 
 
 def validate_mpc(c: DcmMpcConfig) -> None:
-    for name in ('dt', 'horizon', 'knot_dt', 'eps_abs', 'eps_rel'):
+    for name in ('dt', 'horizon', 'knot_dt', 'eps_abs', 'eps_rel', 'slack_weight'):
         v = getattr(c, name)
         if not (np.isfinite(v) and v > 0):
             raise ValueError('%s must be > 0, got %r' % (name, v))
@@ -89,6 +101,8 @@ def validate_mpc(c: DcmMpcConfig) -> None:
         raise ValueError('max_polygon_edges must be an int >= 3, got %r' % (c.max_polygon_edges,))
     if not (isinstance(c.max_iter, (int, np.integer)) and c.max_iter >= 1):
         raise ValueError('max_iter must be an int >= 1, got %r' % (c.max_iter,))
+    if not (np.isfinite(c.slack_linear_weight) and c.slack_linear_weight >= 0):
+        raise ValueError('slack_linear_weight must be >= 0, got %r' % (c.slack_linear_weight,))
     if not (np.isfinite(c.time_limit) and c.time_limit >= 0):
         raise ValueError('time_limit must be >= 0 (0 = none), got %r' % (c.time_limit,))
     for name in ('polishing', 'warm_starting', 'accept_inaccurate'):
@@ -107,16 +121,18 @@ def polygons_to_halfspaces(polygons: Sequence[Optional[np.ndarray]], max_edges: 
     b = np.full((N, max_edges), np.inf)
     A[:, :, 0] = 1.0
     for j, poly in enumerate(polygons):
-        if poly is None:
-            continue
-        Aj, bj = halfspaces(poly)
-        if len(bj) > max_edges:
-            raise ValueError('support polygon at knot %d has %d edges > max_polygon_edges %d'
-                             % (j, len(bj), max_edges))
-        A[j, :len(bj)] = Aj
-        A[j, len(bj):] = Aj[0]
-        b[j, :len(bj)] = bj
+        if poly is not None:
+            try:
+                A[j], b[j] = pad_halfspaces(*halfspaces(poly), max_edges)
+            except ValueError as e:
+                raise ValueError('knot %d: %s' % (j, e)) from None
     return A, b
+
+
+#: OSQP status values of (primal / dual) infeasibility, accurate and inaccurate
+INFEASIBLE_STATUS = (3, 4, 5, 6)
+#: a slack above this [m] counts as an active softened constraint
+SLACK_ACTIVE = 1e-4
 
 
 @dataclass
@@ -128,6 +144,10 @@ class DcmMpcOutput:
     solved: bool                 #: the QP was accepted (no fallback)
     fallback_used: bool          #: this tick used eq. (7)
     fallback_count: int          #: ticks that used eq. (7) since construction
+    infeasible_count: int        #: ticks OSQP called (primal or dual) infeasible since construction;
+                                 #: all false: the softened problem is always feasible
+    slack_max: float             #: largest ZMP-constraint slack of this solve [m] (0: hard (10) held)
+    slack_count: int             #: solved ticks with a slack > 1e-4 m since construction
     iterations: int              #: OSQP iterations
     solve_time: float            #: OSQP solve time [s] (its own clock)
     matrix_updated: bool         #: the constraint coefficients changed (KKT refactorization)
@@ -156,11 +176,14 @@ class DcmMpcController:
         self._QN = as_vec2('q_terminal', config.q_terminal)
         self.fallback = DcmInstantaneousController(fallback)
         self.fallback_count = 0
-        self.n_var = 4 * N + 2
+        self.infeasible_count = 0
+        self.slack_count = 0
+        self.n_var = 5 * N + 2
         self.n_eq = 2 * (N + 1)
-        self.n_con = self.n_eq + N * E
+        self.n_con = self.n_eq + N * E + N
         self._ixi = 0                 # offset of xi_0 in w
         self._ir = 2 * (N + 1)        # offset of r_0 in w
+        self._is = 4 * N + 2          # offset of s_0 in w
         self._build()
         self._r_prev = None
         self._inp = None
@@ -188,6 +211,9 @@ class DcmMpcController:
                 rows.append(i); cols.append(i); vals.append(2.0 * c * R[a])
                 if j < N - 1:
                     rows.append(i); cols.append(i + 2); vals.append(-2.0 * R[a])
+        for j in range(N):
+            rows.append(self._is + j); cols.append(self._is + j)
+            vals.append(2.0 * self.config.slack_weight)
         Pu = sp.coo_matrix((vals, (rows, cols)), shape=(self.n_var, self.n_var)).tocsc()
         Pu.sort_indices()
         self._P_upper = Pu
@@ -212,6 +238,10 @@ class DcmMpcController:
                     vals.append(1.0 if a == 0 else 0.5)
                     tag.append(len(ineq_pos))
                     ineq_pos.append((row, ir + 2 * j + a))
+                rows.append(row); cols.append(self._is + j); vals.append(-1.0); tag.append(-1)
+        for j in range(N):           # s_j >= 0
+            rows.append(self.n_eq + N * E + j); cols.append(self._is + j); vals.append(1.0)
+            tag.append(-1)
         nnz = len(vals)
         ids = sp.coo_matrix((np.arange(1, nnz + 1, dtype=float), (rows, cols)),
                             shape=(self.n_con, self.n_var)).tocsc()
@@ -229,8 +259,10 @@ class DcmMpcController:
         self._A = A
         self._Ax_current = None
         self._q = np.zeros(self.n_var)
-        self._l = np.concatenate([np.zeros(self.n_eq), np.full(N * E, -np.inf)])
-        self._u = np.concatenate([np.zeros(self.n_eq), np.full(N * E, np.inf)])
+        self._q[self._is:] = self.config.slack_linear_weight
+        self._l = np.concatenate([np.zeros(self.n_eq), np.full(N * E, -np.inf), np.zeros(N)])
+        self._u = np.concatenate([np.zeros(self.n_eq), np.full(N * E, np.inf),
+                                  np.full(N, np.inf)])
         c = self.config
         self._solver = osqp.OSQP()
         self._solver.setup(Pu, self._q, A, self._l, self._u, verbose=False,
@@ -290,11 +322,11 @@ class DcmMpcController:
         q = self._q
         W = np.vstack([np.tile(self._Q, (N, 1)), self._QN[None, :]])
         q[:ir] = (-2.0 * W * xr).reshape(-1)
-        q[ir:] = 0.0
+        q[ir:self._is] = 0.0
         q[ir:ir + 2] = -2.0 * self._R * self._r_prev
         self._l[0:2] = xi
         self._u[0:2] = xi
-        self._u[self.n_eq:] = bk.reshape(-1)
+        self._u[self.n_eq:self.n_eq + N * self.E] = bk.reshape(-1)
         Ax = Ak.reshape(-1)
         matrix_updated = self._Ax_current is None or not np.array_equal(Ax, self._Ax_current)
         if matrix_updated:
@@ -307,11 +339,17 @@ class DcmMpcController:
         status = str(res.info.status)
         ok = res.info.status_val == 1 or (self.config.accept_inaccurate
                                            and res.info.status_val == 2)
+        if res.info.status_val in INFEASIBLE_STATUS:
+            self.infeasible_count += 1
+        slack_max = 0.0
         if ok and res.x is not None and np.all(np.isfinite(res.x)):
             w = res.x
             r0 = w[ir:ir + 2].copy()
             xi_pred = w[:ir].reshape(N + 1, 2).copy()
-            r_pred = w[ir:].reshape(N, 2).copy()
+            r_pred = w[ir:self._is].reshape(N, 2).copy()
+            slack_max = max(0.0, float(np.max(w[self._is:])))
+            if slack_max > SLACK_ACTIVE:
+                self.slack_count += 1
             fallback_used = False
             self.fallback.reset()
         else:
@@ -326,6 +364,8 @@ class DcmMpcController:
         self._out = DcmMpcOutput(r_zmp_ref=r0, xi_error=xi - xr[0], status=status,
                                  solved=not fallback_used, fallback_used=fallback_used,
                                  fallback_count=self.fallback_count,
+                                 infeasible_count=self.infeasible_count, slack_max=slack_max,
+                                 slack_count=self.slack_count,
                                  iterations=int(res.info.iter),
                                  solve_time=float(res.info.solve_time),
                                  matrix_updated=matrix_updated, xi_pred=xi_pred, r_pred=r_pred)

@@ -24,8 +24,9 @@ import numpy as np
 from dcm_walking.control.dcm_instantaneous import (DcmInstantaneousConfig,
                                                     DcmInstantaneousController)
 from dcm_walking.control.dcm_mpc import DcmMpcConfig, DcmMpcController
+from dcm_walking.control.knots import KnotSampler
 from dcm_walking.control.lipm import lipm_omega
-from dcm_walking.control.polygon import centroid, halfspaces, support_polygon
+from dcm_walking.control.polygon import centroid, support_polygon
 from dcm_walking.control.zmp_com import StableDcmModel, ZmpComConfig, ZmpComController, planned_speed
 from dcm_walking.estimation.reanchor import planar_transform, reanchor
 from dcm_walking.estimation.state_estimator import (EstimatorInput, StateEstimate,
@@ -152,6 +153,9 @@ class PipelineOutput:
     mpc_status: str                   #: '' for the instantaneous law
     mpc_fallback_used: bool
     mpc_fallback_count: int
+    mpc_infeasible_count: int         #: ticks OSQP called infeasible (false: the QP is softened)
+    mpc_slack_count: int              #: solved ticks with an active ZMP-constraint slack
+    mpc_slack_max: float              #: this tick's largest slack [m]
     mpc_iterations: int
     rejected_inputs: int              #: total rejected sensor ticks
     timing: Dict[str, float] = field(default_factory=dict)  #: stage -> seconds (perf_counter)
@@ -177,12 +181,12 @@ class DcmControllerPipeline:
                     if config.dcm_controller == 'predictive' else None)
         self.zmp_com = ZmpComController(config.zmp_com)
         self.stable_dcm = StableDcmModel(self.omega, config.dt)
-        self._stride = int(round(config.mpc.knot_dt / config.dt))
+        self.knots = KnotSampler(config.mpc.n_knots, config.mpc.max_polygon_edges,
+                                 int(round(config.mpc.knot_dt / config.dt)), config.support_margin)
         self._ref: Optional[DcmReference] = None
         self._pending: Optional[DcmReference] = None
         self._standing = None
         self._initialized = False
-        self._hs_cache: Dict[bytes, tuple] = {}
         self._inp = None
         self._out = None
         self.last_reason = ''   #: reason of the last rejected sensor input ('' if accepted)
@@ -253,47 +257,9 @@ class DcmControllerPipeline:
             k = M - 1
         return ref, k
 
-    def _halfspaces(self, key: np.ndarray, lc: bool, rc: bool, lp, rp):
-        kb = key.tobytes()
-        hs = self._hs_cache.get(kb)
-        if hs is None:
-            poly = support_polygon(lp, rp, lc, rc, self.config.support_margin)
-            hs = halfspaces(poly)
-            if len(self._hs_cache) > 256:
-                self._hs_cache.clear()
-            self._hs_cache[kb] = hs
-        return hs
-
     def knot_constraints(self, ref: DcmReference, k: int):
-        """(xi_ref_knots (N+1, 2), A (N, E, 2), b (N, E)) sampled from ref every knot_dt from
-        index k (the last sample is held past the end). Polygons are computed once per run of
-        identical support (feet in contact and their poses) and cached."""
-        N, E = self.mpc.N, self.mpc.E
-        M = len(ref.xi)
-        idx = np.minimum(k + self._stride * np.arange(N + 1), M - 1)
-        xi_knots = np.asarray(ref.xi, float)[idx]
-        ik = idx[:N]
-        lc = np.asarray(ref.left_contact, bool)[ik]
-        rc = np.asarray(ref.right_contact, bool)[ik]
-        lp = np.asarray(ref.left_foot, float)[ik] * lc[:, None]
-        rp = np.asarray(ref.right_foot, float)[ik] * rc[:, None]
-        key = np.column_stack([lc, rc, lp, rp])
-        change = np.ones(N, dtype=bool)
-        change[1:] = np.any(key[1:] != key[:-1], axis=1)
-        starts = np.flatnonzero(change)
-        ends = np.append(starts[1:], N)
-        A = np.zeros((N, E, 2))
-        b = np.full((N, E), np.inf)
-        for s0, s1 in zip(starts, ends):
-            Aj, bj = self._halfspaces(key[s0], lc[s0], rc[s0], lp[s0], rp[s0])
-            ne = len(bj)
-            if ne > E:
-                raise ValueError('support polygon with %d edges > mpc.max_polygon_edges %d'
-                                 % (ne, E))
-            A[s0:s1, :ne] = Aj
-            A[s0:s1, ne:] = Aj[0]
-            b[s0:s1, :ne] = bj
-        return xi_knots, A, b
+        """The MPC's knot inputs at reference index k (control/knots.py)."""
+        return self.knots.sample(ref, k)
 
     def _measured_support(self, est: StateEstimate):
         z = est.zmp
@@ -364,22 +330,16 @@ class DcmControllerPipeline:
         # DCM law
         t0 = time.perf_counter()
         mpc_status, fb_used, fb_count, iters = '', False, 0, 0
+        infeasible, slack_count, slack_max = 0, 0, 0.0
         if self.mpc is None:
             self.inst.set_input(xi, xi_ref, xi_dot_ref, polygon_now)
             self.inst.advance()
             r_zmp_ref = self.inst.output().r_zmp_ref
         else:
             if stale:
-                N, E = self.mpc.N, self.mpc.E
-                xi_knots = np.tile(xi_ref, (N + 1, 1))
-                Aj, bj = halfspaces(polygon_now)
-                A = np.zeros((N, E, 2))
-                b = np.full((N, E), np.inf)
-                A[:, :len(bj)] = Aj
-                A[:, len(bj):] = Aj[0]
-                b[:, :len(bj)] = bj
+                xi_knots, A, b = self.knots.constant(xi_ref, polygon_now)
             else:
-                xi_knots, A, b = self.knot_constraints(ref, k)
+                xi_knots, A, b = self.knots.sample(ref, k)
             timing['mpc_assembly'] = time.perf_counter() - t0
             self.mpc.set_input(xi, xi_knots, xi_dot_ref, A, b)
             self.mpc.advance()
@@ -387,6 +347,8 @@ class DcmControllerPipeline:
             r_zmp_ref = mo.r_zmp_ref
             mpc_status, fb_used, fb_count, iters = (mo.status, mo.fallback_used,
                                                     mo.fallback_count, mo.iterations)
+            infeasible, slack_count, slack_max = (mo.infeasible_count, mo.slack_count,
+                                                  mo.slack_max)
         t1 = time.perf_counter()
         timing['dcm_controller'] = t1 - t0
 
@@ -417,6 +379,7 @@ class DcmControllerPipeline:
             com_dot_star=zo.xdot_star, walking=zo.walking, gain_blend=zo.blend, k_zmp=zo.k_zmp,
             k_com=zo.k_com, mpc_status=mpc_status, mpc_fallback_used=fb_used,
             mpc_fallback_count=fb_count, mpc_iterations=iters,
+            mpc_infeasible_count=infeasible, mpc_slack_count=slack_count, mpc_slack_max=slack_max,
             rejected_inputs=self.estimator.rejected_count, timing=timing)
         return True
 

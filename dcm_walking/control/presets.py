@@ -27,10 +27,11 @@ def instantaneous(**overrides) -> DcmInstantaneousConfig:
 
 
 def mpc(**overrides) -> DcmMpcConfig:
-    d = dict(dt=DT, com_height=COM_HEIGHT, gravity=GRAVITY, horizon=2.0, knot_dt=0.01,
-             q=(10.0, 10.0), r=(0.1, 0.1), q_terminal=(100.0, 100.0), max_polygon_edges=8,
+    d = dict(dt=DT, com_height=COM_HEIGHT, gravity=GRAVITY, horizon=2.0, knot_dt=0.05,
+             q=(10.0, 10.0), r=(0.02, 0.02), q_terminal=(100.0, 100.0), max_polygon_edges=8,
              max_iter=4000, time_limit=0.005, eps_abs=1e-5, eps_rel=1e-5, polishing=True,
-             warm_starting=True, accept_inaccurate=False)
+             warm_starting=True, accept_inaccurate=False, slack_weight=1e3,
+             slack_linear_weight=10.0)
     d.update(overrides)
     return DcmMpcConfig(**d)
 

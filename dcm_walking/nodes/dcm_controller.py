@@ -75,7 +75,9 @@ def read_config(P: Params) -> dict:
                        eps_abs=P.float('mpc.eps_abs'),
                        eps_rel=P.float('mpc.eps_rel'), polishing=P.bool('mpc.polishing'),
                        warm_starting=P.bool('mpc.warm_starting'),
-                       accept_inaccurate=P.bool('mpc.accept_inaccurate'), **common)
+                       accept_inaccurate=P.bool('mpc.accept_inaccurate'),
+                       slack_weight=P.float('mpc.slack_weight'),
+                       slack_linear_weight=P.float('mpc.slack_linear_weight'), **common)
     zc = ZmpComConfig(walking_k_zmp=_pair(P, 'zmp_com.walking_k_zmp'),
                       walking_k_com=_pair(P, 'zmp_com.walking_k_com'),
                       standing_k_zmp=_pair(P, 'zmp_com.standing_k_zmp'),
@@ -350,6 +352,9 @@ class DcmControllerNode:
                  ('k_zmp', '%.3f %.3f' % (out.k_zmp[0], out.k_zmp[1])),
                  ('planned_speed_mps', '%.3f' % self.pipe.zmp_com.planned_speed),
                  ('mpc_status', out.mpc_status), ('mpc_fallback_count', out.mpc_fallback_count),
+                 ('mpc_infeasible_count', out.mpc_infeasible_count),
+                 ('mpc_slack_count', out.mpc_slack_count),
+                 ('mpc_slack_max_m', '%.5f' % out.mpc_slack_max),
                  ('rejected_inputs', out.rejected_inputs),
                  ('reference_timeouts', self.gate.reference_timeouts)]
         for stage in ('estimation', 'dcm_controller', 'zmp_com'):

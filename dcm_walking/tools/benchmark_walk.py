@@ -1,17 +1,19 @@
 """Walking benchmarks through the real node graph: Table I (max straight speed) and timing.
 
-    benchmark.py table1 [--sensors ideal|realistic] [--distance 5] [--out DIR]
+    benchmark.py table1 [--seeds 0 1 2] [--sensors ideal|realistic] [--distance 5] [--out DIR]
     benchmark.py timing [--speed 0.3] [--duration 10] [--out DIR]
 
 table1: for each of the paper's four architectures, the maximum commanded straight forward speed
 at which iCub walks --distance metres without falling, found by a coarse grid of speeds, then a
-bisection between the last success and the first failure down to --resolution. A trial succeeds
+bisection between the last success and the first failure down to --resolution. A speed passes
+only when it passes with every sensor-noise seed of --seeds (default 0 1 2). A trial succeeds
 when the robot did not fall, walked at least --distance forward, and its steady speed (forward
 speed over the walking phase without its first 2 s, the start from standing) reached
 --speed-tolerance of the commanded one (so a goal the planner saturates does not count as
 reached). A trial walks for --distance / (--speed-tolerance x speed) seconds: long enough for the
 distance at the slowest accepted speed. Every trial is a `walk.py` run whose bag stays in the output folder;
-table1.json lists them all.
+table1.json lists them all, with the MPC's infeasible / fallback / slack tick counts per trial and
+per row.
 """
 from __future__ import annotations
 
@@ -37,7 +39,7 @@ def _commit() -> str:
         return 'unknown'
 
 
-def run_trial(controller, mode, speed, a, out_dir, name, extra=()) -> dict:
+def run_trial(controller, mode, speed, a, out_dir, name, extra=(), seed=None) -> dict:
     """One walk.py run; returns its summary (plus the trial's verdict)."""
     walk_s = a.distance / (a.speed_tolerance * speed)
     duration = a.start + walk_s + a.settle
@@ -47,6 +49,8 @@ def run_trial(controller, mode, speed, a, out_dir, name, extra=()) -> dict:
            '--out', out_dir, '--name', name, '--quiet']
     if a.sensors:
         cmd += ['--sensors', a.sensors]
+    if seed is not None:
+        cmd += ['--seed', str(seed)]
     if a.params:
         cmd += ['--params'] + list(a.params)
     cmd += list(extra)
@@ -68,7 +72,8 @@ def run_trial(controller, mode, speed, a, out_dir, name, extra=()) -> dict:
             'fell': fell, 'fall_time_s': s.get('fall_time_s'), 'distance_m': dist,
             'mean_speed_mps': mean_v, 'steady_speed_mps': steady_v, 'rms_dcm_m': s.get('rms_dcm_m'), 'rms_com_m': s.get('rms_com_m'),
             'rms_zmp_m': s.get('rms_zmp_m'), 'max_foot_position_error_m': s.get('max_foot_position_error_m'),
-            'steps_taken': s.get('steps_taken'), 'walk_exit_code': p.returncode, 'wall_time_s': wall,
+            'steps_taken': s.get('steps_taken'), 'seed': seed, 'mpc': s.get('mpc'),
+            'walk_exit_code': p.returncode, 'wall_time_s': wall,
             'run_dir': os.path.join(out_dir, name), 'bag': s.get('bag'),
             'error': None if ok_run else (p.stderr.strip().splitlines() or [''])[-1]}
 
@@ -79,24 +84,34 @@ def table1(a) -> int:
     combos = [c for c in COMBOS if not a.only or '%s/%s' % c[:2] in a.only]
     results = {'date': datetime.date.today().isoformat(), 'commit': _commit(),
                'sensors': a.sensors or 'params (realistic)', 'distance_m': a.distance,
-               'grid': a.grid, 'resolution': a.resolution, 'rows': [], 'trials': []}
+               'grid': a.grid, 'resolution': a.resolution, 'seeds': a.seeds, 'rows': [],
+               'trials': []}
     progress = _progress()
     for controller, mode, paper in combos:
         tag = '%s_%s' % (controller, mode)
         trials = []
 
         def trial(v):
-            name = '%s_v%.3f' % (tag, v)
-            if os.path.exists(os.path.join(out, name)):
-                name += '_%d' % int(time.time())
-            r = run_trial(controller, mode, v, a, out, name)
-            trials.append(r)
-            results['trials'].append(r)
-            progress('%s/%s v=%.3f -> %s (dist %.2f m, steady %.3f m/s%s)'
-                     % (controller, mode, v, 'ok' if r['success'] else 'FAIL', r['distance_m'],
-                        r['steady_speed_mps'], ', fell at %.1f s' % r['fall_time_s'] if r['fall_time_s'] else ''))
-            _save(out, results)
-            return r['success']
+            # a speed passes only when every seed passes it; the first failing seed ends it
+            for seed in a.seeds:
+                name = '%s_v%.3f_s%d' % (tag, v, seed)
+                if os.path.exists(os.path.join(out, name)):
+                    name += '_%d' % int(time.time())
+                r = run_trial(controller, mode, v, a, out, name, seed=seed)
+                trials.append(r)
+                results['trials'].append(r)
+                mpc = r['mpc'] or {}
+                progress('%s/%s v=%.3f seed %d -> %s (dist %.2f m, steady %.3f m/s%s%s)'
+                         % (controller, mode, v, seed, 'ok' if r['success'] else 'FAIL',
+                            r['distance_m'], r['steady_speed_mps'],
+                            ', fell at %.1f s' % r['fall_time_s'] if r['fall_time_s'] else '',
+                            ', MPC infeasible %s fallback %s slack %s' % (
+                                mpc.get('infeasible'), mpc.get('fallback'), mpc.get('slack'))
+                            if mpc else ''))
+                _save(out, results)
+                if not r['success']:
+                    return False
+            return True
 
         best, worst = None, None
         for v in a.grid:
@@ -117,9 +132,15 @@ def table1(a) -> int:
                     hi = mid
             best = lo
         fails = [t for t in trials if not t['success']]
+        mpc = [t['mpc'] for t in trials if t.get('mpc')]
         results['rows'].append({'controller': controller, 'mode': mode, 'paper_mps': paper,
                                 'ours_mps': best, 'first_failure_mps': min((t['speed_cmd'] for t in fails), default=None),
-                                'grid_exhausted': worst is None, 'trials': len(trials)})
+                                'first_failure_seed': min(fails, key=lambda t: t['speed_cmd'])['seed'] if fails else None,
+                                'grid_exhausted': worst is None, 'trials': len(trials),
+                                # summed over the row's trials (predictive rows only)
+                                'mpc_infeasible_ticks': sum(m.get('infeasible', 0) for m in mpc) if mpc else None,
+                                'mpc_fallback_ticks': sum(m.get('fallback', 0) for m in mpc) if mpc else None,
+                                'mpc_slack_ticks': sum(m.get('slack', 0) for m in mpc) if mpc else None})
         _save(out, results)
     md = markdown(results)
     with open(os.path.join(out, 'table1.md'), 'w') as f:
@@ -141,16 +162,23 @@ def _progress():
 
 
 def markdown(results) -> str:
-    lines = ['Table I: maximum straight walking speed (%s sensors, %.1f m without falling; date %s, commit %s)'
-             % (results['sensors'], results['distance_m'], results['date'], results['commit']), '',
-             '| Simplified model control | Whole-body QP control | Paper (m/s) | Ours (m/s) | first failure (m/s) |',
-             '|---|---|---|---|---|']
+    lines = ['Table I: maximum straight walking speed (%s sensors, %.1f m without falling, seeds %s; '
+             'date %s, commit %s)'
+             % (results['sensors'], results['distance_m'],
+                ' '.join(str(s) for s in results.get('seeds') or []) or 'params file',
+                results['date'], results['commit']), '',
+             '| Simplified model control | Whole-body QP control | Paper (m/s) | Ours (m/s) | first failure (m/s) '
+             '| MPC infeasible / fallback / slack ticks |',
+             '|---|---|---|---|---|---|']
     for r in results['rows']:
         ours = 'none (fails at %.3f)' % r['first_failure_mps'] if r['ours_mps'] is None else (
             '%.3f%s' % (r['ours_mps'], '+ (grid exhausted)' if r['grid_exhausted'] else ''))
-        ff = '-' if r['first_failure_mps'] is None else '%.3f' % r['first_failure_mps']
-        lines.append('| %s | %s | %.2f | %s | %s |' % (r['controller'].capitalize(), r['mode'].capitalize(),
-                                                       r['paper_mps'], ours, ff))
+        ff = '-' if r['first_failure_mps'] is None else '%.3f (seed %s)' % (
+            r['first_failure_mps'], r.get('first_failure_seed'))
+        mpc = ('-' if r.get('mpc_infeasible_ticks') is None else '%d / %d / %d' % (
+            r['mpc_infeasible_ticks'], r['mpc_fallback_ticks'], r['mpc_slack_ticks']))
+        lines.append('| %s | %s | %.2f | %s | %s | %s |' % (
+            r['controller'].capitalize(), r['mode'].capitalize(), r['paper_mps'], ours, ff, mpc))
     return '\n'.join(lines) + '\n'
 
 
@@ -270,6 +298,9 @@ def main(argv=None) -> int:
     t1.add_argument('--grid', type=float, nargs='+', default=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8],
                     help='coarse grid of speeds, increasing (m/s)')
     t1.add_argument('--resolution', type=float, default=0.01, help='bisection resolution (m/s)')
+    t1.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2], metavar='SEED',
+                    help='sensor-noise seeds; a speed passes only when every seed passes it '
+                         '(default 0 1 2)')
     t1.add_argument('--speed-tolerance', type=float, default=0.9,
                     help='a trial\'s steady speed (walking phase without its first 2 s) must reach this fraction of the commanded speed (default 0.9)')
     t1.add_argument('--start', type=float, default=1.0, help='sim time the walk starts (s)')
@@ -293,6 +324,8 @@ def main(argv=None) -> int:
             ap.error('--grid must be positive and increasing')
         if not 0.0 < a.speed_tolerance <= 1.0:
             ap.error('--speed-tolerance must be in (0, 1], not %g' % a.speed_tolerance)
+        if len(set(a.seeds)) != len(a.seeds) or any(v < 0 for v in a.seeds):
+            ap.error('--seeds must be distinct and >= 0')
         if a.distance <= 0.0 or a.resolution <= 0.0:
             ap.error('--distance and --resolution must be positive')
         return table1(a)
