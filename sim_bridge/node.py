@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from dcm_walking import validation
 from dcm_walking.nodes import tf
-from dcm_walking.nodes.common import (NS, Params, read_posture, Throttled, diag_cdr, pub, run_main, set_quat_xyzw,
+from dcm_walking.nodes.common import (load_config, NS, Params, read_posture, Throttled, diag_cdr, pub, run_main, set_quat_xyzw,
                                       set_stamp, set_vec, stamp_to_ns, sub)
 from dcm_walking.robot import icub
 from dcm_walking.ros import Node, ok, spin_once
@@ -106,7 +106,7 @@ def read_config(P: Params) -> BridgeConfig:
 class SimBridge:
     def __init__(self):
         self.node = n = Node('sim_bridge')
-        c = read_config(Params(n))
+        c = load_config(read_config, n)
         self.dt_ns, self.lockstep, mode = c.dt_ns, c.lockstep, c.mode
         self.lockstep_timeout, self.startup_subscribers = c.lockstep_timeout, c.startup_subscribers
         self.startup_imu_subscribers = c.startup_imu_subscribers

@@ -186,3 +186,38 @@ def test_main_exits_2_with_one_line(tmp_path):
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and f in lines[0] and 'dcm_controller' in lines[0] and 'k_dcm' in lines[0]
+
+
+def test_config_errors_are_separate_from_value_errors(monkeypatch, capfd):
+    """A ValueError while the configuration is built becomes a ConfigError naming the node
+    (exit 2, one line); a ValueError anywhere else is a bug and keeps its traceback."""
+    from dcm_walking import ros
+    from dcm_walking.errors import ConfigError
+    from dcm_walking.nodes.common import load_config, run_main
+
+    class FakeNode:
+        def get_name(self):
+            return 'wbc'
+
+    def bad_gain(P):
+        raise ValueError('kp must be > 1 on both axes, got [0.5 1.1]')
+
+    with pytest.raises(ConfigError, match=r'^node wbc: kp must be > 1'):
+        load_config(bad_gain, FakeNode())
+    assert issubclass(ros.ParameterError, ConfigError)
+    assert not issubclass(ConfigError, ValueError)
+
+    for name in ('init', 'shutdown', 'install_stop_signals'):
+        monkeypatch.setattr(ros, name, lambda *a, **k: None)
+
+    def make_config_error():
+        load_config(bad_gain, FakeNode())
+
+    assert run_main(make_config_error, lambda o: None, args=[]) == 2
+    assert "error: node wbc: kp must be > 1" in capfd.readouterr().err
+
+    def make_bug():
+        return int("not a number")   # a ValueError that is not a config error
+
+    with pytest.raises(ValueError, match='invalid literal'):
+        run_main(make_bug, lambda o: None, args=[])

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 
 from dcm_walking import contract
+from dcm_walking.errors import ConfigError
 from dcm_walking.ros import qos_from_contract
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
@@ -56,6 +57,18 @@ class Params:
 
     def done(self):
         self.node.check_parameters_complete()
+
+
+def load_config(read_config, node):
+    """read_config(Params(node)), with a ValueError raised while the configuration is built and
+    validated (a gain outside the paper's bounds, arrays of different lengths) turned into a
+    ConfigError naming the node. Errors after this point are not configuration errors."""
+    try:
+        return read_config(Params(node))
+    except ConfigError:
+        raise
+    except ValueError as e:
+        raise ConfigError('node %s: %s' % (node.get_name(), e)) from e
 
 
 def read_posture(P: Params):
@@ -218,9 +231,9 @@ def quat_xyzw(q) -> np.ndarray:
 
 
 def run_main(make, run, args=None) -> int:
-    """Standard node main: init the graph layer, `make()` the node (a configuration error -- bad
-    params file, unknown key, wrong type, gains outside the paper's bounds -- prints one line and
-    returns 2, nothing started), then `run(obj)` until Ctrl-C / SIGTERM (returns 0). `run` must
+    """Standard node main: init the graph layer, `make()` the node (a ConfigError -- bad params
+    file, unknown key, wrong type, gains outside the paper's bounds -- prints one line and
+    returns 2, nothing started; any other exception is a bug and keeps its traceback), then `run(obj)` until Ctrl-C / SIGTERM (returns 0). `run` must
     return once ros.ok() is False (the signals only request the stop; they raise nothing). Any
     other exception propagates with its traceback (non-zero exit), so the orchestrator stops the
     graph.
@@ -236,7 +249,7 @@ def run_main(make, run, args=None) -> int:
     try:
         try:
             obj = make()
-        except (ros.ParameterError, ValueError) as e:
+        except ConfigError as e:
             print('error: %s' % e, file=sys.stderr)
             return 2
         try:

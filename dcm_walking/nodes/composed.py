@@ -19,6 +19,8 @@ import faulthandler
 import importlib
 import sys
 
+from dcm_walking.errors import ConfigError
+
 # node name -> (module, class); construction order: the bridge last (its start barrier counts
 # the other nodes' readers)
 NODES = {'planner': ('dcm_walking.nodes.planner', 'PlannerNode'),

@@ -22,7 +22,7 @@ from dcm_walking.control.zmp_com import ZmpComConfig
 from dcm_walking.estimation.legged_odometry import LeggedOdometryConfig
 from dcm_walking.estimation.state_estimator import EstimatorInput, StateEstimatorConfig
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig, ZmpValidity
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_cdr, pub, wait_matched, quat_xyzw, run_main,
+from dcm_walking.nodes.common import (load_config, NS, Params, Throttled, diag_cdr, pub, wait_matched, quat_xyzw, run_main,
                                       stamp_to_ns, sub)
 from dcm_walking.nodes.refs import PointEncoder, TickGate, read_reference
 from dcm_walking.robot.icub import IcubModel
@@ -145,7 +145,7 @@ def _se3_parts(M: pin.SE3):
 class DcmControllerNode:
     def __init__(self):
         self.node = n = Node(NODE_NAME)
-        self.c = read_config(Params(n))
+        self.c = load_config(read_config, n)
         pc = self.c['pipeline']
         self.robot = IcubModel(self.c['robot_name'])
         self.pipe = DcmControllerPipeline(pc, self.robot)

@@ -26,7 +26,7 @@ import sys
 import numpy as np
 
 from dcm_walking import contract, validation
-from dcm_walking.nodes.common import (NS, Params, Throttled, diag_cdr, pub, quat_xyzw, run_main,
+from dcm_walking.nodes.common import (load_config, NS, Params, Throttled, diag_cdr, pub, quat_xyzw, run_main,
                                       set_quat_xyzw, set_stamp, stamp_to_ns, sub)
 from dcm_walking.nodes.refs import Reference, encode_reference_cdr
 from dcm_walking.planning import PAPER_PRESET, PlannerConfig, WalkingPlanner
@@ -154,7 +154,7 @@ def footsteps_message(steps, t_ns: int) -> Path:
 class PlannerNode:
     def __init__(self):
         self.node = n = Node(NODE_NAME)
-        self.c = read_config(Params(n))
+        self.c = load_config(read_config, n)
         self.planner = WalkingPlanner(self.c['planner'])
         w = self.c['foot_width']
         self.planner.initialize(InitialState(

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import importlib
 
-from dcm_walking.nodes.common import Params
+from dcm_walking.errors import ConfigError
+from dcm_walking.nodes.common import load_config
 from dcm_walking.ros._params import ParameterError, ParameterStore, parse_ros_args
 
 
@@ -37,10 +38,10 @@ class _ParamsOnlyNode:
 
 def read_node_config(module: str, argv: list):
     """The validated config of the node `module` (its own `read_config`) from the parameters in
-    argv (ROS arguments: --ros-args --params-file F ...). Raises ParameterError / ValueError."""
+    argv (ROS arguments: --ros-args --params-file F ...). Raises ConfigError."""
     mod = importlib.import_module(module)
     node = _ParamsOnlyNode(mod.NODE_NAME, argv)   # parses the files: YAML / layout errors
-    return mod.read_config(Params(node))
+    return load_config(mod.read_config, node)
 
 
 def node_config(module: str, argv: list):
@@ -48,7 +49,7 @@ def node_config(module: str, argv: list):
     one-line error)."""
     try:
         return read_node_config(module, argv), None
-    except (ParameterError, ValueError) as e:
+    except ConfigError as e:
         return None, '%s: %s' % (importlib.import_module(module).NODE_NAME, e)
 
 

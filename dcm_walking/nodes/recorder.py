@@ -32,7 +32,7 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-from dcm_walking.nodes.common import NS, Params, deep_qos, run_main
+from dcm_walking.nodes.common import load_config, NS, Params, deep_qos, run_main
 from dcm_walking.nodes.tf import TfEncoder, q_from_state, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, deserialize_message, get_message, spin, spin_once
@@ -73,7 +73,7 @@ def read_config(P: Params):
 class Recorder:
     def __init__(self):
         self.node = Node('recorder')
-        bag_path, topics, flush, compression, depth, tf_period, robot_name = read_config(Params(self.node))
+        bag_path, topics, flush, compression, depth, tf_period, robot_name = load_config(read_config, self.node)
         spec = contract.load()
         if os.path.exists(bag_path):
             raise ValueError('recorder: bag_path %s exists already; refusing to overwrite' % bag_path)

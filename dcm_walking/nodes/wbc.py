@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from dcm_walking import validation
-from dcm_walking.nodes.common import (read_posture, NS, Params, Throttled, diag_cdr, pub, wait_matched, quat_xyzw, run_main,
+from dcm_walking.nodes.common import (load_config, read_posture, NS, Params, Throttled, diag_cdr, pub, wait_matched, quat_xyzw, run_main,
                                       stamp_to_ns, sub)
 from dcm_walking.nodes.refs import TickGate, read_reference
 from dcm_walking.robot import icub
@@ -86,7 +86,7 @@ def _rz(a: float) -> np.ndarray:
 class WbcNode:
     def __init__(self):
         self.node = n = Node(NODE_NAME)
-        self.c = read_config(Params(n))
+        self.c = load_config(read_config, n)
         self.robot = IcubModel(self.c['robot_name'])
         self.ik = WholeBodyIK(self.robot, self.c['wbc'])   # raises naming an unknown joint/frame
         self.mode = self.c['wbc'].mode

@@ -22,6 +22,8 @@ from typing import Any
 
 import yaml
 
+from dcm_walking.errors import ConfigError
+
 __all__ = ['ParameterError', 'ParameterType', 'RosArgs', 'parse_ros_args', 'load_params_file',
            'type_of_value', 'check_value', 'yaml_value', 'Parameter',
            'ParameterStore', 'ParameterNotDeclaredError']
@@ -29,7 +31,7 @@ __all__ = ['ParameterError', 'ParameterType', 'RosArgs', 'parse_ros_args', 'load
 # (dcm_walking.ros.Node) and the middleware-free preflight of walk.py (nodes/preflight.py).
 
 
-class ParameterError(Exception):
+class ParameterError(ConfigError):
     """A parameter problem that must stop the node. str(e) is one line naming file, node, key."""
 
 
