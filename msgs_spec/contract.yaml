@@ -169,7 +169,7 @@ topics:
     rate_hz: 0
     frame: odom
     fields:
-      poses[i].header.stamp: impact (touch-down) time of step i; the first pose is each foot's initial stance.
+      poses[i].header.stamp: impact (touch-down) time of step i; poses are in time order, the first two are each foot's last footprint (its stance, or the one a swing foot left).
       poses[i].header.frame_id: the foot, l_sole or r_sole.
       poses[i].pose: sole pose in the world (odom) frame.
   /walking/reference:

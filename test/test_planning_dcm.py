@@ -189,3 +189,17 @@ def test_starts_and_ends_standing(plan, request):
     # feet side by side at nominal width
     assert abs(fl.yaw - fr.yaw) < 1e-9
     assert np.hypot(fl.x - fr.x, fl.y - fr.y) == pytest.approx(CFG.footsteps.nominal_step_width)
+
+
+@pytest.mark.parametrize("plan", PLANS)
+def test_footsteps_after_are_in_time_order(plan, request):
+    """/walking/footsteps: each foot's last footprint, then the later ones, by impact time; at
+    every time of the walk the first two are one per foot and nothing has landed in between."""
+    p = request.getfixturevalue(plan)
+    for t in np.arange(0.0, p.t_standing + 0.5, 0.05):
+        steps = p.footsteps_after(t)
+        times = [f.impact_time for f in steps]
+        assert times == sorted(times), t
+        assert {steps[0].foot, steps[1].foot} == {"left", "right"}
+        assert all(f.impact_time <= t for f in steps[:2]) or times[0] == 0.0
+        assert all(f.impact_time > t for f in steps[2:])

@@ -407,7 +407,8 @@ class WalkingPlanner:
         return sorted(self._footprints, key=lambda f: (f.impact_time, f.foot))
 
     def footsteps_after(self, t: float) -> list[Footstep]:
-        """Each foot's footprint in contact at t, then all later footprints (for /walking/footsteps)."""
+        """Each foot's last footprint at t (its stance, or the one a swing foot left), then all
+        later footprints, in time order of their impacts (for /walking/footsteps)."""
         self._check()
         out = []
         for side in ("left", "right"):
@@ -415,7 +416,7 @@ class WalkingPlanner:
             cur = [f for f in fs if f.impact_time <= t]
             out.append(cur[-1] if cur else fs[0])
         later = [f for f in self._footprints if f.impact_time > t]
-        return out + sorted(later, key=lambda f: f.impact_time)
+        return sorted(out, key=lambda f: f.impact_time) + sorted(later, key=lambda f: f.impact_time)
 
     def dcm_steps(self) -> list[DcmStep]:
         """The single-support steps of eq. (5) (per fragment), for tests and diagnostics."""
