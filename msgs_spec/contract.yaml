@@ -204,6 +204,18 @@ topics:
       points[0].transforms[com].translation / velocities[com].linear: x* (integrated) and xdot* of eq. (13), z = CoM height.
       points[0].transforms[zmp].translation: desired ZMP r_zmp_ref (eq. 7 or 12 output).
       points[0].transforms[base] / velocities[base]: estimated base (root_link) pose and twist (world axes) at t_k, used by the velocity-mode IK.
+  /walking/markers:
+    type: visualization_msgs/msg/MarkerArray
+    qos: default
+    publishers: [recorder]
+    subscribers: [viewer]
+    rate_hz: 2
+    frame: odom
+    units: m
+    fields:
+      markers[ns=footsteps]: LINE_LIST, one rectangle per planned footprint (its support polygon, the sole's rectangle); id 0 left (blue), id 1 right (red). From /walking/footsteps.
+      markers[ns=dcm|zmp|com]: LINE_STRIP of the last markers.history_s seconds; id 0 desired (DCM reference, the DCM law's desired ZMP, CoM reference), id 1 measured (estimated DCM, measured ZMP with gaps where it is invalid, estimated CoM at its height). From /walking/measured.
+      header.stamp: sim time of the /walking/measured sample that completed the period (every markers.period_s).
   /walking/measured:
     type: trajectory_msgs/msg/MultiDOFJointTrajectory
     qos: default

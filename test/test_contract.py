@@ -13,6 +13,7 @@
 import copy
 import glob
 import importlib
+import json
 import os
 import subprocess
 import time
@@ -365,3 +366,44 @@ def test_start_barrier_counts_the_imu_readers_of_the_run():
     assert readers() == 3
     ov['recorder']['topics'] = ['/joint_states']
     assert readers() == 2
+
+
+def test_foxglove_layout_names_only_contract_topics_and_measured_fields():
+    """docs/foxglove_layout.json: every topic it names is in the contract, and its plot paths
+    index /walking/measured by the contract's joint_names (dcm, dcm_ref, zmp, zmp_des)."""
+    import re
+    with open(os.path.join(ROOT, 'docs', 'foxglove_layout.json')) as f:
+        layout = json.load(f)
+    spec = contract.load()
+    named = set()
+
+    def walk(x):
+        if isinstance(x, dict):
+            for k, v in x.items():
+                if isinstance(k, str) and k.startswith('/'):
+                    named.add(k)
+                walk(v)
+        elif isinstance(x, list):
+            for v in x:
+                walk(v)
+        elif isinstance(x, str) and x.startswith('/'):
+            named.add(x.split('.', 1)[0])
+    walk(layout)
+    assert named and named <= set(spec), named - set(spec)
+    assert {'/walking/markers', '/tf', '/robot_description', '/walking/measured'} <= named
+    names = contract.reference_joint_names('/walking/measured')
+    plots = [c for k, c in layout['configById'].items() if k.startswith('Plot!')]
+    seen = set()
+    for c in plots:
+        for p in c['paths']:
+            m = re.fullmatch(r'/walking/measured\.points\[0\]\.transforms\[(\d+)\]\.translation\.[xy]',
+                             p['value'])
+            assert m, p['value']
+            label = names[int(m.group(1))]
+            seen.add(label)
+            assert ('ref' in p['label'] or 'desired' in p['label']) == (label in ('dcm_ref', 'zmp_des')), p
+    assert seen == {'dcm', 'dcm_ref', 'zmp', 'zmp_des'}
+    # every panel of the tree is configured
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node['first']) + leaves(node['second'])
+    assert set(leaves(layout['layout'])) == set(layout['configById'])

@@ -183,3 +183,56 @@ def test_two_identical_lockstep_runs_give_identical_metrics(walk_runs, analyses)
     # the background-job run stopped its nodes as cleanly (SIGINT, not SIGKILL after 1.5 s)
     s2 = walk_runs[1].summary()
     assert s2['exit_codes'] == {n: 0 for n in NODES} and s2['truncated'] is False, s2['exit_codes']
+
+
+def test_markers_in_the_walk_bag_match_the_measured_paths_and_decode_in_foxglove(walk_runs):
+    """/walking/markers, written by the recorder every 0.5 s of sim time: its measured DCM path
+    is the /walking/measured DCM on the 20 ms grid, its footprints are the /walking/footsteps of
+    the plan; and Foxglove's own readers (test/js) decode it from the same bag."""
+    import glob
+    import shutil
+    import subprocess
+    from pathlib import Path
+    import numpy as np
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    from dcm_walking import contract
+    w = walk_runs[0]
+    measured, arrays, steps = {}, [], None
+    names = contract.reference_joint_names('/walking/measured')
+    with AnyReader([Path(w.bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        for c, _, raw in r.messages(connections=[c for c in r.connections if c.topic in (
+                '/walking/markers', '/walking/measured', '/walking/footsteps')]):
+            m = r.deserialize(raw, c.msgtype)
+            if c.topic == '/walking/measured':
+                t = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                v = m.points[0].transforms[names.index('dcm')].translation
+                measured[t] = (v.x, v.y)
+            elif c.topic == '/walking/footsteps':
+                steps = m
+            else:
+                arrays.append(m)
+    assert 7 <= len(arrays) <= 9, len(arrays)          # 4 s of sim time, one per 0.5 s
+    last = {(mk.ns, mk.id): mk for mk in arrays[-1].markers}
+    assert set(last) == {('footsteps', 0), ('footsteps', 1), ('dcm', 0), ('dcm', 1), ('zmp', 0),
+                         ('zmp', 1), ('com', 0), ('com', 1)}
+    t_last = arrays[-1].markers[0].header.stamp.sec * 10**9 + arrays[-1].markers[0].header.stamp.nanosec
+    grid = [t for t in sorted(measured) if t % 20_000_000 == 0 and t <= t_last][-len(last[('dcm', 1)].points):]
+    got = np.array([[p.x, p.y] for p in last[('dcm', 1)].points])
+    np.testing.assert_allclose(got, [measured[t] for t in grid], atol=1e-12)
+    n_left = sum(1 for p in steps.poses if p.header.frame_id == 'l_sole')
+    assert len(last[('footsteps', 0)].points) == 8 * n_left   # 4 segments of 2 points each
+    # Foxglove's decoding path
+    js_dir = os.path.join(os.path.dirname(__file__), 'js')
+    if shutil.which('node') is None or not os.path.isdir(os.path.join(js_dir, 'node_modules', '@mcap')):
+        pytest.skip('node or test/js/node_modules missing: Foxglove decoder part not run')
+    mcap = glob.glob(os.path.join(w.bag, '*.mcap'))[0]
+    p = subprocess.run(['node', 'read_bag.mjs', mcap], cwd=js_dir, capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)['topics']['/walking/markers']
+    assert d['type'] == 'visualization_msgs/msg/MarkerArray' and d['count'] == len(arrays)
+    first = d['first']['markers']
+    assert [(x['ns'], x['id'], x['type']) for x in first] == [
+        (mk.ns, mk.id, mk.type) for mk in arrays[0].markers]
+    assert first[2]['header']['frame_id'] == 'odom'

@@ -13,35 +13,44 @@ Parameters (params/dcm_walking.yaml, section `recorder`):
   history_depth (int)     reader history per topic
   tf_period_s (float)     /tf written into the bag every this much sim time (from the states)
   robot_name (str)        URDF of the /tf links
+  markers.*               /walking/markers: period_s, history_s, sample_period_s, line_width
 
 /tf and /tf_static are not subscribed: tf2_msgs is not on the package index, so rclpy may have
 no TFMessage. The recorder writes them itself, from the /joint_states and /ground_truth/odom of
 the same stamp (dcm_walking/nodes/tf.py), so every bag shows the robot walking in Foxglove
-whether or not the live /tf exists.
+whether or not the live /tf exists. /walking/markers is made here too, from the recorded
+/walking/measured and /walking/footsteps (dcm_walking/nodes/markers.py): written into the bag and
+published live.
 """
 from __future__ import annotations
 
 import os
-import struct
 import time
 
 from dcm_walking import contract
 from dcm_walking.bag import BagWriter
 from dcm_walking.bag.cdr import make_cdr_normalizer
-import numpy as np
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
 
-from dcm_walking.nodes.common import load_config, NS, Params, deep_qos, run_main
-from dcm_walking.nodes.tf import TfEncoder, q_from_state, tf_message_cdr
+from dcm_walking.nodes import markers
+from dcm_walking.nodes.common import load_config, NS, Params, deep_qos, pub, run_main
+from dcm_walking.nodes.tf import TfFromStates, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
-from dcm_walking.ros import Node, deserialize_message, get_message, spin, spin_once
+from dcm_walking.ros import Node, get_message, spin, spin_once
+from dcm_walking.viz.markers import MarkersConfig
 
 
 NODE_NAME = 'recorder'
 TF_TOPICS = ('/tf', '/tf_static')
-_STAMP = struct.Struct('<iI')
 TF_SOURCES = {'/joint_states': 'js', '/ground_truth/odom': 'odom'}   # /tf is made from these
+MADE_HERE = TF_TOPICS + (markers.TOPIC,)                                # not subscribed
+
+
+def _needs(made: str, topics, sources) -> None:
+    missing = [t for t in sources if t not in topics]
+    if made in topics and missing:
+        raise ValueError('recording %s needs %s recorded too (the recorder makes %s from them)'
+                         % (made, ', '.join(missing), made))
 
 
 def read_config(P: Params):
@@ -52,6 +61,9 @@ def read_config(P: Params):
     depth = P.int('history_depth')
     tf_period = P.float('tf_period_s')
     robot_name = P.str('robot_name')
+    mk = MarkersConfig(period_s=P.float('markers.period_s'), history_s=P.float('markers.history_s'),
+                       sample_period_s=P.float('markers.sample_period_s'),
+                       line_width=P.float('markers.line_width'))
     P.done()
     spec = contract.load()
     if topics == ['*']:
@@ -67,29 +79,31 @@ def read_config(P: Params):
         raise ValueError('history_depth must be >= 1, got %d' % depth)
     if not tf_period > 0:
         raise ValueError('tf_period_s must be > 0, got %r' % tf_period)
-    return bag_path, topics, flush, compression, depth, tf_period, robot_name
+    _needs('/tf', topics, TF_SOURCES)
+    _needs(markers.TOPIC, topics, markers.SOURCES)
+    return bag_path, topics, flush, compression, depth, tf_period, robot_name, mk
 
 
 class Recorder:
     def __init__(self):
         self.node = Node('recorder')
-        bag_path, topics, flush, compression, depth, tf_period, robot_name = load_config(read_config, self.node)
+        bag_path, topics, flush, compression, depth, tf_period, robot_name, mk = load_config(
+            read_config, self.node)
         spec = contract.load()
         if os.path.exists(bag_path):
             raise ValueError('recorder: bag_path %s exists already; refusing to overwrite' % bag_path)
         self.writer = BagWriter(bag_path, flush_period_s=flush, compression=compression)
         self.counts = {}
         self._subs = []
-        self.tf = None
+        self.tf = self.markers = self.p_markers = None
         if '/tf' in topics:
-            missing = [t for t in TF_SOURCES if t not in topics]
-            if missing:
-                raise ValueError('recording /tf needs %s recorded too (the recorder makes /tf from '
-                                 'them)' % ', '.join(missing))
             self.tf = TfFromStates(IcubModel(robot_name), int(round(tf_period * NS)))
+        if markers.TOPIC in topics:
+            self.markers = markers.MarkersFromTopics(mk)
+            self.p_markers = pub(self.node, MarkerArray, markers.TOPIC)
         for t in topics:
             self.writer.add_topic(t, spec[t].type, spec[t].qos)
-            if t in TF_TOPICS:
+            if t in MADE_HERE:
                 continue
             # the contract's reliability / durability (so the recorder matches every writer), but a
             # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
@@ -106,18 +120,28 @@ class Recorder:
             self.writer.write('/tf', data, time.time_ns())
             self.counts['/tf'] = self.counts.get('/tf', 0) + 1
 
+    def _markers_input(self, topic, raw: bytes):
+        out = self.markers.put(topic, raw)
+        if out is not None:
+            self.writer.write(markers.TOPIC, out[1], time.time_ns())
+            self.p_markers.publish(out[1])
+            self.counts[markers.TOPIC] = self.counts.get(markers.TOPIC, 0) + 1
+
     def _make_cb(self, topic, type_name):
         write = self.writer.write
         # rmw_fastrtps may hand over 4 bytes per empty 8-byte sequence past the message's end
         # (e.g. JointState effort=[]); rosbags refuses those, so cut them (bag/cdr.py)
         normalize = make_cdr_normalizer(type_name)
         tf_key = TF_SOURCES.get(topic) if self.tf is not None else None
+        to_markers = self.markers is not None and topic in markers.SOURCES
 
         def cb(data):
             data = normalize(bytes(data))
             write(topic, data, time.time_ns())
             if tf_key is not None:
                 self._tf_input(tf_key, data)
+            if to_markers:
+                self._markers_input(topic, data)
             self.counts[topic] = self.counts.get(topic, 0) + 1
         return cb
 
@@ -139,42 +163,6 @@ class Recorder:
         if not self.writer.closed:
             self.writer.close()
             self.node.get_logger().info('bag closed: %d messages' % sum(self.counts.values()))
-
-
-class TfFromStates:
-    """/tf bytes from a /joint_states and a /ground_truth/odom of the same stamp, at most every
-    period_ns of sim time (stamps on the period grid, so runs are reproducible)."""
-
-    def __init__(self, robot: IcubModel, period_ns: int):
-        self.robot, self.period_ns = robot, period_ns
-        self.encoder = TfEncoder(robot.body_names())
-        self.pending = {}     # stamp -> {'js': msg, 'odom': msg}
-        self.next_ns = 0
-
-    def put(self, key, raw: bytes):
-        """raw: the CDR of a /joint_states ('js') or /ground_truth/odom ('odom'); only those on
-        the period grid are deserialized."""
-        sec, nsec = _STAMP.unpack_from(raw, 4)     # header.stamp, the first field of both
-        t = sec * NS + nsec
-        if t < self.next_ns:
-            return None
-        got = self.pending.setdefault(t, {})
-        got[key] = deserialize_message(raw, JointState if key == 'js' else Odometry)
-        if len(got) < 2:
-            return None
-        for old in [k for k in self.pending if k <= t]:
-            del self.pending[old]
-        self.next_ns = (t // self.period_ns + 1) * self.period_ns
-        js, od = got['js'], got['odom']
-        p, q = od.pose.pose.position, od.pose.pose.orientation
-        names, pos = list(js.name), list(js.position)
-        if len(pos) != len(names) or not np.all(np.isfinite(pos)):
-            return None
-        try:
-            qv = q_from_state(self.robot, names, pos, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
-        except ValueError:     # unknown joint name: the bridge's own warning says which
-            return None
-        return self.encoder.encode(t, *self.robot.body_poses(qv))
 
 
 def main(args=None):

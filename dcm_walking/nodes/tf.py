@@ -8,10 +8,16 @@ bag from the /joint_states and /ground_truth/odom it records (see docs/design.md
 from __future__ import annotations
 
 import functools
+import struct
 
 import numpy as np
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
 
 from dcm_walking.nodes.common import NS
+from dcm_walking.ros import deserialize_message
+
+_STAMP = struct.Struct('<iI')
 
 
 @functools.lru_cache(maxsize=1)
@@ -94,3 +100,39 @@ def q_from_state(robot, names, positions, p_world_base, q_world_base_xyzw) -> np
     """pinocchio q = [p, quat xyzw, s] from a JointState (any order, by name) and a base pose."""
     s = robot.s_from_named(names, positions, robot.neutral_s())
     return np.concatenate([np.asarray(p_world_base, float), np.asarray(q_world_base_xyzw, float), s])
+
+
+class TfFromStates:
+    """/tf bytes from a /joint_states and a /ground_truth/odom of the same stamp, at most every
+    period_ns of sim time (stamps on the period grid, so runs are reproducible)."""
+
+    def __init__(self, robot, period_ns: int):
+        self.robot, self.period_ns = robot, period_ns
+        self.encoder = TfEncoder(robot.body_names())
+        self.pending = {}     # stamp -> {'js': msg, 'odom': msg}
+        self.next_ns = 0
+
+    def put(self, key, raw: bytes):
+        """raw: the CDR of a /joint_states ('js') or /ground_truth/odom ('odom'); only those on
+        the period grid are deserialized."""
+        sec, nsec = _STAMP.unpack_from(raw, 4)     # header.stamp, the first field of both
+        t = sec * NS + nsec
+        if t < self.next_ns:
+            return None
+        got = self.pending.setdefault(t, {})
+        got[key] = deserialize_message(raw, JointState if key == 'js' else Odometry)
+        if len(got) < 2:
+            return None
+        for old in [k for k in self.pending if k <= t]:
+            del self.pending[old]
+        self.next_ns = (t // self.period_ns + 1) * self.period_ns
+        js, od = got['js'], got['odom']
+        p, q = od.pose.pose.position, od.pose.pose.orientation
+        names, pos = list(js.name), list(js.position)
+        if len(pos) != len(names) or not np.all(np.isfinite(pos)):
+            return None
+        try:
+            qv = q_from_state(self.robot, names, pos, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+        except ValueError:     # unknown joint name: the bridge's own warning says which
+            return None
+        return self.encoder.encode(t, *self.robot.body_poses(qv))

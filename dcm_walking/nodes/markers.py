@@ -1,0 +1,75 @@
+"""/walking/markers from the recorded /walking/measured and /walking/footsteps (the recorder's
+side of dcm_walking/viz/markers.py): the recorder writes the MarkerArray into the bag and
+publishes it live, so every bag and every live view has it without another process."""
+from __future__ import annotations
+
+import struct
+from typing import Optional, Tuple
+
+import numpy as np
+from nav_msgs.msg import Path
+from scipy.spatial.transform import Rotation
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from dcm_walking.nodes.common import NS
+from dcm_walking.ros import deserialize_message
+from dcm_walking.viz.markers import (MEASURED_NAMES, MarkersConfig, PlannedStep, WalkingMarkers,
+                                     marker_array_cdr)
+
+TOPIC = '/walking/markers'
+SOURCES = ('/walking/measured', '/walking/footsteps')
+_STAMP = struct.Struct('<iI')
+
+
+class MarkersFromTopics:
+    """put(topic, raw CDR) -> (t_ns, MarkerArray CDR) when one is due, else None. Only the
+    /walking/measured samples on the marker sample grid are deserialized. A message without the
+    expected names or with the wrong sizes is skipped (the publishers warn about their inputs)."""
+
+    def __init__(self, config: MarkersConfig):
+        self.config = config
+        self.markers = WalkingMarkers(config)
+        marker_array_cdr(0, [], config.line_width)   # the typestore's first call takes ~0.7 s
+
+    def put(self, topic: str, raw: bytes) -> Optional[Tuple[int, bytes]]:
+        if topic == '/walking/footsteps':
+            self.markers.set_footsteps(footsteps_from_path(deserialize_message(raw, Path)))
+            return None
+        sec, nsec = _STAMP.unpack_from(raw, 4)       # header.stamp, the message's first field
+        t_ns = sec * NS + nsec
+        if self.markers.wants(t_ns):
+            values = measured_points(deserialize_message(raw, MultiDOFJointTrajectory))
+            if values is not None:
+                self.markers.add(t_ns, values)
+        if self.markers.due(t_ns):
+            return t_ns, marker_array_cdr(t_ns, self.markers.markers(), self.config.line_width)
+        return None
+
+
+def measured_points(msg) -> Optional[dict]:
+    """{name: (x, y, z)} of the MEASURED_NAMES in a /walking/measured message, None if absent."""
+    names = list(msg.joint_names)
+    if not msg.points or len(msg.points[0].transforms) != len(names):
+        return None
+    tr = msg.points[0].transforms
+    out = {}
+    for name in MEASURED_NAMES:
+        if name not in names:
+            return None
+        v = tr[names.index(name)].translation
+        out[name] = (v.x, v.y, v.z)
+    return out
+
+
+def footsteps_from_path(msg) -> list:
+    """PlannedSteps from a /walking/footsteps Path (frame_id l_sole / r_sole per pose)."""
+    steps = []
+    for ps in msg.poses:
+        foot = {'l_sole': 'left', 'r_sole': 'right'}.get(ps.header.frame_id)
+        p, q = ps.pose.position, ps.pose.orientation
+        if foot is None or not np.all(np.isfinite([p.x, p.y, p.z, q.x, q.y, q.z, q.w])):
+            continue
+        yaw = float(Rotation.from_quat([q.x, q.y, q.z, q.w]).as_euler('zyx')[0])
+        t = ps.header.stamp.sec + ps.header.stamp.nanosec * 1e-9
+        steps.append(PlannedStep(foot, t, p.x, p.y, p.z, yaw))
+    return steps
