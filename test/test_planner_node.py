@@ -93,14 +93,14 @@ def test_bad_imu_sample_is_skipped_but_releases_the_tick(node):
     p._on_goal(_goal(0, 0.3))
     p._on_imu(_imu(0))
     p._on_tick(_js(0))
-    h0 = p.heading.heading
+    h0 = p.tick.heading.heading
     p._on_tick(_js(500_000_000))
     p._on_imu(_imu(500_000_000, (math.nan, 0.0, 0.0, 1.0)))
     assert published == [0, 500_000_000]
-    assert p.heading.heading == h0           # held
+    assert p.tick.heading.heading == h0           # held
     p._on_tick(_js(1_000_000_000))
     p._on_imu(_imu(1_000_000_000, (0.0, 0.0, 0.0, 0.0)))   # not a unit quaternion
     assert published == [0, 500_000_000, 1_000_000_000]
     assert any('NaN' in w or 'finite' in w for w in warnings)
     assert any('unit quaternion' in w for w in warnings)
-    assert np.isfinite(p.heading.heading)
+    assert np.isfinite(p.tick.heading.heading)

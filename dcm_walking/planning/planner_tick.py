@@ -1,0 +1,214 @@
+"""The planner node's tick logic, without ROS: goal queue, replan schedule, heading hold, fall
+detection and walking state (dcm_walking/nodes/planner.py only converts messages).
+
+Timing (deterministic in lockstep): replans happen on replan ticks t = m * replan_period of sim
+time, taken from the /joint_states stamps. Each replan applies every queued goal whose apply time
+is <= t, extends the plan and hands a sample of reference_duration to the sink. With the heading
+hold in lockstep, a replan whose goal walks waits for the IMU sample of its own stamp; standing
+or stopping replans do not wait (the heading is not used).
+
+Per input: queue_velocity / queue_pose (goals, stamped), imu(t, q), tick(t). Outputs go to a
+sink, at the moments they happen (so the order of messages is the node's):
+    sink.replan(t_ns, sample, footsteps)   a new reference
+    sink.state(t_ns)                       the walking state may have changed (publish it)
+    sink.warn(text, key)                   a rate-limited warning
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from dcm_walking import validation
+from dcm_walking.planning.footsteps import VelocityGoal
+from dcm_walking.planning.heading import GoalSender, HeadingFeedback
+from dcm_walking.planning.walking_state import Goal, WalkingStateTracker, check_goal_pose
+
+NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class PlannerTickConfig:
+    dt_ns: int                  #: control period [ns]
+    replan_ns: int              #: replan period [ns], a multiple of dt_ns
+    lockstep: bool              #: lockstep: missed replan ticks are replanned, not skipped
+    n_ref: int                  #: samples per reference
+    heading_enabled: bool       #: heading hold from the IMU
+    fall_tilt: float            #: [rad] pelvis tilt at which the state turns 'fallen'
+    prepare_duration: float     #: [s] 'preparing' before this
+    goal_pose_max_distance: float  #: [m]
+    history_s: float = 5.0      #: the plan is forgotten this far behind each replan [s]
+
+
+class PlannerTick:
+    def __init__(self, planner, heading: HeadingFeedback, imu_heading, config: PlannerTickConfig,
+                 sink, timers):
+        self.planner, self.heading, self.imu_heading = planner, heading, imu_heading
+        self.c, self.sink, self.timers = config, sink, timers
+        self.sender = GoalSender(planner, heading)
+        self.goals: List[tuple] = []   # (t_apply_ns, seq, kind, a, b, c) not yet applied:
+        #                               kind 'velocity' (vx, vy, wz) or 'pose' (x, y, yaw)
+        self._seq = 0
+        self.last_tick_ns = -1
+        self.next_replan_ns = 0
+        self.goal: Tuple[float, float, float] = (0.0, 0.0, 0.0)   # velocity goal (saturated)
+        self.pose_goal: Optional[Tuple[float, float, float]] = None
+        self.tracker = WalkingStateTracker(config.prepare_duration)
+        self.tracker.set_goal(Goal('velocity', self.goal, 0.0))
+        self.imu_ns = -1               # stamp of the last IMU sample taken in
+        self.deferred: List[int] = []  # replan ticks waiting for their IMU sample (lockstep)
+
+    # -- goals ------------------------------------------------------------------------------
+    def queue_velocity(self, t_ns: int, vx: float, vy: float, wz: float) -> Optional[str]:
+        """A /walking/cmd_vel goal applied at the first replan tick >= t_ns (0: the next one);
+        the reason when refused (non-finite), else None."""
+        reason = validation.finite((vx, vy, wz), '/walking/cmd_vel', 'twist')
+        if reason is not None:
+            return reason + '; previous goal kept'
+        self._queue(t_ns, ('velocity', vx, vy, wz))
+        return None
+
+    def queue_pose(self, t_ns: int, position, q_xyzw, frame_id: str, frame: str = 'odom'
+                   ) -> Optional[str]:
+        """A /walking/goal_pose: walk the unicycle (mid feet) to it, then stand; the reason when
+        refused (malformed or unreachable; the current goal is kept), else None."""
+        here = self.planner.state_at(max(self.last_tick_ns, 0) / NS)
+        mid = 0.5 * (np.asarray(here.p_world_lsole)[:2] + np.asarray(here.p_world_rsole)[:2])
+        goal, reason = check_goal_pose(*position, q_xyzw, frame_id, frame, mid,
+                                       self.c.goal_pose_max_distance)
+        if reason is not None:
+            return '/walking/goal_pose refused: %s; current goal kept' % reason
+        self._queue(t_ns, ('pose',) + tuple(goal))
+        return None
+
+    def _queue(self, t_ns, goal):
+        if t_ns == 0:
+            t_ns = max(self.last_tick_ns, 0)
+        self._seq += 1
+        self.goals.append((t_ns, self._seq) + goal)
+        self.goals.sort()
+
+    # -- sensors and ticks ------------------------------------------------------------------
+    def imu(self, t_ns: int, q_xyzw) -> None:
+        """An IMU orientation sample: heading hold, fall detection, then the replans it held."""
+        if t_ns <= self.imu_ns:
+            return
+        self.imu_ns = t_ns
+        try:
+            if self.c.heading_enabled:
+                self.heading.add_measurement(t_ns / NS, self.imu_heading.heading(q_xyzw))
+            if self.tracker.fallen_at is None and self.imu_heading.tilt(q_xyzw) > self.c.fall_tilt:
+                self.tracker.set_fallen(t_ns / NS)
+                self.sink.warn('fallen: the pelvis is tilted more than %.2f rad (t=%.3f s)'
+                               % (self.c.fall_tilt, t_ns / NS), 'fallen')
+                self.sink.state(t_ns)
+        except ValueError as e:
+            self.sink.warn('/imu/data: %s; sample skipped (heading held)' % e, 'imu')
+        if self.c.heading_enabled:
+            self._run_deferred(self.imu_ns)
+
+    def tick(self, t_ns: int) -> bool:
+        """A /joint_states stamp: the replan ticks up to it. False for an old stamp (ignored)."""
+        if t_ns <= self.last_tick_ns:
+            return False
+        self.last_tick_ns = t_ns
+        while self.next_replan_ns <= t_ns:
+            tr = self.next_replan_ns
+            self.next_replan_ns += self.c.replan_ns
+            if tr < t_ns and not self.c.lockstep:
+                continue  # real-time mode: a missed replan tick is simply skipped
+            self.deferred.append(tr)
+        if self.c.heading_enabled and self.c.lockstep:
+            # a replan that walks waits for its IMU sample; a later tick means that sample was lost
+            late = [tr for tr in self.deferred if self.imu_ns < tr < t_ns]
+            if late:
+                self.sink.warn('/imu/data: no sample stamped %.3f s by the next /joint_states; '
+                               'replanning with the heading measured so far' % (late[-1] / NS),
+                               'imu_lost')
+            self._run_deferred(max([self.imu_ns] + late))
+        else:
+            self._run_deferred(None)
+        return True
+
+    def _run_deferred(self, upto_ns):
+        """Replan the deferred ticks in order: those stamped <= upto_ns (None: all), and those
+        whose goal is zero (standing or stopping: the heading is not used, no need to wait for
+        it; so a run whose walk starts after t = 0 never waits for IMU sample 0)."""
+        while self.deferred and (upto_ns is None or self.deferred[0] <= upto_ns
+                                 or not HeadingFeedback.is_walking_goal(*self._goal_at(self.deferred[0]))):
+            self._replan(self.deferred.pop(0))
+
+    def _goal_at(self, t_ns: int):
+        """The user's goal in force at replan tick t_ns (before saturation)."""
+        due = [g for g in self.goals if g[0] <= t_ns]
+        if due and due[-1][2] == 'pose':
+            return (1.0, 0.0, 0.0)     # walking to a pose: a walking goal
+        return due[-1][3:] if due else (self.goal if self.pose_goal is None else (1.0, 0.0, 0.0))
+
+    def _apply_due_goals(self, t_ns: int) -> None:
+        t = t_ns / NS
+        while self.goals and self.goals[0][0] <= t_ns:
+            _, _, kind, a, b, c = self.goals.pop(0)
+            if kind == 'pose':
+                # the library's goal-pose mode (its speed, yaw-rate and step limits apply); a
+                # later velocity goal cancels it, a later pose replaces it
+                self.pose_goal = (a, b, c)
+                self.planner.set_goal_pose(a, b, c, t)
+                self.sender.sent = self.sender.sent_user = None
+                self.tracker.set_goal(Goal('pose', self.pose_goal, t))
+                continue
+            g, _ = self.planner.footstep_planner.saturate(VelocityGoal(forward=a, yaw_rate=c, lateral=b))
+            applied = (g.forward, g.lateral, g.yaw_rate)
+            if any(abs(x - y) > 1e-12 for x, y in zip(applied, (a, b, c))):
+                self.sink.warn('/walking/cmd_vel: goal (vx=%.3f, vy=%.3f, wz=%.3f) outside the '
+                               'limits; saturated to (%.3f, %.3f, %.3f)' % ((a, b, c) + applied),
+                               None)
+            self.goal, self.pose_goal = applied, None
+            self.tracker.set_goal(Goal('velocity', applied, t))
+
+    def _replan(self, t_ns: int) -> None:
+        t = t_ns / NS
+        with self.timers.stage('replan'):
+            self._apply_due_goals(t_ns)
+            if self.pose_goal is None:
+                self.sender.update(t, self.goal)   # + the heading correction (planning/heading.py)
+            self.planner.advance(t)                # also extends the plan to cover t + horizon
+        with self.timers.stage('sample'):
+            sample = self.planner.sample(t, self.c.n_ref, self.c.dt_ns / NS)
+            steps = self.planner.footsteps_after(t)
+        self.sink.replan(t_ns, sample, steps)
+        self.planner.forget_before(t - self.c.history_s)
+        self.sink.replanned(t_ns)
+
+    # -- walking state ----------------------------------------------------------------------
+    def plan_state(self, t: float):
+        """(standing, moving goal) of the plan at t: standing once the plan stands for good
+        (t >= its t_standing); a pose goal moves until the plan reaches it, a velocity goal
+        while it is not zero."""
+        standing = t >= self.planner.t_standing - 1e-9
+        if self.pose_goal is not None:
+            moving = not np.isfinite(self.planner.t_standing)   # not reached yet
+        else:
+            moving = abs(self.goal[0]) + abs(self.goal[1]) + abs(self.goal[2]) > 0
+        return standing, moving
+
+    def state(self, t: float) -> str:
+        return self.tracker.state(t, *self.plan_state(t))
+
+    def state_record(self, t_ns: int) -> Optional[dict]:
+        """The /walking/state record when the state changed at t_ns, else None."""
+        return self.tracker.update(t_ns / NS, *self.plan_state(t_ns / NS))
+
+    def diag_pairs(self) -> list:
+        pairs = [('goal_vx', '%.3f' % self.goal[0]), ('goal_vy', '%.3f' % self.goal[1]),
+                 ('goal_wz', '%.3f' % self.goal[2])]
+        if self.c.heading_enabled:
+            h = self.heading
+            pairs += [('heading_rad', '%.4f' % h.heading if h.heading is not None else 'none'),
+                      ('heading_error_rad', '%.4f' % h.last_error),
+                      ('heading_correction_radps', '%.4f' % h.last_correction)]
+        st = self.timers.stats.get('replan')
+        if st is not None and st.count:
+            pairs.append(('replan.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))
+        return pairs
