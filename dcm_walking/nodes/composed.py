@@ -74,7 +74,7 @@ def main(argv=None) -> int:
                 obj = getattr(importlib.import_module(module), cls)()
                 ros.add_to_executor(obj.node)
                 objs.append((name, obj))
-        except (ros.ParameterError, ValueError) as e:
+        except ConfigError as e:
             print('error: %s' % e, file=sys.stderr)
             return 2
         try:

@@ -22,6 +22,7 @@ from dcm_walking.control.zmp_com import ZmpComConfig
 from dcm_walking.estimation.legged_odometry import LeggedOdometryConfig
 from dcm_walking.estimation.state_estimator import EstimatorInput, StateEstimatorConfig
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig, ZmpValidity
+from dcm_walking.nodes.conversions import JointStateReader
 from dcm_walking.nodes.common import (load_config, NS, Params, Throttled, diag_cdr, pub, wait_matched, quat_xyzw, run_main,
                                       stamp_to_ns, sub)
 from dcm_walking.nodes.refs import PointEncoder, TickGate, read_reference
@@ -170,7 +171,7 @@ class DcmControllerNode:
         if self.use_gt:
             sub(n, Odometry, '/ground_truth/odom', self._on_gt)
         sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref, raw=True)
-        self._js_order = None
+        self.js = JointStateReader(self.robot)
         self.started = False
         self._matched = False
         self.ref = None
@@ -196,28 +197,11 @@ class DcmControllerNode:
 
     # -- inputs -------------------------------------------------------------------------------
     def _on_js(self, msg):
-        t = stamp_to_ns(msg.header.stamp)
-        n = len(msg.name)
-        reason = validation.first(
-            validation.length(msg.position, n, '/joint_states', 'position'),
-            validation.length(msg.velocity, n, '/joint_states', 'velocity'),
-            validation.finite(msg.position, '/joint_states', 'position'),
-            validation.finite(msg.velocity, '/joint_states', 'velocity'))
-        if reason is None and list(msg.name) != self._js_order:
-            reason = validation.known_names(msg.name, self.robot.joint_names, '/joint_states')
-            if reason is None and n != self.robot.nj:
-                reason = '/joint_states: %d joints, the model has %d; message dropped' % (n, self.robot.nj)
-            if reason is None:
-                self._js_order = list(msg.name)
-                self._js_idx = self.robot.joint_indices(self._js_order)
-        if reason is not None:
-            self.throttle.warn(reason + '; last valid estimate kept')
+        r = self.js.read(msg.name, msg.position, msg.velocity)
+        if isinstance(r, str):
+            self.throttle.warn(r + '; last valid estimate kept')
             return
-        s = np.empty(self.robot.nj)
-        s[self._js_idx] = msg.position
-        sd = np.empty(self.robot.nj)
-        sd[self._js_idx] = msg.velocity
-        self.gate.put('js', t, (s, sd))
+        self.gate.put('js', stamp_to_ns(msg.header.stamp), r)
         self._run()
 
     def _on_wrench(self, key, topic, msg):
