@@ -64,7 +64,7 @@ def test_bad_config_is_refused():
 
 
 def test_cdr_decodes_with_rclpy():
-    from rclpy.serialization import deserialize_message
+    from dcm_walking.ros import deserialize_message
     from visualization_msgs.msg import MarkerArray
     w = WalkingMarkers(cfg())
     w.set_footsteps([PlannedStep('left', 0.0, 0.0, 0.08, 0.0, 0.0)])
