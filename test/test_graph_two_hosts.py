@@ -106,11 +106,18 @@ def test_lockstep_walk_across_two_hosts_gives_the_one_host_metrics(tmp_path, hos
 
 
 def test_realtime_walk_across_two_hosts_does_not_fall(tmp_path, hosts):
+    """Real time (paced at --realtime-factor 0.3: this 2-core machine does not keep up with 1.0,
+    docs/performance.md) with sim_bridge across the veth link: no fall, and the distance and
+    DCM RMS within 10 % / 50 % of the same command in lockstep on one host (measured
+    2026-12-16: 0.897 against 0.889 m, DCM RMS 0.0208 against 0.0176 m)."""
     ctl, robot, _ = hosts
-    s = _walk(tmp_path, 'two_hosts_rt', ['--controller', 'instantaneous', '--mode', 'position', '--speed', '0.2',
-                                         '--duration', '10', '--realtime', '--realtime-factor', '0.5'],
+    args = ['--controller', 'instantaneous', '--mode', 'position', '--speed', '0.2', '--duration', '10']
+    ls = _walk(tmp_path, 'one_host_ls', args)
+    s = _walk(tmp_path, 'two_hosts_rt', args + ['--realtime', '--realtime-factor', '0.3'],
               ns=ctl, robot_ns=robot)
-    print('real time across two namespaces: rtf %.2f, deadline misses %s, distance %.2f m, DCM RMS %.4f m'
-          % (s['rtf'], s['deadline_misses'], s['distance_m'], s['rms_dcm_m']))
+    print('real time across two namespaces: rtf %.2f, deadline misses %s, distance %.3f m (lockstep '
+          '%.3f), DCM RMS %.4f m (lockstep %.4f)' % (s['rtf'], s['deadline_misses'], s['distance_m'],
+                                                    ls['distance_m'], s['rms_dcm_m'], ls['rms_dcm_m']))
     assert s['status'] == 'ok' and s['fell'] is False, s
-    assert s['distance_m'] > 1.0
+    assert abs(s['distance_m'] - ls['distance_m']) < 0.1 * ls['distance_m']
+    assert s['rms_dcm_m'] < 1.5 * ls['rms_dcm_m']
