@@ -87,7 +87,7 @@ recorder:
     tf_period_s: 0.02               # [s] sim time between the /tf messages the recorder writes from the states
     robot_name: iCubGazeboV2_7      # URDF whose links /tf carries
     markers:                        # /walking/markers (made and published by the recorder, when recorded)
-      period_s: 0.5                 # [s] sim time between MarkerArrays (each costs ~7 ms to encode)
+      period_s: 0.5                 # [s] sim time between MarkerArrays (each ~0.4 ms to build and encode)
       history_s: 5.0                # [s] length of the DCM / ZMP / CoM paths drawn
       sample_period_s: 0.02         # [s] path points this far apart
       line_width: 0.005             # [m]

@@ -78,3 +78,17 @@ def test_cdr_decodes_with_rclpy():
         assert got.header.stamp.nanosec == 500_000_000 and got.scale.x == 0.005
         np.testing.assert_allclose(np.reshape([[p.x, p.y, p.z] for p in got.points], (-1, 3)),
                                    want.points)
+
+
+def test_fast_cdr_is_byte_identical_to_rosbags():
+    from dcm_walking.viz.markers import marker_array_cdr_reference
+    w = WalkingMarkers(cfg())
+    w.set_footsteps([PlannedStep('left', 0.0, 0.0, 0.08, 0.0, 0.0),
+                     PlannedStep('left', 0.5, 0.1, 0.08, 0.0, 0.2)])
+    for k in range(150):
+        w.add(10 * MS * k, sample(k))
+    ms = w.markers()
+    assert any(len(m.points) == 0 for m in ms)         # an empty marker too (no right footprint)
+    for t_ns in (0, 1_500_000_000, 123_456_789_012):
+        assert marker_array_cdr(t_ns, ms, 0.005) == marker_array_cdr_reference(t_ns, ms, 0.005)
+    assert marker_array_cdr(0, [], 0.01) == marker_array_cdr_reference(0, [], 0.01)

@@ -29,7 +29,6 @@ class MarkersFromTopics:
     def __init__(self, config: MarkersConfig):
         self.config = config
         self.markers = WalkingMarkers(config)
-        marker_array_cdr(0, [], config.line_width)   # the typestore's first call takes ~0.7 s
 
     def put(self, topic: str, raw: bytes) -> Optional[Tuple[int, bytes]]:
         if topic == '/walking/footsteps':

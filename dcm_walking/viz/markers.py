@@ -14,6 +14,7 @@ MarkerArray is on the period grid (so lockstep runs are reproducible); markers()
 from __future__ import annotations
 
 import functools
+import struct
 from dataclasses import dataclass
 from typing import Dict, List, Sequence, Tuple
 
@@ -139,16 +140,76 @@ class WalkingMarkers:
         return out
 
 
+class _CdrWriter:
+    """Little-endian CDR (XCDR1, as ROS 2 writes it): alignment relative to the payload after the
+    4-byte encapsulation header."""
+
+    def __init__(self):
+        self.buf = bytearray(b'\x00\x01\x00\x00')
+
+    def align(self, n: int) -> None:
+        self.buf.extend(b'\x00' * (-(len(self.buf) - 4) % n))
+
+    def pack(self, fmt: str, *values, align: int) -> None:
+        self.align(align)
+        self.buf.extend(struct.pack('<' + fmt, *values))
+
+    def string(self, text: str) -> None:
+        b = text.encode() + b'\x00'
+        self.pack('I', len(b), align=4)
+        self.buf.extend(b)
+
+    def doubles(self, a: np.ndarray) -> None:
+        self.align(8)
+        self.buf.extend(np.ascontiguousarray(a, '<f8').tobytes())
+
+
+def marker_array_cdr(t_ns: int, markers: Sequence[Marker], line_width: float,
+                     frame_id: str = 'odom') -> bytes:
+    """visualization_msgs/msg/MarkerArray CDR (little endian), written field by field: ~0.1 ms
+    for the 8 markers of 251 points (rosbags' typestore: ~7 ms, rclpy's messages: ~12 ms).
+    Byte-identical to marker_array_cdr_reference (test/test_viz_markers.py)."""
+    w = _CdrWriter()
+    sec, nsec = int(t_ns // NS), int(t_ns % NS)
+    w.pack('I', len(markers), align=4)
+    for m in markers:
+        w.pack('iI', sec, nsec, align=4)                       # header.stamp
+        w.string(frame_id)
+        w.string(m.ns)
+        w.pack('iii', int(m.id), int(m.type), ADD, align=4)     # id, type, action
+        w.doubles(np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]))   # pose: identity
+        w.doubles(np.array([float(line_width), 0.0, 0.0]))       # scale
+        w.pack('ffff', *(float(c) for c in m.rgba), align=4)     # color
+        w.pack('iI', 0, 0, align=4)                              # lifetime: forever
+        w.pack('?', False, align=1)                              # frame_locked
+        pts = np.asarray(m.points, float).reshape(-1, 3)
+        w.pack('I', len(pts), align=4)
+        if len(pts):
+            w.doubles(pts)
+        w.pack('I', 0, align=4)                                  # colors: none
+        w.string('')                                             # texture_resource
+        w.pack('iI', sec, nsec, align=4)                         # texture.header.stamp
+        w.string('')                                             # texture.header.frame_id
+        w.string('')                                             # texture.format
+        w.pack('I', 0, align=4)                                  # texture.data
+        w.pack('I', 0, align=4)                                  # uv_coordinates
+        w.string('')                                             # text
+        w.string('')                                             # mesh_resource
+        w.string('')                                             # mesh_file.filename
+        w.pack('I', 0, align=4)                                  # mesh_file.data
+        w.pack('?', False, align=1)                              # mesh_use_embedded_materials
+    return bytes(w.buf)
+
+
 @functools.lru_cache(maxsize=1)
 def _typestore():
     from rosbags.typesys import Stores, get_typestore
     return get_typestore(Stores.ROS2_JAZZY)
 
 
-def marker_array_cdr(t_ns: int, markers: Sequence[Marker], line_width: float,
-                     frame_id: str = 'odom') -> bytes:
-    """visualization_msgs/msg/MarkerArray CDR (little endian) through rosbags' Jazzy typestore,
-    so no rclpy message class is needed (the recorder writes and publishes these bytes)."""
+def marker_array_cdr_reference(t_ns: int, markers: Sequence[Marker], line_width: float,
+                               frame_id: str = 'odom') -> bytes:
+    """The same MarkerArray through rosbags' Jazzy typestore (the reference encoding, for tests)."""
     ts = _typestore()
     T = ts.types
     stamp = T['builtin_interfaces/msg/Time'](sec=int(t_ns // NS), nanosec=int(t_ns % NS))
