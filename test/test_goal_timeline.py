@@ -1,0 +1,30 @@
+"""Random goal timelines (tools/goal_timeline.py): within the planner's limits of the shipped
+params, reproducible per seed, every kind of change drawn over 20 seeds, valid scenarios."""
+import os
+
+from dcm_walking.tools.goal_timeline import KINDS, GoalLimits, timeline
+from dcm_walking.tools.scenario import parse
+from helpers_graph import ROOT
+
+LIMITS = GoalLimits.from_params(os.path.join(ROOT, 'params', 'dcm_walking.yaml'))
+
+
+def test_timelines_stay_within_the_planner_limits_and_are_reproducible():
+    kinds = set()
+    for seed in range(20):
+        doc = timeline(seed, LIMITS)
+        assert doc == timeline(seed, LIMITS)
+        kinds |= set(doc['kinds'])
+        ts = [e['t'] for e in doc['events']]
+        assert ts == sorted(ts) and ts[0] == 1.0 and doc['duration'] >= ts[-1] + 3.0
+        assert doc['events'][-1]['cmd_vel'] == {'vx': 0.0, 'vy': 0.0, 'wz': 0.0}
+        for e in doc['events']:
+            c = e['cmd_vel']
+            assert -LIMITS.max_backward_speed - 1e-9 <= c['vx'] <= LIMITS.max_forward_speed + 1e-9
+            assert abs(c['vy']) <= LIMITS.max_lateral_speed + 1e-9
+            assert abs(c['wz']) <= LIMITS.max_yaw_rate + 1e-9
+        d = dict(doc)
+        d.pop('kinds')
+        parse(d, 'timeline %d' % seed)           # a valid scenario for walk.py --scenario
+    assert kinds == set(KINDS)
+    assert timeline(0, LIMITS) != timeline(1, LIMITS)
