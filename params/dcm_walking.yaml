@@ -104,6 +104,12 @@ planner:
     prepare_duration: 0.5           # [s] /walking/state is 'preparing' before this (= wbc.prepare_duration)
     fall_tilt: 0.6                  # [rad] /walking/state turns 'fallen' (latched) when the pelvis tilts more (IMU)
     state_every_ticks: 10           # check the walking state every N ticks (and at every replan); published on change
+    goal_ramp:
+      # Velocity goals as steps (false: the paper's behaviour, what Table I measured) or ramped at
+      # bounded rates, checked at each replan (planning/planner_tick.py). Random goal timelines fell
+      # 1-2 s after steps to and from 0.6 m/s (docs/limitations.md); not yet re-measured on Table I
+      enabled: false
+      max_acceleration: [0.4, 0.1, 0.5]   # [m/s^2, m/s^2, rad/s^2] forward, lateral, yaw rate
     goal_pose:
       max_distance: 20.0            # [m] a /walking/goal_pose farther than this from the robot is refused (unreachable)
     heading:

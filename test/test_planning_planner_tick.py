@@ -42,7 +42,7 @@ class FlatImu:
         return self.tilt_rad
 
 
-def make(heading=True, lockstep=True):
+def make(heading=True, lockstep=True, **tick_kw):
     with open(ROOT + '/params/dcm_walking.yaml') as f:
         d = yaml.safe_load(f)['planner']['ros__parameters']
     p = WalkingPlanner(PlannerConfig.from_dict(d['plan']))
@@ -53,7 +53,7 @@ def make(heading=True, lockstep=True):
                                        max_error=h['max_error'], filter_time_constant=h['filter_time_constant']))
     cfg = PlannerTickConfig(dt_ns=10 * MS, replan_ns=500 * MS, lockstep=lockstep, n_ref=261,
                             heading_enabled=heading, fall_tilt=0.6, prepare_duration=0.5,
-                            goal_pose_max_distance=20.0)
+                            goal_pose_max_distance=20.0, **tick_kw)
     sink, imu = Sink(), FlatImu()
     return PlannerTick(p, hf, imu, cfg, sink, StageTimers()), sink, imu
 
@@ -109,3 +109,25 @@ def test_tilted_imu_latches_fallen():
     imu.tilt_rad = 0.0
     tick.imu(2010 * MS, (0.0, 0.0, 0.0, 1.0))
     assert tick.state(2.01) == 'fallen'
+
+
+def test_goal_ramp_bounds_the_change_of_the_goal_per_replan():
+    """goal_ramp: 0 -> 0.6 m/s forward at 0.4 m/s^2 reaches 0.2, 0.4, 0.6 at the next replans;
+    a stop from there comes down as fast; yaw rate at its own limit. Off: the goal is a step."""
+    tick, sink, _ = make(heading=False, goal_ramp=True, goal_max_acceleration=(0.4, 0.1, 0.5))
+    tick.queue_velocity(0, 0.6, 0.0, 0.3)
+    sent = []
+    for k in range(0, 201):
+        tick.tick(10 * MS * k)
+        if k % 50 == 0:
+            sent.append(tick.sender.sent)
+    assert [round(g[0], 9) for g in sent[:5]] == [0.2, 0.4, 0.6, 0.6, 0.6]
+    assert [round(g[2], 9) for g in sent[:3]] == [0.25, 0.3, 0.3]
+    tick.queue_velocity(2010 * MS, 0.0, 0.0, 0.0)
+    for k in range(201, 351):
+        tick.tick(10 * MS * k)
+    assert round(tick.ramped[0], 9) == 0.0 and tick.goal == (0.0, 0.0, 0.0)
+    step, _, _ = make(heading=False)
+    step.queue_velocity(0, 0.6, 0.0, 0.0)
+    step.tick(0)
+    assert step.sender.sent[0] == 0.6

@@ -50,6 +50,8 @@ def read_config(P: Params) -> dict:
         fall_tilt=P.float('fall_tilt'),
         state_every=P.int('state_every_ticks'),
         goal_pose_max_distance=P.float('goal_pose.max_distance'),
+        goal_ramp=P.bool('goal_ramp.enabled'),
+        goal_max_acceleration=P.floats('goal_ramp.max_acceleration'),
         planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')),
         heading=HeadingConfig(enabled=P.bool('heading.enabled'), gain=P.float('heading.gain'),
                               max_correction=P.float('heading.max_correction'),
@@ -70,11 +72,16 @@ def read_config(P: Params) -> dict:
     if not 0.0 < c['fall_tilt'] < 3.1416 or c['goal_pose_max_distance'] <= 0.0:
         raise ValueError('fall_tilt must be in (0, pi) and goal_pose.max_distance > 0')
     c['dt_ns'], c['replan_ns'] = dt_ns, rp_ns
+    acc = c['goal_max_acceleration']
+    if len(acc) != 3 or not all(a > 0 for a in acc):
+        raise ValueError('goal_ramp.max_acceleration must be 3 values > 0 (forward, lateral, yaw '
+                         'rate), got %s' % (acc,))
     c['tick'] = PlannerTickConfig(
         dt_ns=dt_ns, replan_ns=rp_ns, lockstep=c['lockstep'],
         n_ref=int(round(c['reference_duration'] * NS / dt_ns)) + 1,
         heading_enabled=c['heading'].enabled, fall_tilt=c['fall_tilt'],
-        prepare_duration=c['prepare_duration'], goal_pose_max_distance=c['goal_pose_max_distance'])
+        prepare_duration=c['prepare_duration'], goal_pose_max_distance=c['goal_pose_max_distance'],
+        goal_ramp=c['goal_ramp'], goal_max_acceleration=tuple(acc))
     return c
 
 

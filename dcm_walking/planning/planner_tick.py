@@ -38,6 +38,9 @@ class PlannerTickConfig:
     fall_tilt: float            #: [rad] pelvis tilt at which the state turns 'fallen'
     prepare_duration: float     #: [s] 'preparing' before this
     goal_pose_max_distance: float  #: [m]
+    goal_ramp: bool = False     #: move the velocity goal towards the user's at bounded rates
+    goal_max_acceleration: Tuple[float, float, float] = (0.4, 0.1, 0.5)
+    #: [m/s^2, m/s^2, rad/s^2] per axis (forward, lateral, yaw rate), with goal_ramp
     history_s: float = 5.0      #: the plan is forgotten this far behind each replan [s]
 
 
@@ -53,6 +56,7 @@ class PlannerTick:
         self.last_tick_ns = -1
         self.next_replan_ns = 0
         self.goal: Tuple[float, float, float] = (0.0, 0.0, 0.0)   # velocity goal (saturated)
+        self.ramped: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # goal handed on (goal_ramp)
         self.pose_goal: Optional[Tuple[float, float, float]] = None
         self.tracker = WalkingStateTracker(config.prepare_duration)
         self.tracker.set_goal(Goal('velocity', self.goal, 0.0))
@@ -172,7 +176,8 @@ class PlannerTick:
         with self.timers.stage('replan'):
             self._apply_due_goals(t_ns)
             if self.pose_goal is None:
-                self.sender.update(t, self.goal)   # + the heading correction (planning/heading.py)
+                # + the heading correction (planning/heading.py)
+                self.sender.update(t, self._ramp() if self.c.goal_ramp else self.goal)
             self.planner.advance(t)                # also extends the plan to cover t + horizon
         with self.timers.stage('sample'):
             sample = self.planner.sample(t, self.c.n_ref, self.c.dt_ns / NS)
@@ -180,6 +185,14 @@ class PlannerTick:
         self.sink.replan(t_ns, sample, steps)
         self.planner.forget_before(t - self.c.history_s)
         self.sink.replanned(t_ns)
+
+    def _ramp(self) -> Tuple[float, float, float]:
+        """The goal moved from the last one handed on towards the user's, each axis by at most
+        its max acceleration x replan_period (the plan changes only at replan ticks)."""
+        dt = self.c.replan_ns / NS
+        self.ramped = tuple(r + float(np.clip(g - r, -a * dt, a * dt))
+                            for r, g, a in zip(self.ramped, self.goal, self.c.goal_max_acceleration))
+        return self.ramped
 
     # -- walking state ----------------------------------------------------------------------
     def plan_state(self, t: float):
@@ -190,7 +203,9 @@ class PlannerTick:
         if self.pose_goal is not None:
             moving = not np.isfinite(self.planner.t_standing)   # not reached yet
         else:
-            moving = abs(self.goal[0]) + abs(self.goal[1]) + abs(self.goal[2]) > 0
+            g = self.goal if not self.c.goal_ramp else tuple(
+                max(abs(a), abs(b)) for a, b in zip(self.goal, self.ramped))
+            moving = abs(g[0]) + abs(g[1]) + abs(g[2]) > 0
         return standing, moving
 
     def state(self, t: float) -> str:
