@@ -63,21 +63,27 @@ def test_unconstrained_first_zmp_equals_dense_least_squares():
     np.testing.assert_allclose(o.xi_pred[0], xi0, atol=1e-10)
 
 
-def test_constrained_solution_matches_independent_solver():
-    """Active ZMP constraints: compare with trust-constr on the condensed hard problem. A large
-    L1 slack weight makes the softened constraints exact (exact penalty)."""
-    m = small_mpc(horizon=0.2, knot_dt=0.04, r=(0.1, 0.1), slack_linear_weight=1e3)
+def far_reference_solve(m):
+    """One tick with the DCM reference far outside a foot (the ZMP constraints active): the
+    output, the condensed cost (H, g) and the foot's half-spaces (Ap, bp)."""
     N = m.N
     poly = foot_rectangle(0.0, 0.0, 0.3, 0.0)
-    xi_ref = np.tile([0.2, 0.1], (N + 1, 1))    # far outside: constraints active
+    xi_ref = np.tile([0.2, 0.1], (N + 1, 1))
     xi0, r_prev = np.array([0.01, 0.0]), np.zeros(2)
     m.reset(r_prev)
     A, b = polygons_to_halfspaces([poly] * N, m.E)
     m.set_input(xi0, xi_ref, np.zeros(2), A, b)
     m.advance()
-    o = m.output()
     H, g = condensed(m, xi0, r_prev, xi_ref)
-    Ap, bp = halfspaces(poly)
+    return (m.output(), H, g) + halfspaces(poly)
+
+
+def test_constrained_solution_matches_independent_solver():
+    """Active ZMP constraints: compare with trust-constr on the condensed hard problem. A large
+    L1 slack weight makes the softened constraints exact (exact penalty)."""
+    m = small_mpc(horizon=0.2, knot_dt=0.04, r=(0.1, 0.1), slack_linear_weight=1e3)
+    N = m.N
+    o, H, g, Ap, bp = far_reference_solve(m)
     A_all, b_all = np.kron(np.eye(N), Ap), np.tile(bp, N)
     res = minimize(lambda r: 0.5 * r @ H @ r + g @ r, np.zeros(2 * N), jac=lambda r: H @ r + g,
                    hess=lambda r: H, constraints=[LinearConstraint(A_all, -np.inf, b_all)],
@@ -94,16 +100,7 @@ def test_softened_solution_matches_independent_solver():
     m = small_mpc(horizon=0.2, knot_dt=0.04)
     c = m.config
     N = m.N
-    poly = foot_rectangle(0.0, 0.0, 0.3, 0.0)
-    xi_ref = np.tile([0.2, 0.1], (N + 1, 1))
-    xi0, r_prev = np.array([0.01, 0.0]), np.zeros(2)
-    m.reset(r_prev)
-    A, b = polygons_to_halfspaces([poly] * N, m.E)
-    m.set_input(xi0, xi_ref, np.zeros(2), A, b)
-    m.advance()
-    o = m.output()
-    H, g = condensed(m, xi0, r_prev, xi_ref)
-    Ap, bp = halfspaces(poly)
+    o, H, g, Ap, bp = far_reference_solve(m)
     E = len(bp)
     # z = [r (2N), s (N)]: A r_j - s_j <= b, s >= 0, cost + rho2 s^2 + rho1 s
     Hz = np.zeros((3 * N, 3 * N))

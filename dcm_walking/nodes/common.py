@@ -193,6 +193,13 @@ _U32 = struct.Struct('<I')
 _STAMP = struct.Struct('<iI')
 
 
+def cdr_header_stamp_ns(raw) -> int:
+    """header.stamp [ns] of a message's CDR whose first field is a std_msgs/Header (read after
+    the 4-byte encapsulation, without deserializing)."""
+    sec, nsec = _STAMP.unpack_from(raw, 4)
+    return sec * NS + nsec
+
+
 def diag_cdr(name: str, t_ns: int, state: str, level: int, pairs) -> bytes:
     """The CDR bytes of diag_msg(...) (DiagnosticArray, one status), written directly: 10-20 us
     against 170 us for building and converting the rosidl message, on every tick of every node.

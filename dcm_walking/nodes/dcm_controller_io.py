@@ -15,6 +15,7 @@ from dcm_walking.estimation.legged_odometry import LeggedOdometryConfig
 from dcm_walking.estimation.state_estimator import StateEstimatorConfig
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig, ZmpValidity
 from dcm_walking.nodes.common import NS, Params
+from dcm_walking.planning.geometry import quat_xyzw_to_yaw
 
 CMD_NAMES = contract.reference_joint_names('/walking/com_command')
 MEAS_NAMES = contract.reference_joint_names('/walking/measured')
@@ -98,16 +99,9 @@ def read_config(P: Params) -> dict:
     return c
 
 
-def _yaw(q_xyzw) -> np.ndarray:
-    """Yaw of xyzw quaternion(s) (..., 4), vectorized."""
-    q = np.asarray(q_xyzw, float)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
 def dcm_reference(ref) -> DcmReference:
     """The planner's /walking/reference (decoded) as the control layer's DcmReference."""
-    yl, yr = _yaw(ref.quat['l_sole']), _yaw(ref.quat['r_sole'])
+    yl, yr = quat_xyzw_to_yaw(ref.quat['l_sole']), quat_xyzw_to_yaw(ref.quat['r_sole'])
     return DcmReference(
         t0=ref.t0_ns / NS, dt=ref.dt_ns / NS, xi=ref.pos['dcm'][:, :2].copy(),
         xi_dot=ref.lin['dcm'][:, :2].copy(), com=ref.pos['com'][:, :2].copy(),

@@ -3,7 +3,6 @@ side of dcm_walking/viz/markers.py): the recorder writes the MarkerArray into th
 publishes it live, so every bag and every live view has it without another process."""
 from __future__ import annotations
 
-import struct
 from typing import Optional, Tuple
 
 import numpy as np
@@ -11,14 +10,13 @@ from nav_msgs.msg import Path
 from scipy.spatial.transform import Rotation
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from dcm_walking.nodes.common import NS
+from dcm_walking.nodes.common import cdr_header_stamp_ns
 from dcm_walking.ros import deserialize_message
 from dcm_walking.viz.markers import (MEASURED_NAMES, MarkersConfig, PlannedStep, WalkingMarkers,
                                      marker_array_cdr)
 
 TOPIC = '/walking/markers'
 SOURCES = ('/walking/measured', '/walking/footsteps')
-_STAMP = struct.Struct('<iI')
 
 
 class MarkersFromTopics:
@@ -34,8 +32,7 @@ class MarkersFromTopics:
         if topic == '/walking/footsteps':
             self.markers.set_footsteps(footsteps_from_path(deserialize_message(raw, Path)))
             return None
-        sec, nsec = _STAMP.unpack_from(raw, 4)       # header.stamp, the message's first field
-        t_ns = sec * NS + nsec
+        t_ns = cdr_header_stamp_ns(raw)
         if self.markers.wants(t_ns):
             values = measured_points(deserialize_message(raw, MultiDOFJointTrajectory))
             if values is not None:

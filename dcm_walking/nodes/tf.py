@@ -8,16 +8,13 @@ bag from the /joint_states and /ground_truth/odom it records (see docs/design.md
 from __future__ import annotations
 
 import functools
-import struct
 
 import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-from dcm_walking.nodes.common import NS
+from dcm_walking.nodes.common import NS, cdr_header_stamp_ns
 from dcm_walking.ros import deserialize_message
-
-_STAMP = struct.Struct('<iI')
 
 
 @functools.lru_cache(maxsize=1)
@@ -115,8 +112,7 @@ class TfFromStates:
     def put(self, key, raw: bytes):
         """raw: the CDR of a /joint_states ('js') or /ground_truth/odom ('odom'); only those on
         the period grid are deserialized."""
-        sec, nsec = _STAMP.unpack_from(raw, 4)     # header.stamp, the first field of both
-        t = sec * NS + nsec
+        t = cdr_header_stamp_ns(raw)
         if t < self.next_ns:
             return None
         got = self.pending.setdefault(t, {})

@@ -57,6 +57,13 @@ def point_in_foot(px, py, x, y, yaw, foot: FootGeometryConfig, tol: float = 1e-9
             & (np.abs(ly) <= foot.foot_width / 2 + tol))
 
 
+def quat_xyzw_to_yaw(q_xyzw) -> np.ndarray:
+    """Yaw (z-y-x convention) of unit quaternion(s) (..., 4), order x, y, z, w; vectorized."""
+    q = np.asarray(q_xyzw, float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
 def yaw_to_quat_xyzw(yaw) -> np.ndarray:
     """Quaternion(s) (..., 4), order x, y, z, w (ROS / scipy), of a rotation about world z."""
     h = 0.5 * np.asarray(yaw, float)

@@ -14,6 +14,7 @@ from typing import List, Optional
 import numpy as np
 import pinocchio as pin
 
+from dcm_walking.planning.geometry import quat_xyzw_to_yaw
 from dcm_walking.robot.icub import R_world_torso_upright, standing_posture
 from dcm_walking.wbc import (MinJerkJointInterpolator, PrepareRobotConfig, WbcReferences,
                              WholeBodyIK)
@@ -37,13 +38,6 @@ def se3(p, q_xyzw) -> pin.SE3:
     q = pin.Quaternion(float(q_xyzw[3]), float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2]))
     q.normalize()
     return pin.SE3(q.matrix(), np.asarray(p, float))
-
-
-def yaw_of(q_xyzw) -> float:
-    """Yaw of the unit quaternion q (xyzw), z-y-x (yaw, pitch, roll) convention: the closed form
-    of pin.rpy.matrixToRpy(R)[2] (equal to 1e-15; kept so runs stay bit-identical)."""
-    x, y, z, w = (float(v) for v in q_xyzw)
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
 
 
 class WbcTick:
@@ -98,7 +92,7 @@ class WbcTick:
             T_world_rsole=se3(ref.pos['r_sole'][k], ref.quat['r_sole'][k]),
             v_world_rsole=np.concatenate([ref.lin['r_sole'][k], ref.ang['r_sole'][k]]),
             R_world_torso=se3((0, 0, 0), ref.quat['torso'][k]).rotation @ self.R_torso_upright,
-            R_world_base=pin.utils.rpyToMatrix(0.0, 0.0, yaw_of(ref.quat['torso'][k])) @ self.R_base_walk)
+            R_world_base=pin.utils.rpyToMatrix(0.0, 0.0, float(quat_xyzw_to_yaw(ref.quat['torso'][k]))) @ self.R_base_walk)
         with timers.stage('ik'):
             reason = self.ik.set_input(refs, self._q_measured(s, base_p, base_q))
             self.ik.advance()
