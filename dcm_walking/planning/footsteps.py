@@ -95,6 +95,9 @@ class Footstep:
     y: float
     z: float
     yaw: float
+    #: mid-swing retargets of this landing by step adjustment: ((t, dx, dy), ...); x, y above
+    #: already include them (planning/step_adjustment.py; the swing blends each in from its t)
+    retargets: tuple = ()
 
     @property
     def position(self) -> np.ndarray:

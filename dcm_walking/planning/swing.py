@@ -37,13 +37,18 @@ class FootTrajectory:
         n = len(footprints)
         # phases: stance_0, swing_1, stance_1, swing_2, ...; phase start times t0
         t0, t1, p0, p1, swing = [], [], [], [], []
+        self.retargets = []   # (phase index, t, (dx, dy)): blended in from t to the impact
         for j, f in enumerate(footprints):
             if j > 0:
                 prev = footprints[j - 1]
                 t0.append(f.lift_off_time)
                 t1.append(f.impact_time)
                 a = np.array([prev.x, prev.y, prev.z, prev.yaw])
-                b = np.array([f.x, f.y, f.z, prev.yaw + float(wrap_angle(f.yaw - prev.yaw))])
+                # the swing as first planned; each retarget adds its shift from its time on
+                dx = sum(r[1] for r in f.retargets)
+                dy = sum(r[2] for r in f.retargets)
+                self.retargets += [(len(t0) - 1, float(r[0]), np.array([r[1], r[2]])) for r in f.retargets]
+                b = np.array([f.x - dx, f.y - dy, f.z, prev.yaw + float(wrap_angle(f.yaw - prev.yaw))])
                 p0.append(a)
                 p1.append(b)
                 swing.append(True)
@@ -87,6 +92,15 @@ class FootTrajectory:
         pose[:, 2] += zsw * bz
         vel[:, 2] += zsw * dz_du / T
         acc[:, 2] += zsw * ddz_du / T**2
+        for j, t_r, d in self.retargets:
+            # rest-to-rest from the retarget time to the impact: position and velocity continuous
+            m = (i == j) & (t > t_r)
+            if np.any(m):
+                Tr = self.t1[j] - t_r
+                br, dbr, ddbr = blend(np.clip((t[m] - t_r) / Tr, 0.0, 1.0), kind)
+                pose[m, :2] += br[:, None] * d
+                vel[m, :2] += (dbr / Tr)[:, None] * d
+                acc[m, :2] += (ddbr / Tr**2)[:, None] * d
         contact = ~(sw & (t > self.t0[i]) & (t < self.t1[i]))
         return {"pos": pose[:, :3], "yaw": pose[:, 3], "lin_vel": vel[:, :3], "yaw_rate": vel[:, 3],
                 "lin_acc": acc[:, :3], "yaw_acc": acc[:, 3], "contact": contact}

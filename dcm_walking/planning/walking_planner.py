@@ -23,16 +23,17 @@ the robot walks continuously; a zero goal keeps the closing step and the robot s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Optional
 
 import numpy as np
 
 from .config import PlannerConfig
-from .dcm import DcmStep, PiecewiseDcm
+from .dcm import KIND_DS, KIND_SS, DcmStep, PiecewiseDcm, hermite_cubic
 from .footsteps import (Footstep, GoalFn, PoseGoal, UnicycleFootstepPlanner, UnicycleState,
                         VelocityGoal, other_side)
 from .geometry import wrap_angle
+from .step_adjustment import StepAdjustmentConfig, landing_shift
 from .swing import FootTrajectory
 
 __all__ = ["SolePose", "InitialState", "PlanSample", "PlanState", "WalkingPlanner"]
@@ -322,6 +323,74 @@ class WalkingPlanner:
         self._t_walk_cover = steps[-1].lift_off_time if steps else t_m
         self._t_standing = t_end
         self.merge_times.append(float(t_m))
+        self._rebuild_feet()
+
+    # ---- step adjustment (planning/step_adjustment.py) --------------------------------------
+    def swing_at(self, t: float) -> Optional[Footstep]:
+        """The footprint whose swing is under way at t (lift-off <= t < impact), else None."""
+        self._check()
+        for f in self._footprints:
+            if f.lift_off_time is not None and f.lift_off_time <= t < f.impact_time:
+                return f
+        return None
+
+    def adjust_step(self, t: float, xi_measured, cfg: StepAdjustmentConfig) -> Optional[np.ndarray]:
+        """Step adjustment at t from the measured DCM (x, y): moves the landing of the foot in
+        swing, and every later footstep, by eq. (SA-1) within cfg's limits, and rebuilds the DCM
+        from t (it then passes through the measured DCM, up to the clipping). Returns the world
+        shift (2,), or None when nothing moved (double support, too late in the swing, below the
+        deadband)."""
+        self._check()
+        f = self.swing_at(t)
+        if f is None or f.impact_time - t < cfg.min_remaining_swing:
+            return None
+        step = [s for s in self._dcm.steps if abs(s.t_lift_off - f.lift_off_time) < 1e-9]
+        stance = [g for g in self._footprints if g.foot != f.foot and g.impact_time <= t]
+        i0 = int(np.searchsorted(self._dcm.t0, t, side="right")) - 1
+        if (not step or not stance or self._dcm.kind[i0] != KIND_SS
+                or i0 + 2 >= len(self._dcm.t0)):
+            return None
+        xi_ref = self._dcm.state(t)[0]
+        shift = landing_shift(cfg, self.omega, t, step[-1].tau, xi_measured, xi_ref, (f.x, f.y),
+                              (stance[-1].x, stance[-1].y), stance[-1].yaw, f.foot)
+        if shift is None:
+            return None
+        self._shift_from(t, f, shift)
+        return shift
+
+    def _shift_from(self, t: float, f: Footstep, d: np.ndarray) -> None:
+        """Move footprint f (in swing at t) and all later ones by d; rebuild the DCM from t.
+        The segments after t are those of the plan shifted by d (eq. (5) is linear in the ZMPs),
+        except the current single support (E + d, eq. (6)) and the DS cubic after it (its start
+        state follows the new exponential)."""
+        dx, dy = float(d[0]), float(d[1])
+        self._footprints = [
+            replace(g, x=g.x + dx, y=g.y + dy,
+                    retargets=g.retargets + ((float(t), dx, dy),) if g is f else g.retargets)
+            if g.impact_time >= f.impact_time - 1e-12 else g for g in self._footprints]
+        D = self._dcm
+        i0 = int(np.searchsorted(D.t0, t, side="right")) - 1
+        w = self.omega
+        r, E, tau = D.c[i0, 0], D.E[i0] + d, D.tau[i0]
+        segs = [(KIND_SS, float(t), np.stack([r, 0 * r, 0 * r, 0 * r]), E, tau)]
+        if i0 + 2 < len(D.t0):
+            t_imp, t_next = D.t0[i0 + 1], D.t0[i0 + 2]
+            ex = math.exp(w * (t_imp - tau))
+            nxt = D.evaluate_segment(i0 + 2, [t_next])
+            segs.append((KIND_DS, float(t_imp), hermite_cubic(r + E * ex, w * E * ex, nxt["xi"][0] + d,
+                                                               nxt["xi_dot"][0], t_next - t_imp),
+                         np.zeros(2), float(t_imp)))
+        for k in range(i0 + 2, len(D.t0)):
+            c = D.c[k].copy()
+            c[0] += d
+            segs.append((int(D.kind[k]), float(D.t0[k]), c, D.E[k].copy(), float(D.tau[k])))
+        com_t = D.state(t)[2]
+        steps = [s if s.t_lift_off < f.lift_off_time - 1e-9 else
+                 replace(s, xi_eos=s.xi_eos + d, r_next=s.r_next + d) if abs(s.t_lift_off - f.lift_off_time) < 1e-9
+                 else replace(s, r_zmp=s.r_zmp + d, xi_ios=s.xi_ios + d, xi_eos=s.xi_eos + d, r_next=s.r_next + d)
+                 for s in D.steps]
+        D.splice(t, segs, com_t, [])
+        D.steps = steps
         self._rebuild_feet()
 
     def forget_before(self, t: float) -> None:

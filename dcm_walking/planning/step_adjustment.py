@@ -1,0 +1,77 @@
+"""DCM-based step adjustment (beyond the paper; after Englsberger et al. 2015, Khadiv et al. 2016
+and the authors' later work): the landing of the foot in swing moves with the measured DCM error.
+
+In single support the ZMP stays on the stance foot r and the LIPM DCM diverges from it,
+xi(t') = r + (xi(t) - r) exp(omega (t' - t)). A DCM error e = xi_measured(t) - xi_ref(t) grows
+to e exp(omega (tau - t)) by tau, the end of the step (eq. (5)-(6): the DS midpoint after the
+impact). Moving the next footstep, and every later one, by
+
+    delta = e exp(omega (tau - t))                                                    (SA-1)
+
+shifts the eq. (5) recursion by delta from the next step on (it is linear in the ZMPs), so
+xi_eos' = xi_eos + delta and, by eq. (6), the new reference passes through the measured DCM at
+t: xi_ref'(t) = r + (xi_eos + delta - r) exp(omega (t - tau)) = xi_ref(t) + e. The plan absorbs
+the push and the robot steps it out; the DCM law (eq. (7) / (9)-(12)) handles what the step
+limits clip off.
+
+Only the landing position adapts (the step timing does not). Limits, in the stance sole frame:
+the landing stays within [-max_backward, max_forward] ahead of the stance foot and within
+[min_width, max_width] beside it (the feet never cross). Errors whose shift (SA-1) is below
+the deadband leave the plan alone: sensor noise (DCM RMS ~2 cm) times exp(omega T) would
+otherwise move every step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Optional
+
+import numpy as np
+
+__all__ = ["StepAdjustmentConfig", "landing_shift"]
+
+
+@dataclass(frozen=True)
+class StepAdjustmentConfig:
+    enabled: bool
+    deadband: float             #: [m] no adjustment while |delta| of (SA-1) is below this
+    min_remaining_swing: float  #: [s] the swing foot is not retargeted later than this before impact
+    max_forward: float          #: [m] landing ahead of the stance sole (stance frame x), at most
+    max_backward: float         #: [m] landing behind the stance sole, at most
+    min_width: float            #: [m] landing beside the stance sole (stance frame |y|), at least
+    max_width: float            #: [m] ... and at most
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.enabled, bool):
+            raise ValueError("StepAdjustmentConfig.enabled must be true or false")
+        for f in fields(self):
+            if f.name == "enabled":
+                continue
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise ValueError(f"StepAdjustmentConfig.{f.name} must be a finite number >= 0, got {v!r}")
+        if not self.min_width < self.max_width:
+            raise ValueError("StepAdjustmentConfig: min_width must be < max_width")
+
+
+def landing_shift(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
+                  xi_measured, xi_ref, p_world_landing, p_world_stance, yaw_world_stance: float,
+                  swing_side: str) -> Optional[np.ndarray]:
+    """The world-frame shift (2,) of the landing and later footsteps, eq. (SA-1) clipped to the
+    step limits; None when it is below the deadband (or the limits leave nothing)."""
+    e = np.asarray(xi_measured, float)[:2] - np.asarray(xi_ref, float)[:2]
+    delta = e * math.exp(omega * max(tau - t, 0.0))
+    if not np.all(np.isfinite(delta)) or float(np.linalg.norm(delta)) < cfg.deadband:
+        return None
+    c, s = math.cos(yaw_world_stance), math.sin(yaw_world_stance)
+    R = np.array([[c, -s], [s, c]])
+    stance = np.asarray(p_world_stance, float)[:2]
+    landing = np.asarray(p_world_landing, float)[:2]
+    d = R.T @ (landing + delta - stance)        # wanted landing in the stance sole frame
+    d[0] = min(max(d[0], -cfg.max_backward), cfg.max_forward)
+    sign = 1.0 if swing_side == "left" else -1.0   # the left foot lands on the stance's +y side
+    d[1] = sign * min(max(sign * d[1], cfg.min_width), cfg.max_width)
+    shift = R @ d + stance - landing
+    if float(np.linalg.norm(shift)) < 1e-4:
+        return None
+    return shift

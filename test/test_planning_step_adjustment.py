@@ -1,0 +1,159 @@
+"""DCM step adjustment (planning/step_adjustment.py): eq. (SA-1) against its closed form, the new
+plan through the measured DCM, C1 DCM / continuous CoM, ZMP and swing foot at the adjustment,
+the step limits, the deadband, and a closed LIPM loop that a push topples without it."""
+import math
+
+import numpy as np
+import pytest
+
+from dcm_walking.planning import PAPER_PRESET, InitialState, PlannerConfig, SolePose, WalkingPlanner
+from dcm_walking.planning.step_adjustment import StepAdjustmentConfig, landing_shift
+
+CFG = PlannerConfig.from_dict(PAPER_PRESET)
+W = CFG.dcm.omega
+SA = StepAdjustmentConfig(enabled=True, deadband=0.0, min_remaining_swing=0.05, max_forward=0.5,
+                          max_backward=0.5, min_width=0.10, max_width=0.6)
+
+
+def walking(speed=0.2, t_end=4.0):
+    p = WalkingPlanner(CFG)
+    p.initialize(InitialState(0.0, SolePose(0.0, 0.08, 0.0, 0.0), SolePose(0.0, -0.08, 0.0, 0.0), (0.0, 0.0)))
+    p.set_goal(speed, 0.0, 0.0, 0.5)
+    for k in range(0, int(round(t_end / 0.01)) + 1):
+        p.advance(k * 0.01)
+    return p
+
+
+def mid_swing(p, t_from):
+    f = next(f for f in p.footsteps() if f.lift_off_time is not None and f.lift_off_time > t_from)
+    return f, round(0.5 * (f.lift_off_time + f.impact_time), 2)
+
+
+def test_shift_is_sa1_and_the_new_plan_passes_through_the_measured_dcm():
+    p = walking()
+    f, t = mid_swing(p, 3.0)
+    old_steps = p.footsteps()
+    tau = next(s.tau for s in p.dcm_steps() if abs(s.t_lift_off - f.lift_off_time) < 1e-9)
+    before = p.sample_times(np.array([t - 0.2, t - 0.01]))
+    xi_ref = p.state_at(t).xi_ref[:2]
+    e = np.array([0.01, -0.015])
+    d = p.adjust_step(t, xi_ref + e, SA)
+    np.testing.assert_allclose(d, e * math.exp(W * (tau - t)), atol=1e-12)
+    # the reference now passes through the measured DCM at t
+    np.testing.assert_allclose(p.state_at(t).xi_ref[:2], xi_ref + e, atol=1e-9)
+    # the past is unchanged
+    after = p.sample_times(np.array([t - 0.2, t - 0.01]))
+    for name in ("xi_ref", "p_world_com", "p_world_lsole", "p_world_rsole"):
+        np.testing.assert_array_equal(getattr(before, name), getattr(after, name))
+    # this landing and every later footprint moved by d, the earlier ones did not
+    new_steps = p.footsteps()
+    assert len(new_steps) == len(old_steps)
+    for a, b in zip(old_steps, new_steps):
+        moved = a.impact_time >= f.impact_time
+        np.testing.assert_allclose([b.x - a.x, b.y - a.y], d if moved else [0.0, 0.0], atol=1e-12)
+        assert (a.impact_time, a.lift_off_time, a.yaw) == (b.impact_time, b.lift_off_time, b.yaw)
+
+
+def test_dcm_c1_com_zmp_and_swing_foot_continuous_after_an_adjustment():
+    p = walking()
+    f, t = mid_swing(p, 3.0)
+    p.adjust_step(t, p.state_at(t).xi_ref[:2] + np.array([0.02, 0.01]), SA)
+    D = p.dcm_trajectory
+    # C1 DCM and continuous CoM exactly at every segment boundary from the previous one to t
+    for i in range(1, len(D.t0)):
+        if D.t0[i] < t - 1.0:
+            continue
+        a, b = D.evaluate_segment(i - 1, D.t0[i]), D.evaluate_segment(i, D.t0[i])
+        for key in ("xi", "xi_dot", "com", "com_dot"):
+            if key != "com" and abs(D.t0[i] - t) < 1e-12:
+                continue   # at t the DCM jumps to the measured one (by design), so does xdot (eq. (3))
+            assert np.max(np.abs(a[key] - b[key])) < 1e-9, (key, D.t0[i])
+    # the CoM does not jump at t (it integrates the new DCM from the old CoM)
+    s = p.sample(t - 1e-6, 3, 1e-6)
+    assert np.max(np.abs(np.diff(s.p_world_com[:, :2], axis=0))) < 1e-6
+    # the swing foot: continuous position and velocity at t, lands on the moved footprint at rest
+    side = f.foot
+    for dt in (1e-4, 1e-6):
+        s = p.sample(t - dt, 3, dt)
+        pos = getattr(s, 'p_world_lsole' if side == 'left' else 'p_world_rsole')
+        vel = getattr(s, 'v_world_lsole' if side == 'left' else 'v_world_rsole')
+        assert np.max(np.abs(np.diff(pos, axis=0))) < 2 * dt, dt
+        assert np.max(np.abs(np.diff(vel, axis=0))) < 1e-2, dt
+    g = next(g for g in p.footsteps() if g.foot == side and g.impact_time == f.impact_time)
+    land = p.state_at(f.impact_time)
+    np.testing.assert_allclose(getattr(land, 'p_world_lsole' if side == 'left' else 'p_world_rsole')[:2],
+                               [g.x, g.y], atol=1e-12)
+    np.testing.assert_allclose(getattr(land, 'v_world_lsole' if side == 'left' else 'v_world_rsole'),
+                               0.0, atol=1e-12)
+
+
+def test_limits_and_deadband():
+    p = walking()
+    f, t = mid_swing(p, 3.0)
+    stance = [g for g in p.footsteps() if g.foot != f.foot and g.impact_time <= t][-1]
+    inward = -0.5 if f.foot == 'left' else 0.5
+    tight = StepAdjustmentConfig(True, 0.0, 0.05, 0.05, 0.05, 0.12, 0.2)
+    xi = p.state_at(t).xi_ref[:2]
+    d = p.adjust_step(t, xi + np.array([0.3, inward]), tight)
+    g = next(g for g in p.footsteps() if g.impact_time == f.impact_time and g.foot == f.foot)
+    assert abs(g.y - stance.y) == pytest.approx(0.12)     # never closer than min_width
+    assert g.x - stance.x == pytest.approx(0.05)          # never further than max_forward
+    assert d is not None
+    # below the deadband, and too late in the swing: nothing moves
+    q = walking()
+    f, t = mid_swing(q, 3.0)
+    steps = q.footsteps()
+    big = StepAdjustmentConfig(True, 0.05, 0.05, 0.5, 0.5, 0.1, 0.6)
+    assert q.adjust_step(t, q.state_at(t).xi_ref[:2] + 0.001, big) is None
+    late = f.impact_time - 0.02
+    assert q.adjust_step(late, q.state_at(late).xi_ref[:2] + 0.05, SA) is None
+    assert q.footsteps() == steps
+
+
+def test_landing_shift_rotates_with_the_stance_foot():
+    cfg = StepAdjustmentConfig(True, 0.0, 0.0, 0.1, 0.1, 0.1, 0.3)
+    # stance facing +y (yaw pi/2): forward is +y, the left foot lands at -x of a right stance
+    d = landing_shift(cfg, W, 0.0, 0.0, (0.0, 1.0), (0.0, 0.0), (-0.14, 0.0), (0.0, 0.0), math.pi / 2, 'left')
+    np.testing.assert_allclose(d, [0.0, 0.1], atol=1e-12)   # clipped at max_forward along +y
+
+
+def simulate_push(adjust: bool, push_dv):
+    """LIPM (xi_dot = omega (xi - r)) with the plan's ZMP plus a DCM P law (eq. (7) without I),
+    the ZMP clipped to the soles in contact (support polygon); a push adds push_dv [m/s] of CoM
+    velocity (the DCM jumps by push_dv / omega) in the middle of a left swing. Returns the
+    largest DCM error."""
+    p = walking(0.2, 2.0)
+    f, t_push = mid_swing(p, 2.5)
+    dt, k_dcm = 0.01, 2.0
+    x = p.state_at(2.0).p_world_com[:2].copy()
+    xi = p.state_at(2.0).xi_ref[:2].copy()
+    worst = 0.0
+    geo = CFG.foot
+    for k in range(200, 700):
+        t = k * 0.01
+        p.advance(t)
+        if abs(t - t_push) < 1e-9:
+            xi = xi + np.asarray(push_dv) / W
+        if adjust and k % 5 == 0:
+            p.adjust_step(t, xi, SA)
+        s = p.state_at(t)
+        r = s.p_world_zmp[:2] + (1.0 + k_dcm / W) * (xi - s.xi_ref[:2]) - 0 * x
+        # clip to the sole(s) in contact (axis aligned: straight walking)
+        feet = [s.p_world_lsole[:2]] * bool(s.contact_left) + [s.p_world_rsole[:2]] * bool(s.contact_right)
+        lo = np.min(feet, axis=0) - [geo.foot_back, geo.foot_width / 2]
+        hi = np.max(feet, axis=0) + [geo.foot_front, geo.foot_width / 2]
+        r = np.clip(r, lo, hi)
+        xi = xi + dt * W * (xi - r)
+        worst = max(worst, float(np.linalg.norm(xi - s.xi_ref[:2])))
+        if worst > 0.5:
+            break
+    return worst
+
+
+@pytest.mark.parametrize('push_dv', [(0.0, 0.35), (0.5, 0.0), (-0.5, 0.0)],
+                         ids=['outward', 'forward', 'backward'])
+def test_closed_loop_lipm_survives_a_push_only_with_step_adjustment(push_dv):
+    # (a push towards the stance side needs the stance foot to step first: a quicker double
+    # support, i.e. step timing adaptation, which is not done)
+    assert simulate_push(False, push_dv) > 0.5          # the ZMP saturates: the DCM runs away
+    assert simulate_push(True, push_dv) < 0.15          # the swing foot lands where it catches it
