@@ -182,7 +182,7 @@ topics:
     frame: odom
     units: m, m/s, m/s^2
     fields:
-      header.stamp: sim time of points[0]; points are sampled every control period (time_from_start = k * dt).
+      header.stamp: sim time of points[0] (a reference tick, every planner.reference_period); points are sampled every control period (time_from_start = k * dt). A message without joint_names and points means 'unchanged' - the reference of this tick is the last one (between replans, with step adjustment, when the plan did not move).
       joint_names: [dcm, com, zmp, l_sole, r_sole, torso, contact]
       transforms[dcm].translation: DCM reference xi_ref (z = CoM height).
       velocities[dcm].linear: DCM velocity reference.
@@ -220,7 +220,7 @@ topics:
     type: trajectory_msgs/msg/MultiDOFJointTrajectory
     qos: default
     publishers: [dcm_controller]
-    subscribers: [recorder, send_goal]
+    subscribers: [recorder, send_goal, planner]   # planner: with planner.step_adjustment.enabled (the measured DCM)
     rate_hz: 100
     frame: odom
     fields:

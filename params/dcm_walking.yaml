@@ -97,7 +97,9 @@ planner:
     use_sim_time: true
     control_period: 0.01            # [s] reference sampling period (= control period)
     lockstep: true
-    replan_period: 0.5              # [s] sim time between published references (consumers wait for them)
+    replan_period: 0.5              # [s] sim time between replans (goals applied, plan extended, heading hold)
+    reference_period: 0.5           # [s] a reference (or 'unchanged') every this (consumers wait for it); divides
+                                    # replan_period; below it only with step_adjustment (params/step_adjustment.yaml: 0.1)
     reference_duration: 2.6         # [s] covered by each reference: MPC horizon 2 s + replan period + margin
     diagnostics_every_ticks: 50
     robot_name: iCubGazeboV2_7      # for the IMU mounting (heading hold, fall detection)
@@ -110,6 +112,17 @@ planner:
       # 1-2 s after steps to and from 0.6 m/s (docs/limitations.md); not yet re-measured on Table I
       enabled: false
       max_acceleration: [0.4, 0.1, 0.5]   # [m/s^2, m/s^2, rad/s^2] forward, lateral, yaw rate
+    step_adjustment:
+      # DCM step adjustment (planning/step_adjustment.py; beyond the paper): at each reference tick in a
+      # swing, the landing (and every later footstep) moves by the DCM error predicted at the end of the
+      # step, from /walking/measured. Off: the paper's planner (what Table I measured)
+      enabled: false
+      deadband: 0.03                # [m] smaller shifts are left to the DCM law (noise: DCM RMS ~2 cm)
+      min_remaining_swing: 0.1      # [s] the landing is not moved later than this before the impact
+      max_forward: 0.25             # [m] landing ahead of the stance sole, at most (plan: max_step_length 0.16)
+      max_backward: 0.15            # [m] landing behind the stance sole, at most
+      min_width: 0.12               # [m] landing beside the stance sole, at least (= plan.footsteps.min_step_width)
+      max_width: 0.30               # [m] ... and at most
     goal_pose:
       max_distance: 20.0            # [m] a /walking/goal_pose farther than this from the robot is refused (unreachable)
     heading:
@@ -176,7 +189,7 @@ wbc:
     robot_name: iCubGazeboV2_7
     control_period: 0.01
     lockstep: true
-    replan_period: 0.5              # = planner.replan_period (which reference to wait for)
+    reference_period: 0.5           # = planner.reference_period (which reference to wait for)
     reference_wait_timeout_s: 5.0   # [s wall] lockstep: proceed without the scheduled reference after this
     diagnostics_every_ticks: 50
     startup_wait_subscribers: 2     # /joint_command readers before the first command (sim_bridge, recorder)
@@ -227,7 +240,7 @@ dcm_controller:
     robot_name: iCubGazeboV2_7
     control_period: 0.01
     lockstep: true
-    replan_period: 0.5              # = planner.replan_period
+    reference_period: 0.5           # = planner.reference_period
     reference_wait_timeout_s: 5.0   # [s wall]
     diagnostics_every_ticks: 50
     startup_wait_subscribers: 2     # /walking/com_command readers before the first output (wbc, recorder)

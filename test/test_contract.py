@@ -139,6 +139,8 @@ def test_node_endpoints_match_the_contract(tmp_path):
     eps_opt = _construct(['dcm_controller'], ['-p', 'dcm_controller:estimation.use_imu_roll_pitch:=true',
                                               '-p', 'dcm_controller:estimation.base_source:=ground_truth'],
                          tmp_path)
+    # and the planner's with step adjustment (the measured DCM)
+    eps_opt.update(_construct(['planner'], ['-p', 'planner:step_adjustment.enabled:=true'], tmp_path))
     for k, v in eps_opt.items():
         eps.setdefault(k, set()).update(v)
     spec = contract.load()
@@ -158,7 +160,8 @@ def test_node_endpoints_match_the_contract(tmp_path):
         for type_name, q in kinds:
             if type_name != s.type:
                 problems.append('%s %s %s: type %s, contract %s' % (node, role, topic, type_name, s.type))
-            if role == 'sub' and (node == 'recorder' or (node, topic) == ('planner', '/imu/data')):
+            if role == 'sub' and (node == 'recorder' or (node, topic) in (('planner', '/imu/data'),
+                                                                           ('planner', '/walking/measured'))):
                 # these readers keep a deeper history than the contract's (they must not lose
                 # samples when they fall behind): same policies, depth >= the contract's
                 same = (q.reliability, q.durability, q.history) == (want_q.reliability, want_q.durability,
@@ -219,7 +222,7 @@ def test_parameters_shared_between_nodes_agree(variant):
     dup = {k for k in {k for f in flat.values() for k in f}
            if sum(k in f for f in flat.values()) > 1} - PER_NODE
     # not vacuous: these are duplicated on purpose (README / params comments)
-    for k in ('control_period', 'lockstep', 'replan_period', 'robot_name', 'mode', 'posture.com_height',
+    for k in ('control_period', 'lockstep', 'reference_period', 'robot_name', 'mode', 'posture.com_height',
               'posture.foot_width', 'posture.com_x_offset', 'posture.torso_pitch', 'posture.seed_joints',
               'posture.seed_values'):
         assert k in dup, k

@@ -24,6 +24,9 @@ class Sink:
     def replanned(self, t_ns):
         pass
 
+    def unchanged(self, t_ns):
+        self.unchanged_at = getattr(self, 'unchanged_at', []) + [t_ns]
+
     def state(self, t_ns):
         self.states.append(t_ns)
 
@@ -131,3 +134,35 @@ def test_goal_ramp_bounds_the_change_of_the_goal_per_replan():
     step.queue_velocity(0, 0.6, 0.0, 0.0)
     step.tick(0)
     assert step.sender.sent[0] == 0.6
+
+
+def test_step_adjustment_ticks_wait_for_the_measured_dcm_and_move_the_landing():
+    from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
+    sa = StepAdjustmentConfig(True, deadband=0.02, min_remaining_swing=0.1, max_forward=0.3,
+                              max_backward=0.2, min_width=0.12, max_width=0.3)
+    tick, sink, _ = make(heading=False, reference_ns=100 * MS, step_adjustment=sa)
+    tick.queue_velocity(0, 0.3, 0.0, 0.0)
+    pushed_at = None
+    for k in range(0, 301):
+        t = 10 * MS * k
+        n_before = len(sink.replans) + len(getattr(sink, 'unchanged_at', []))
+        tick.tick(t)
+        ref_tick = k % 10 == 0
+        f = tick.planner.swing_at(t / 1e9)
+        waits = ref_tick and f is not None and f.impact_time - t / 1e9 >= sa.min_remaining_swing
+        # a reference tick in a swing waits for the DCM of the tick before; else it runs at once
+        assert tick.deferred == ([t] if waits and k > 0 else []), k
+        xi = tick.planner.state_at(t / 1e9).xi_ref[:2]
+        if pushed_at is None and waits and t >= 2000 * MS and t % (500 * MS):
+            xi = xi + np.array([0.0, 0.02 if f.foot == 'left' else -0.02])   # pushed outward
+            pushed_at, landing = t, (f.foot, f.impact_time, f.x, f.y)
+        tick.measured(t - 10 * MS, xi)
+        n_after = len(sink.replans) + len(getattr(sink, 'unchanged_at', []))
+        assert n_after - n_before == (1 if ref_tick else 0), k
+    # one reference per 0.1 s: replans on the 0.5 s grid, the adjusted one, else 'unchanged'
+    assert len(sink.replans) + len(sink.unchanged_at) == 31
+    assert pushed_at in [r[0] for r in sink.replans] and pushed_at % (500 * MS)
+    assert tick.adjustments == 1
+    foot, t_imp, x0, y0 = landing
+    g = next(g for g in tick.planner.footsteps() if g.foot == foot and abs(g.impact_time - t_imp) < 1e-9)
+    assert abs(g.y) > abs(y0) + 0.02 and g.retargets      # landed further out

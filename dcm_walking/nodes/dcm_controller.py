@@ -52,7 +52,7 @@ class DcmControllerNode:
         self.use_imu = pc.estimator.odometry.use_imu_roll_pitch
         self.use_gt = pc.estimator.odometry.base_source == 'ground_truth'
         required = ['js', 'wl', 'wr'] + (['imu'] if self.use_imu else []) + (['gt'] if self.use_gt else [])
-        self.gate = TickGate(tuple(required), self.c['replan_ns'], self.c['lockstep'],
+        self.gate = TickGate(tuple(required), self.c['reference_ns'], self.c['lockstep'],
                              self.c['reference_wait_timeout_s'])
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
@@ -132,7 +132,7 @@ class DcmControllerNode:
     def _on_ref(self, data):
         with self.timers.stage('reference'):    # decode + checks + hand-over (a replan's cost)
             ref, reason = read_reference(data, ('dcm', 'com', 'zmp', 'l_sole', 'r_sole', 'contact'))
-            if ref is not None:
+            if ref is not None and not ref.is_keep:
                 reason = self.pipe.set_reference(dcm_reference(ref))
                 reason = reason and '/walking/reference: ' + reason
             if reason:

@@ -38,7 +38,7 @@ def read_config(P: Params) -> dict:
     common = dict(dt=dt, com_height=h, gravity=g)
     lockstep = P.bool('lockstep')
     mpc_time_limit = P.float('mpc.time_limit')
-    c = dict(control_period=dt, lockstep=lockstep, replan_period=P.float('replan_period'),
+    c = dict(control_period=dt, lockstep=lockstep, reference_period=P.float('reference_period'),
              reference_wait_timeout_s=P.float('reference_wait_timeout_s'),
              robot_name=P.str('robot_name'), diag_every=P.int('diagnostics_every_ticks'),
              startup_wait_subscribers=P.int('startup_wait_subscribers'),
@@ -93,9 +93,9 @@ def read_config(P: Params) -> dict:
     P.done()
     c['pipeline'] = pc
     c['dt_ns'] = int(round(dt * NS))
-    c['replan_ns'] = int(round(c['replan_period'] * NS))
-    if c['replan_ns'] <= 0 or c['replan_ns'] % c['dt_ns']:
-        raise ValueError('replan_period must be a positive multiple of control_period')
+    c['reference_ns'] = int(round(c['reference_period'] * NS))
+    if c['reference_ns'] <= 0 or c['reference_ns'] % c['dt_ns']:
+        raise ValueError('reference_period must be a positive multiple of control_period')
     return c
 
 

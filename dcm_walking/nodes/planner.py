@@ -28,7 +28,7 @@ from dcm_walking.estimation.imu_heading import ImuHeading
 from dcm_walking.nodes.common import (NS, Throttled, diag_cdr, load_config, pub, quat_xyzw,
                                       run_main, stamp_to_ns, sub)
 from dcm_walking.nodes.planner_io import footsteps_message, read_config, reference_arrays
-from dcm_walking.nodes.refs import encode_reference_cdr
+from dcm_walking.nodes.refs import CdrError, decode_reference_cdr, encode_reference_cdr, keep_reference_cdr
 from dcm_walking.planning import WalkingPlanner
 from dcm_walking.planning.heading import HeadingFeedback
 from dcm_walking.planning.planner_tick import PlannerTick
@@ -67,6 +67,9 @@ class PlannerNode:
         sub(n, JointState, '/joint_states', self._on_tick)
         sub(n, TwistStamped, '/walking/cmd_vel', self._on_goal)
         sub(n, PoseStamped, '/walking/goal_pose', self._on_goal_pose)
+        if c['step_adjustment'].enabled:    # the measured DCM (decoded as a reference: same type)
+            sub(n, MultiDOFJointTrajectory, '/walking/measured', self._on_measured, raw=True,
+                min_depth=2 * (c['replan_ns'] // c['dt_ns']) + 10)
         n.get_logger().info('planner ready: replan every %.2f s, reference %d samples'
                             % (c['replan_period'], c['tick'].n_ref))
 
@@ -83,6 +86,15 @@ class PlannerNode:
     def _refused(self, reason):
         if reason is not None:
             self.throttle.warn(reason)
+
+    def _on_measured(self, data):
+        try:
+            m = decode_reference_cdr(data)
+            xi = m.pos['dcm'][0][:2]
+        except (CdrError, KeyError, IndexError):
+            self.throttle.warn('/walking/measured: not a measured-state message; ignored', key='measured')
+            return
+        self.tick.measured(m.t0_ns, xi)
 
     def _on_imu(self, msg):
         self.tick.imu(stamp_to_ns(msg.header.stamp), quat_xyzw(msg.orientation))
@@ -105,6 +117,9 @@ class PlannerNode:
         with self.timers.stage('publish'):
             self.p_ref.publish(ref)
             self.p_steps.publish(steps)
+
+    def unchanged(self, t_ns):
+        self.p_ref.publish(keep_reference_cdr(t_ns))
 
     def replanned(self, t_ns):
         self._publish_diag(t_ns, full=False)

@@ -13,6 +13,7 @@ from dcm_walking.planning import PAPER_PRESET, PlannerConfig
 from dcm_walking.planning.geometry import yaw_to_quat_xyzw
 from dcm_walking.planning.heading import HeadingConfig
 from dcm_walking.planning.planner_tick import PlannerTickConfig
+from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
 
 REF_NAMES = contract.reference_joint_names('/walking/reference')
 
@@ -40,6 +41,7 @@ def read_config(P: Params) -> dict:
         control_period=P.float('control_period'),
         lockstep=P.bool('lockstep'),
         replan_period=P.float('replan_period'),
+        reference_period=P.float('reference_period'),
         reference_duration=P.float('reference_duration'),
         foot_width=P.float('posture.foot_width'),
         com_x_offset=P.float('posture.com_x_offset'),
@@ -53,6 +55,12 @@ def read_config(P: Params) -> dict:
         goal_ramp=P.bool('goal_ramp.enabled'),
         goal_max_acceleration=P.floats('goal_ramp.max_acceleration'),
         planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')),
+        step_adjustment=StepAdjustmentConfig(
+            enabled=P.bool('step_adjustment.enabled'), deadband=P.float('step_adjustment.deadband'),
+            min_remaining_swing=P.float('step_adjustment.min_remaining_swing'),
+            max_forward=P.float('step_adjustment.max_forward'),
+            max_backward=P.float('step_adjustment.max_backward'),
+            min_width=P.float('step_adjustment.min_width'), max_width=P.float('step_adjustment.max_width')),
         heading=HeadingConfig(enabled=P.bool('heading.enabled'), gain=P.float('heading.gain'),
                               max_correction=P.float('heading.max_correction'),
                               max_error=P.float('heading.max_error'),
@@ -62,6 +70,13 @@ def read_config(P: Params) -> dict:
     rp_ns = int(round(c['replan_period'] * NS))
     if rp_ns <= 0 or rp_ns % dt_ns:
         raise ValueError('replan_period must be a positive multiple of control_period')
+    ref_ns = int(round(c['reference_period'] * NS))
+    if ref_ns <= 0 or ref_ns % dt_ns or rp_ns % ref_ns:
+        raise ValueError('reference_period must be a positive multiple of control_period that divides '
+                         'replan_period')
+    if ref_ns != rp_ns and not c['step_adjustment'].enabled:
+        raise ValueError('reference_period (%g) below replan_period (%g) is only useful with '
+                         'step_adjustment.enabled' % (c['reference_period'], c['replan_period']))
     if c['reference_duration'] < c['replan_period']:
         raise ValueError('reference_duration must be >= replan_period')
     if abs(c['planner'].dcm.com_height - c['com_height']) > 1e-9:
@@ -81,7 +96,8 @@ def read_config(P: Params) -> dict:
         n_ref=int(round(c['reference_duration'] * NS / dt_ns)) + 1,
         heading_enabled=c['heading'].enabled, fall_tilt=c['fall_tilt'],
         prepare_duration=c['prepare_duration'], goal_pose_max_distance=c['goal_pose_max_distance'],
-        goal_ramp=c['goal_ramp'], goal_max_acceleration=tuple(acc))
+        goal_ramp=c['goal_ramp'], goal_max_acceleration=tuple(acc), reference_ns=ref_ns,
+        step_adjustment=c['step_adjustment'])
     return c
 
 

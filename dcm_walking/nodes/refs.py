@@ -9,7 +9,8 @@ against rclpy's own serializer and rosbags').
 
 `TickGate` is how lockstep stays deterministic: a consumer computes tick t_k only when it holds
 every input stamped t_k and the reference that the planner publishes for it (stamped with the
-last replan tick <= t_k). In real-time mode it uses the newest reference it has.
+last reference tick <= t_k; or an 'unchanged' one with that stamp, keep_reference_cdr). In
+real-time mode it uses the newest reference it has.
 """
 from __future__ import annotations
 
@@ -37,7 +38,12 @@ class Reference:
 
     @property
     def n(self) -> int:
-        return next(iter(self.pos.values())).shape[0]
+        return next(iter(self.pos.values())).shape[0] if self.pos else 0
+
+    @property
+    def is_keep(self) -> bool:
+        """No names and no points: 'the reference of t0_ns is the one before' (keep_reference_cdr)."""
+        return not self.names and self.n == 0
 
     def index(self, t_ns: int) -> int:
         """Sample index of time t (clamped to the last sample)."""
@@ -134,6 +140,13 @@ def encode_reference_cdr(ref: Reference, frame_id: str = 'odom') -> bytes:
         for col, blk in enumerate((tf, vel, acc)):
             f64[(dbl[:, col] // 8)[:, None] + np.arange(blk.shape[1] * blk.shape[2])] = blk.reshape(n, -1)
     return _CDR_LE + body[:end].tobytes()
+
+
+def keep_reference_cdr(t_ns: int, frame_id: str = 'odom') -> bytes:
+    """A /walking/reference without names and points, stamped t_ns: the planner's reference for
+    tick t_ns is the last one it sent (a reference tick where the plan did not change; the
+    consumers wait for it in lockstep as for a full one, and keep theirs)."""
+    return encode_reference_cdr(Reference(t_ns, 1, [], {}, {}, {}, {}, {}), frame_id)
 
 
 class PointEncoder:
@@ -251,6 +264,8 @@ def read_reference(data, required) -> tuple:
         ref = decode_reference_cdr(data)
     except CdrError as e:
         return None, str(e)
+    if ref.is_keep:
+        return ref, None
     missing = [k for k in required if k not in ref.names]
     if missing:
         return None, '/walking/reference: missing %s' % ', '.join(missing)
@@ -269,9 +284,10 @@ def reference_is_finite(ref: Reference) -> bool:
 class TickGate:
     """Holds the inputs of pending ticks; `ready()` yields ticks that can be computed, in order."""
 
-    def __init__(self, required: tuple, replan_ns: int, lockstep: bool, wait_timeout_s: float):
+    def __init__(self, required: tuple, reference_ns: int, lockstep: bool, wait_timeout_s: float):
         self.required = tuple(required)
-        self.replan_ns = replan_ns
+        self.reference_ns = reference_ns
+        self.kept: list = []          # stamps of 'unchanged' references (keep_reference_cdr), newest last
         self.lockstep = lockstep
         self.wait_timeout_s = wait_timeout_s
         self.pending: dict = {}
@@ -286,16 +302,21 @@ class TickGate:
         self.pending.setdefault(t_ns, {})[key] = value
 
     def put_reference(self, ref: Reference) -> None:
+        """A reference, or an 'unchanged' one (ref.is_keep): the last one stands for its stamp."""
+        if ref.is_keep:
+            self.kept = self.kept[-7:] + [ref.t0_ns]
+            return
         self.refs = [r for r in self.refs if r.t0_ns < ref.t0_ns][-1:] + [ref]
 
     def reference_for(self, t_ns: int):
-        """The reference to use at t (None if none), and whether it is the scheduled one."""
+        """The reference to use at t (None if none), and whether it is the scheduled one (stamped
+        with the last reference tick <= t, or confirmed for it as unchanged)."""
         cands = [r for r in self.refs if r.t0_ns <= t_ns]
         if not cands:
             return None, False
         r = cands[-1]
-        scheduled = (t_ns // self.replan_ns) * self.replan_ns
-        return r, r.t0_ns == scheduled
+        scheduled = (t_ns // self.reference_ns) * self.reference_ns
+        return r, r.t0_ns == scheduled or (r.t0_ns < scheduled and scheduled in self.kept)
 
     def ready(self):
         """Ticks whose inputs are complete (and whose reference is there, in lockstep)."""

@@ -34,7 +34,7 @@ NODE_NAME = 'wbc'
 
 def read_config(P: Params) -> dict:
     c = dict(control_period=P.float('control_period'), lockstep=P.bool('lockstep'),
-             replan_period=P.float('replan_period'),
+             reference_period=P.float('reference_period'),
              reference_wait_timeout_s=P.float('reference_wait_timeout_s'),
              robot_name=P.str('robot_name'), prepare_duration=P.float('prepare_duration'),
              posture=read_posture(P), diag_every=P.int('diagnostics_every_ticks'),
@@ -64,7 +64,7 @@ def read_config(P: Params) -> dict:
     PrepareRobotConfig(c['prepare_duration']).validate()
     c['wbc'] = cfg
     c['dt_ns'] = int(round(c['control_period'] * NS))
-    c['replan_ns'] = int(round(c['replan_period'] * NS))
+    c['reference_ns'] = int(round(c['reference_period'] * NS))
     return c
 
 
@@ -80,7 +80,7 @@ class WbcNode:
         self.js = JointStateReader(self.robot)
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
-        self.gate = TickGate(('js', 'cmd'), c['replan_ns'], c['lockstep'], c['reference_wait_timeout_s'])
+        self.gate = TickGate(('js', 'cmd'), c['reference_ns'], c['lockstep'], c['reference_wait_timeout_s'])
         self.p_cmd = pub(n, JointState, '/joint_command')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
         sub(n, JointState, '/joint_states', self._on_js)

@@ -7,9 +7,16 @@ is <= t, extends the plan and hands a sample of reference_duration to the sink. 
 hold in lockstep, a replan whose goal walks waits for the IMU sample of its own stamp; standing
 or stopping replans do not wait (the heading is not used).
 
-Per input: queue_velocity / queue_pose (goals, stamped), imu(t, q), tick(t). Outputs go to a
-sink, at the moments they happen (so the order of messages is the node's):
+Step adjustment (planning/step_adjustment.py, when enabled): reference ticks come every
+reference_ns (a divisor of the replan period). At each, the plan's swing landing may move with
+the measured DCM of the tick before (/walking/measured; in lockstep a tick in a swing waits for
+it); a reference tick that is not a replan tick hands on the new reference if the plan moved,
+else 'unchanged' (the consumers keep theirs: they wait for one or the other).
+
+Per input: queue_velocity / queue_pose (goals, stamped), imu(t, q), measured(t, xi), tick(t).
+Outputs go to a sink, at the moments they happen (so the order of messages is the node's):
     sink.replan(t_ns, sample, footsteps)   a new reference
+    sink.unchanged(t_ns)                   the reference of t_ns is the last one
     sink.state(t_ns)                       the walking state may have changed (publish it)
     sink.warn(text, key)                   a rate-limited warning
 """
@@ -23,6 +30,7 @@ import numpy as np
 from dcm_walking import validation
 from dcm_walking.planning.footsteps import VelocityGoal
 from dcm_walking.planning.heading import GoalSender, HeadingFeedback
+from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
 from dcm_walking.planning.walking_state import Goal, WalkingStateTracker, check_goal_pose
 
 NS = 1_000_000_000
@@ -42,6 +50,9 @@ class PlannerTickConfig:
     goal_max_acceleration: Tuple[float, float, float] = (0.4, 0.1, 0.5)
     #: [m/s^2, m/s^2, rad/s^2] per axis (forward, lateral, yaw rate), with goal_ramp
     history_s: float = 5.0      #: the plan is forgotten this far behind each replan [s]
+    reference_ns: Optional[int] = None   #: reference ticks [ns] (None: = replan_ns), divides replan_ns
+    step_adjustment: Optional[StepAdjustmentConfig] = None   #: None or disabled: off
+    measured_max_age_ns: int = 50_000_000  #: an older /walking/measured DCM is not used [ns]
 
 
 class PlannerTick:
@@ -61,6 +72,13 @@ class PlannerTick:
         self.tracker = WalkingStateTracker(config.prepare_duration)
         self.tracker.set_goal(Goal('velocity', self.goal, 0.0))
         self.imu_ns = -1               # stamp of the last IMU sample taken in
+        self.meas_ns, self.xi_measured = -1, None   # last /walking/measured DCM (step adjustment)
+        self.adjustments = 0
+        sa = config.step_adjustment
+        self.sa = sa if sa is not None and sa.enabled else None
+        self.ref_ns = config.reference_ns or config.replan_ns
+        if config.replan_ns % self.ref_ns:
+            raise ValueError('PlannerTickConfig: reference_ns must divide replan_ns')
         self.deferred: List[int] = []  # replan ticks waiting for their IMU sample (lockstep)
 
     # -- goals ------------------------------------------------------------------------------
@@ -109,39 +127,65 @@ class PlannerTick:
                 self.sink.state(t_ns)
         except ValueError as e:
             self.sink.warn('/imu/data: %s; sample skipped (heading held)' % e, 'imu')
-        if self.c.heading_enabled:
-            self._run_deferred(self.imu_ns)
+        self._run_deferred()
+
+    def measured(self, t_ns: int, xi_xy) -> None:
+        """The measured DCM (x, y) of tick t_ns (/walking/measured), for step adjustment."""
+        if t_ns <= self.meas_ns or not all(np.isfinite(xi_xy)):
+            return
+        self.meas_ns, self.xi_measured = t_ns, np.array(xi_xy[:2], float)
+        self._run_deferred()
 
     def tick(self, t_ns: int) -> bool:
-        """A /joint_states stamp: the replan ticks up to it. False for an old stamp (ignored)."""
+        """A /joint_states stamp: the reference ticks up to it. False for an old stamp (ignored)."""
         if t_ns <= self.last_tick_ns:
             return False
         self.last_tick_ns = t_ns
         while self.next_replan_ns <= t_ns:
             tr = self.next_replan_ns
-            self.next_replan_ns += self.c.replan_ns
+            self.next_replan_ns += self.ref_ns
             if tr < t_ns and not self.c.lockstep:
-                continue  # real-time mode: a missed replan tick is simply skipped
+                continue  # real-time mode: a missed reference tick is simply skipped
             self.deferred.append(tr)
-        if self.c.heading_enabled and self.c.lockstep:
-            # a replan that walks waits for its IMU sample; a later tick means that sample was lost
-            late = [tr for tr in self.deferred if self.imu_ns < tr < t_ns]
-            if late:
-                self.sink.warn('/imu/data: no sample stamped %.3f s by the next /joint_states; '
-                               'replanning with the heading measured so far' % (late[-1] / NS),
-                               'imu_lost')
-            self._run_deferred(max([self.imu_ns] + late))
-        else:
-            self._run_deferred(None)
+        if self.c.lockstep:
+            # a tick that waits for an input, once a later tick came: that input was lost
+            for tr in self.deferred:
+                if tr >= t_ns:
+                    break
+                if not self._imu_in(tr):
+                    self.sink.warn('/imu/data: no sample stamped %.3f s by the next /joint_states; '
+                                   'replanning with the heading measured so far' % (tr / NS), 'imu_lost')
+                if not self._measured_in(tr):
+                    self.sink.warn('/walking/measured: no DCM stamped %.3f s by the next /joint_states; '
+                                   'no step adjustment at %.3f s' % ((tr - self.c.dt_ns) / NS, tr / NS),
+                                   'measured_lost')
+        self._run_deferred()
         return True
 
-    def _run_deferred(self, upto_ns):
-        """Replan the deferred ticks in order: those stamped <= upto_ns (None: all), and those
-        whose goal is zero (standing or stopping: the heading is not used, no need to wait for
-        it; so a run whose walk starts after t = 0 never waits for IMU sample 0)."""
-        while self.deferred and (upto_ns is None or self.deferred[0] <= upto_ns
-                                 or not HeadingFeedback.is_walking_goal(*self._goal_at(self.deferred[0]))):
-            self._replan(self.deferred.pop(0))
+    def _imu_in(self, tr: int) -> bool:
+        """In lockstep with the heading hold, a reference tick that walks waits for its IMU
+        sample; standing or stopping ones do not (the heading is not used; so a run whose walk
+        starts after t = 0 never waits for IMU sample 0)."""
+        return (not (self.c.heading_enabled and self.c.lockstep) or tr <= self.imu_ns
+                or not HeadingFeedback.is_walking_goal(*self._goal_at(tr)))
+
+    def _measured_in(self, tr: int) -> bool:
+        """In lockstep with step adjustment, a reference tick in a swing (where it may adjust)
+        waits for the measured DCM of the tick before (the dcm_controller computes tick tr only
+        after this reference)."""
+        if self.sa is None or not self.c.lockstep or self.meas_ns >= tr - self.c.dt_ns:
+            return True
+        f = self.planner.swing_at(tr / NS)
+        return f is None or f.impact_time - tr / NS < self.sa.min_remaining_swing
+
+    def _run_deferred(self):
+        """Run the deferred reference ticks in order while their inputs are in (or lost: a
+        later /joint_states came)."""
+        while self.deferred:
+            tr = self.deferred[0]
+            if tr >= self.last_tick_ns and not (self._imu_in(tr) and self._measured_in(tr)):
+                break
+            self._reference_tick(self.deferred.pop(0))
 
     def _goal_at(self, t_ns: int):
         """The user's goal in force at replan tick t_ns (before saturation)."""
@@ -171,6 +215,29 @@ class PlannerTick:
             self.goal, self.pose_goal = applied, None
             self.tracker.set_goal(Goal('velocity', applied, t))
 
+    def _reference_tick(self, t_ns: int) -> None:
+        """A replan at replan ticks, else a new reference if step adjustment moved the plan, else
+        'unchanged' (the consumers keep theirs)."""
+        adjusted = self._adjust(t_ns)
+        if t_ns % self.c.replan_ns == 0:
+            self._replan(t_ns)
+        elif adjusted:
+            self._publish(t_ns)
+        else:
+            self.sink.unchanged(t_ns)
+
+    def _adjust(self, t_ns: int) -> bool:
+        """Step adjustment from the last measured DCM (planning/step_adjustment.py)."""
+        if self.sa is None or self.xi_measured is None or t_ns - self.meas_ns > self.c.measured_max_age_ns:
+            return False
+        with self.timers.stage('step_adjustment'):
+            d = self.planner.adjust_step(t_ns / NS, self.xi_measured, self.sa, t_measured=self.meas_ns / NS)
+        if d is None:
+            return False
+        self.adjustments += 1
+        self.last_adjustment = (t_ns, d)
+        return True
+
     def _replan(self, t_ns: int) -> None:
         t = t_ns / NS
         with self.timers.stage('replan'):
@@ -179,11 +246,15 @@ class PlannerTick:
                 # + the heading correction (planning/heading.py)
                 self.sender.update(t, self._ramp() if self.c.goal_ramp else self.goal)
             self.planner.advance(t)                # also extends the plan to cover t + horizon
+        self._publish(t_ns)
+        self.planner.forget_before(t - self.c.history_s)
+
+    def _publish(self, t_ns: int) -> None:
+        t = t_ns / NS
         with self.timers.stage('sample'):
             sample = self.planner.sample(t, self.c.n_ref, self.c.dt_ns / NS)
             steps = self.planner.footsteps_after(t)
         self.sink.replan(t_ns, sample, steps)
-        self.planner.forget_before(t - self.c.history_s)
         self.sink.replanned(t_ns)
 
     def _ramp(self) -> Tuple[float, float, float]:
@@ -223,6 +294,8 @@ class PlannerTick:
             pairs += [('heading_rad', '%.4f' % h.heading if h.heading is not None else 'none'),
                       ('heading_error_rad', '%.4f' % h.last_error),
                       ('heading_correction_radps', '%.4f' % h.last_correction)]
+        if self.sa is not None:
+            pairs.append(('step_adjustments', '%d' % self.adjustments))
         st = self.timers.stats.get('replan')
         if st is not None and st.count:
             pairs.append(('replan.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))

@@ -334,12 +334,14 @@ class WalkingPlanner:
                 return f
         return None
 
-    def adjust_step(self, t: float, xi_measured, cfg: StepAdjustmentConfig) -> Optional[np.ndarray]:
-        """Step adjustment at t from the measured DCM (x, y): moves the landing of the foot in
-        swing, and every later footstep, by eq. (SA-1) within cfg's limits, and rebuilds the DCM
-        from t (it then passes through the measured DCM, up to the clipping). Returns the world
-        shift (2,), or None when nothing moved (double support, too late in the swing, below the
-        deadband)."""
+    def adjust_step(self, t: float, xi_measured, cfg: StepAdjustmentConfig,
+                    t_measured: Optional[float] = None) -> Optional[np.ndarray]:
+        """Step adjustment at t from the DCM (x, y) measured at t_measured (default t; the
+        error is taken against the reference at that time): moves the landing of the foot in
+        swing at t, and every later footstep, by eq. (SA-1) within cfg's limits, and rebuilds the
+        DCM from t (it then passes through the measured DCM propagated to t, up to the clipping).
+        Returns the world shift (2,), or None when nothing moved (double support, too late in
+        the swing, below the deadband)."""
         self._check()
         f = self.swing_at(t)
         if f is None or f.impact_time - t < cfg.min_remaining_swing:
@@ -350,8 +352,9 @@ class WalkingPlanner:
         if (not step or not stance or self._dcm.kind[i0] != KIND_SS
                 or i0 + 2 >= len(self._dcm.t0)):
             return None
-        xi_ref = self._dcm.state(t)[0]
-        shift = landing_shift(cfg, self.omega, t, step[-1].tau, xi_measured, xi_ref, (f.x, f.y),
+        t_m = t if t_measured is None else float(t_measured)
+        xi_ref = self._dcm.state(t_m)[0]
+        shift = landing_shift(cfg, self.omega, t_m, step[-1].tau, xi_measured, xi_ref, (f.x, f.y),
                               (stance[-1].x, stance[-1].y), stance[-1].yaw, f.foot)
         if shift is None:
             return None

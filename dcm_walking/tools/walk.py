@@ -220,7 +220,7 @@ def run(a) -> int:
     ov['recorder']['bag_path'] = bag
     # -- preflight: every node's parameters, before anything starts ---------------------------
     configs, errors = node_configs(files, ov)
-    errors += check_sections(files, list(NODES))
+    errors += check_sections(files, list(NODES)) + reference_period_errors(configs, files)
     if errors:
         for e in errors:
             print('error: %s' % e, file=sys.stderr)
@@ -399,6 +399,18 @@ def node_configs(files, ov):
         else:
             configs[n] = cfg
     return configs, errors
+
+
+def reference_period_errors(configs, files) -> list:
+    """The consumers wait for a reference every reference_period: theirs must be the planner's
+    (else lockstep stalls on references that never come, or skips the ones that do)."""
+    if 'planner' not in configs:
+        return []
+    want = configs['planner']['reference_period']
+    return ['%s: %s.reference_period is %g but planner.reference_period is %g (they must agree)'
+            % (' + '.join(os.path.basename(f) for f in files), n, configs[n]['reference_period'], want)
+            for n in ('dcm_controller', 'wbc')
+            if n in configs and abs(configs[n]['reference_period'] - want) > 1e-12]
 
 
 def imu_readers(configs) -> int:
