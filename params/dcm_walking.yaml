@@ -117,7 +117,9 @@ planner:
       # swing, the landing (and every later footstep) moves by the DCM error predicted at the end of the
       # step, from /walking/measured. Off: the paper's planner (what Table I measured)
       enabled: false
-      deadband: 0.03                # [m] smaller shifts are left to the DCM law (noise: DCM RMS ~2 cm)
+      deadband: 0.06                # [m] smaller DCM errors are left to the DCM law, larger ones are stepped out beyond
+                                    # it (normal walking: DCM RMS 2-3 cm; 0.03 stepped on tracking errors and fell)
+      filter_time_constant: 0.05    # [s] low-pass of the DCM error (the measured DCM jumps +-5 cm tick to tick)
       min_remaining_swing: 0.1      # [s] the landing is not moved later than this before the impact
       max_forward: 0.25             # [m] landing ahead of the stance sole, at most (plan: max_step_length 0.16)
       max_backward: 0.15            # [m] landing behind the stance sole, at most

@@ -2,6 +2,7 @@
 """benchmark.py SUBCOMMAND -- dcm_walking benchmarks.
 
   table1   the paper's Table I (max straight speed of the four architectures) through the graph
+  push     largest push on the pelvis survived while walking (with / without step adjustment)
   timing   per node/stage compute time, real-time factor, real-time-mode deadlines
   graph    rclpy transport latency (JointState, 3 s reference) between two processes
   planner  time to plan 10 s of walking / to replan

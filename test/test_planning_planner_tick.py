@@ -154,7 +154,7 @@ def test_step_adjustment_ticks_wait_for_the_measured_dcm_and_move_the_landing():
         assert tick.deferred == ([t] if waits and k > 0 else []), k
         xi = tick.planner.state_at(t / 1e9).xi_ref[:2]
         if pushed_at is None and waits and t >= 2000 * MS and t % (500 * MS):
-            xi = xi + np.array([0.0, 0.02 if f.foot == 'left' else -0.02])   # pushed outward
+            xi = xi + np.array([0.0, 0.03 if f.foot == 'left' else -0.03])   # pushed outward
             pushed_at, landing = t, (f.foot, f.impact_time, f.x, f.y)
         tick.measured(t - 10 * MS, xi)
         n_after = len(sink.replans) + len(getattr(sink, 'unchanged_at', []))

@@ -72,7 +72,7 @@ class PlannerTick:
         self.tracker = WalkingStateTracker(config.prepare_duration)
         self.tracker.set_goal(Goal('velocity', self.goal, 0.0))
         self.imu_ns = -1               # stamp of the last IMU sample taken in
-        self.meas_ns, self.xi_measured = -1, None   # last /walking/measured DCM (step adjustment)
+        self.meas_ns, self.error = -1, None   # last /walking/measured stamp, filtered DCM error
         self.adjustments = 0
         sa = config.step_adjustment
         self.sa = sa if sa is not None and sa.enabled else None
@@ -130,10 +130,18 @@ class PlannerTick:
         self._run_deferred()
 
     def measured(self, t_ns: int, xi_xy) -> None:
-        """The measured DCM (x, y) of tick t_ns (/walking/measured), for step adjustment."""
+        """The measured DCM (x, y) of tick t_ns (/walking/measured), for step adjustment: its
+        error to the plan, low-passed (filter_time_constant)."""
         if t_ns <= self.meas_ns or not all(np.isfinite(xi_xy)):
             return
-        self.meas_ns, self.xi_measured = t_ns, np.array(xi_xy[:2], float)
+        e = np.asarray(xi_xy[:2], float) - self.planner.dcm_trajectory.state(t_ns / NS)[0]
+        tc = self.sa.filter_time_constant if self.sa is not None else 0.0
+        if self.error is None or self.meas_ns < 0 or tc <= 0.0:
+            self.error = e
+        else:
+            dt = (t_ns - self.meas_ns) / NS
+            self.error = self.error + dt / (tc + dt) * (e - self.error)
+        self.meas_ns = t_ns
         self._run_deferred()
 
     def tick(self, t_ns: int) -> bool:
@@ -228,12 +236,15 @@ class PlannerTick:
 
     def _adjust(self, t_ns: int) -> bool:
         """Step adjustment from the last measured DCM (planning/step_adjustment.py)."""
-        if self.sa is None or self.xi_measured is None or t_ns - self.meas_ns > self.c.measured_max_age_ns:
+        if self.sa is None or self.error is None or t_ns - self.meas_ns > self.c.measured_max_age_ns:
             return False
         with self.timers.stage('step_adjustment'):
-            d = self.planner.adjust_step(t_ns / NS, self.xi_measured, self.sa, t_measured=self.meas_ns / NS)
+            t_m = self.meas_ns / NS
+            xi = self.planner.dcm_trajectory.state(t_m)[0] + self.error
+            d = self.planner.adjust_step(t_ns / NS, xi, self.sa, t_measured=t_m)
         if d is None:
             return False
+        self.error = np.zeros(2)     # the new plan passes through the measured DCM
         self.adjustments += 1
         self.last_adjustment = (t_ns, d)
         return True

@@ -8,6 +8,7 @@ impact). Moving the next footstep, and every later one, by
 
     delta = e exp(omega (tau - t))                                                    (SA-1)
 
+(of the part of e beyond a deadband, see below)
 shifts the eq. (5) recursion by delta from the next step on (it is linear in the ZMPs), so
 xi_eos' = xi_eos + delta and, by eq. (6), the new reference passes through the measured DCM at
 t: xi_ref'(t) = r + (xi_eos + delta - r) exp(omega (t - tau)) = xi_ref(t) + e. The plan absorbs
@@ -16,9 +17,9 @@ limits clip off.
 
 Only the landing position adapts (the step timing does not). Limits, in the stance sole frame:
 the landing stays within [-max_backward, max_forward] ahead of the stance foot and within
-[min_width, max_width] beside it (the feet never cross). Errors whose shift (SA-1) is below
-the deadband leave the plan alone: sensor noise (DCM RMS ~2 cm) times exp(omega T) would
-otherwise move every step.
+[min_width, max_width] beside it (the feet never cross). Errors below the deadband leave the
+plan alone, and only the part beyond it is stepped out: tracking errors and sensor noise (DCM
+RMS 2-3 cm in normal walking) times exp(omega T) would otherwise move every step.
 """
 from __future__ import annotations
 
@@ -34,12 +35,13 @@ __all__ = ["StepAdjustmentConfig", "landing_shift"]
 @dataclass(frozen=True)
 class StepAdjustmentConfig:
     enabled: bool
-    deadband: float             #: [m] no adjustment while |delta| of (SA-1) is below this
+    deadband: float             #: [m] no adjustment while the DCM error |e| is below this
     min_remaining_swing: float  #: [s] the swing foot is not retargeted later than this before impact
     max_forward: float          #: [m] landing ahead of the stance sole (stance frame x), at most
     max_backward: float         #: [m] landing behind the stance sole, at most
     min_width: float            #: [m] landing beside the stance sole (stance frame |y|), at least
     max_width: float            #: [m] ... and at most
+    filter_time_constant: float = 0.0  #: [s] low-pass of the DCM error (planner_tick.py), 0: none
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -58,11 +60,13 @@ def landing_shift(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
                   xi_measured, xi_ref, p_world_landing, p_world_stance, yaw_world_stance: float,
                   swing_side: str) -> Optional[np.ndarray]:
     """The world-frame shift (2,) of the landing and later footsteps, eq. (SA-1) clipped to the
-    step limits; None when it is below the deadband (or the limits leave nothing)."""
+    step limits; None when the DCM error is below the deadband (or the limits leave nothing)."""
     e = np.asarray(xi_measured, float)[:2] - np.asarray(xi_ref, float)[:2]
-    delta = e * math.exp(omega * max(tau - t, 0.0))
-    if not np.all(np.isfinite(delta)) or float(np.linalg.norm(delta)) < cfg.deadband:
+    n = float(np.linalg.norm(e))
+    if not math.isfinite(n) or n <= cfg.deadband:
         return None
+    # the part of the error beyond the deadband (continuous at the deadband: no step on noise)
+    delta = e * (1.0 - cfg.deadband / n) * math.exp(omega * max(tau - t, 0.0))
     c, s = math.cos(yaw_world_stance), math.sin(yaw_world_stance)
     R = np.array([[c, -s], [s, c]])
     stance = np.asarray(p_world_stance, float)[:2]

@@ -307,6 +307,8 @@ def main(argv=None) -> int:
     t1.add_argument('--settle', type=float, default=5.0, help='extra sim seconds after the distance (s)')
     t1.add_argument('--only', nargs='+', default=None, metavar='CONTROLLER/MODE',
                     help='run only these rows, e.g. instantaneous/position')
+    from dcm_walking.tools import benchmark_push
+    pu = benchmark_push.add_parser(sub, add_common)
     tm = sub.add_parser('timing', help='per node/stage compute time and real-time factor')
     add_common(tm)
     tm.add_argument('--speed', type=float, default=0.3, help='forward speed goal (m/s, default 0.3)')
@@ -329,6 +331,9 @@ def main(argv=None) -> int:
         if a.distance <= 0.0 or a.resolution <= 0.0:
             ap.error('--distance and --resolution must be positive')
         return table1(a)
+    if a.cmd == 'push':
+        benchmark_push.check_args(pu, a)
+        return benchmark_push.push(a)
     return timing(a)
 
 
