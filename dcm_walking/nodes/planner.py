@@ -63,13 +63,13 @@ class PlannerNode:
         # replans. Created before the /joint_states reader, which the bridge's start barrier
         # counts: a walk that starts at t = 0 waits for IMU sample 0, which must not go out
         # before this reader matched.
-        sub(n, Imu, '/imu/data', self._on_imu, min_depth=2 * (c['replan_ns'] // c['dt_ns']) + 10)
+        depth = 2 * (c['replan_ns'] // c['dt_ns']) + 10
+        sub(n, Imu, '/imu/data', self._on_imu, min_depth=depth)
         sub(n, JointState, '/joint_states', self._on_tick)
         sub(n, TwistStamped, '/walking/cmd_vel', self._on_goal)
         sub(n, PoseStamped, '/walking/goal_pose', self._on_goal_pose)
         if c['step_adjustment'].enabled:    # the measured DCM (decoded as a reference: same type)
-            sub(n, MultiDOFJointTrajectory, '/walking/measured', self._on_measured, raw=True,
-                min_depth=2 * (c['replan_ns'] // c['dt_ns']) + 10)
+            sub(n, MultiDOFJointTrajectory, '/walking/measured', self._on_measured, raw=True, min_depth=depth)
         n.get_logger().info('planner ready: replan every %.2f s, reference %d samples'
                             % (c['replan_period'], c['tick'].n_ref))
 
