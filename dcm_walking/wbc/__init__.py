@@ -2,6 +2,9 @@
 
 No middleware here: numpy + pinocchio + osqp only.
 """
+from .ik_tasks import (BaseDampingTask, BaseOrientationTask, ComTask, FootPoseTask, IkTask,
+                       JointVelocityBounds, PostureTask, TaskRows, TorsoOrientationTask,
+                       assemble_qp)
 from .prepare import MinJerkJointInterpolator, PrepareRobotConfig, PrepareRobotOutput
 from .qp_ik import HARD_TASKS, MODES, WbcConfig, WbcOutput, WbcReferences, WholeBodyIK
 from .synthetic import SyntheticWalkConfig, SyntheticWalkingReference
@@ -10,4 +13,6 @@ from .tasks import TaskJacobians, TaskKinematics, rotation_angle, rotation_error
 __all__ = ['MinJerkJointInterpolator', 'PrepareRobotConfig', 'PrepareRobotOutput', 'HARD_TASKS',
            'MODES', 'WbcConfig', 'WbcOutput', 'WbcReferences', 'WholeBodyIK',
            'SyntheticWalkConfig', 'SyntheticWalkingReference', 'TaskJacobians', 'TaskKinematics',
-           'rotation_angle', 'rotation_error', 'sk_vee']
+           'rotation_angle', 'rotation_error', 'sk_vee', 'BaseDampingTask', 'BaseOrientationTask',
+           'ComTask', 'FootPoseTask', 'IkTask', 'JointVelocityBounds', 'PostureTask', 'TaskRows',
+           'TorsoOrientationTask', 'assemble_qp']

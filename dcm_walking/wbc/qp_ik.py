@@ -13,6 +13,9 @@ updated every tick (Px, Ax, q, l, u), warm-started. If OSQP does not return `sol
 QP (hard tasks as heavily weighted soft tasks, only the joint bounds kept) is solved instead;
 the per-task residuals of that solve name the task(s) that could not be met.
 
+Each task is a small class of ik_tasks.py giving its rows (Jacobian block, v*, weight or hard);
+WholeBodyIK.tasks lists them and ik_tasks.assemble_qp builds H, g, A_c, b_c from their rows.
+
 Modes (Sec. III-C.1):
   * position: the IK integrates nu (pinocchio.integrate over dt) and evaluates every * quantity on
     the integrated (desired) state; output joint positions (+ velocity as feed-forward).
@@ -32,10 +35,12 @@ import osqp
 import pinocchio as pin
 import scipy.sparse as sp
 
-from .tasks import TaskJacobians, TaskKinematics, rotation_angle, rotation_error
+from .ik_tasks import (BaseDampingTask, BaseOrientationTask, ComTask, FootPoseTask,
+                       JointVelocityBounds, PostureTask, TorsoOrientationTask, assemble_qp)
+from .tasks import TaskJacobians, TaskKinematics
 
 MODES = ('position', 'velocity')
-HARD_TASKS = ('com', 'l_foot', 'r_foot')
+HARD_TASKS = ('com', 'l_foot', 'r_foot')   #: names of the hard tasks of WholeBodyIK.tasks
 
 
 # ------------------------------------------------------------------------------------------
@@ -256,12 +261,21 @@ class WholeBodyIK:
         urdf_v = robot.velocity_limit[self.jidx]
         self.v_max = np.where(urdf_v > 0, np.minimum(urdf_v, cfg.joint_velocity_limit),
                               cfg.joint_velocity_limit)
-        self.Kc_p, self.Kc_i = np.asarray(cfg.com_kp, float), np.asarray(cfg.com_ki, float)
-        self.Kf_p, self.Kf_i = np.asarray(cfg.foot_kp, float), np.asarray(cfg.foot_ki, float)
-        self.Kf_w = np.asarray(cfg.foot_k_rot, float)
-        self.Kt_w, self.Kt = np.asarray(cfg.torso_k_rot, float), np.asarray(cfg.torso_weight, float)
-        self.Kb_w, self.Kb = np.asarray(cfg.base_k_rot, float), np.asarray(cfg.base_weight, float)
-        self.Lam = np.asarray(cfg.postural_weights, float)
+        self.bounds = JointVelocityBounds(self.s_min, self.s_max, self.v_max, cfg.dt)
+        self.posture = PostureTask(cfg.postural_gain, cfg.postural_weights, self.jidx)
+        #: the tasks of eq. (14)-(17), in assembly order (hard rows stacked in this order;
+        #: soft terms added to H, g in this order)
+        self.tasks = (
+            ComTask(cfg.com_kp, cfg.com_ki, cfg.dt, cfg.integral_limit),
+            FootPoseTask('l', cfg.foot_kp, cfg.foot_ki, cfg.foot_k_rot, cfg.dt,
+                         cfg.integral_limit),
+            FootPoseTask('r', cfg.foot_kp, cfg.foot_ki, cfg.foot_k_rot, cfg.dt,
+                         cfg.integral_limit),
+            TorsoOrientationTask(cfg.torso_k_rot, cfg.torso_weight),
+            self.posture,
+            BaseDampingTask(cfg.base_regularization),
+            BaseOrientationTask(cfg.base_k_rot, cfg.base_weight),
+        )
         self._setup_qps()
         self._q0: Optional[np.ndarray] = None
 
@@ -269,7 +283,8 @@ class WholeBodyIK:
     def _setup_qps(self):
         """Both OSQP problems are set up once; afterwards only values change (fixed pattern:
         P dense upper triangle, A dense task rows + identity bound rows)."""
-        n, nc, nh = self.n, self.nc, 15
+        n, nc = self.n, self.nc
+        nh = sum(t.dim for t in self.tasks if t.hard)      # rows of A_c, eq. (16)
         cfg = self.cfg
         self._nh = nh
         P_mask = np.triu(np.ones((n, n), dtype=bool))
@@ -310,10 +325,9 @@ class WholeBodyIK:
         q0[3:7] /= np.linalg.norm(q0[3:7])
         self._q0 = q0
         self._q = q0.copy()                 # state the * quantities are evaluated on
-        self.s_postural = q0[7:][self.jidx].copy()
-        self._int_com = np.zeros(3)
-        self._int_l = np.zeros(3)
-        self._int_r = np.zeros(3)
+        self.posture.set_reference(q0[7:][self.jidx])
+        for task in self.tasks:
+            task.reset()
         self._refs: Optional[WbcReferences] = None
         self._rejected_reason = ''
         self._fallbacks = 0
@@ -332,7 +346,7 @@ class WholeBodyIK:
         s, why = _check_vec('s_postural', s_full, self.nj)
         if s is None:
             return why
-        self.s_postural = s[self.jidx].copy()
+        self.posture.set_reference(s[self.jidx])
         return None
 
     def set_input(self, refs: WbcReferences, q_measured: Optional[np.ndarray] = None
@@ -405,50 +419,11 @@ class WholeBodyIK:
             return
         cfg, refs, q = self.cfg, self._refs, self._q
         K = self.kin.compute(q)
-        # ---- desired task velocities ----------------------------------------------------
-        e_com = K.p_world_com - refs.p_world_com
-        e_l = K.T_world_lsole.translation - refs.T_world_lsole.translation
-        e_r = K.T_world_rsole.translation - refs.T_world_rsole.translation
-        lim = cfg.integral_limit
-        int_com = np.clip(self._int_com + e_com * cfg.dt, -lim, lim)
-        int_l = np.clip(self._int_l + e_l * cfg.dt, -lim, lim)
-        int_r = np.clip(self._int_r + e_r * cfg.dt, -lim, lim)
-        v_com = refs.v_world_com - self.Kc_p * e_com - self.Kc_i * int_com          # eq. (16)+
-        eR_l = rotation_error(K.T_world_lsole.rotation, refs.T_world_lsole.rotation)
-        eR_r = rotation_error(K.T_world_rsole.rotation, refs.T_world_rsole.rotation)
-        v_l = refs.v_world_lsole - np.concatenate([self.Kf_p * e_l + self.Kf_i * int_l,
-                                                   self.Kf_w * eR_l])                  # eq. (17)
-        v_r = refs.v_world_rsole - np.concatenate([self.Kf_p * e_r + self.Kf_i * int_r,
-                                                   self.Kf_w * eR_r])
-        eR_t = rotation_error(K.R_world_torso, refs.R_world_torso)
-        v_t = -self.Kt_w * eR_t                                                        # eq. (14)
-        s = q[7:][self.jidx]
-        sdot_post = -cfg.postural_gain * (s - self.s_postural)                        # eq. (15)
-        # ---- bounds: eq. (18) intersected with position limits over dt --------------------
-        lb = np.maximum(-self.v_max, (self.s_min - s) / cfg.dt)
-        ub = np.minimum(self.v_max, (self.s_max - s) / cfg.dt)
-        lb = np.minimum(lb, self.v_max)       # outside a limit: allow moving back, stay ordered
-        ub = np.maximum(ub, -self.v_max)
-        ub = np.maximum(ub, lb)
-        # ---- cost eq. (14) ----------------------------------------------------------------
+        rows = [r for r in (task.rows(K, q, refs) for task in self.tasks) if r is not None]
+        lb, ub = self.bounds.bounds(q[7:][self.jidx])                               # eq. (18)
+        H, g, J_hard, b_hard = assemble_qp(rows, self.n)                       # eq. (14), (16)
         n = self.n
-        JtK = K.J_torso.T * self.Kt
-        H = JtK @ K.J_torso
-        g = -JtK @ v_t
-        H[6:, 6:] += np.diag(self.Lam)
-        g[6:] -= self.Lam * sdot_post
-        H[np.arange(6), np.arange(6)] += cfg.base_regularization
-        if refs.R_world_base is not None:
-            # soft root_link (pelvis) orientation: in the mixed representation omega_base is
-            # nu[3:6], so the task Jacobian is the selector of those columns. Without it the
-            # redundancy is resolved by rotating the (free) pelvis by +-0.2 rad while walking.
-            R_b = pin.Quaternion(q[3:7]).toRotationMatrix()
-            v_b = -self.Kb_w * rotation_error(R_b, refs.R_world_base)
-            H[3:6, 3:6] += np.diag(self.Kb)
-            g[3:6] -= self.Kb * v_b
-        J_hard = np.vstack([K.J_com, K.J_lsole, K.J_rsole])
-        b_hard = np.concatenate([v_com, v_l, v_r])
-        self._A[:15] = J_hard
+        self._A[:self._nh] = J_hard
         lo = np.concatenate([b_hard, lb])
         up = np.concatenate([b_hard, ub])
         qp = self._qp
@@ -482,11 +457,9 @@ class WholeBodyIK:
         x = x.copy()
         x[6:] = np.clip(x[6:], lb, ub)        # bounded command, also within OSQP tolerance
         x[:6] = np.clip(x[:6], -1e3, 1e3)
-        residuals = {'com': float(np.linalg.norm(K.J_com @ x - v_com)),
-                     'l_foot': float(np.linalg.norm(K.J_lsole @ x - v_l)),
-                     'r_foot': float(np.linalg.norm(K.J_rsole @ x - v_r)),
-                     'torso': float(np.linalg.norm(K.J_torso @ x - v_t))}
-        failed = tuple(sorted((t for t in HARD_TASKS if residuals[t] > cfg.residual_tolerance),
+        residuals = {r.name: r.residual(x) for r in rows if r.residual_reported}
+        failed = tuple(sorted((r.name for r in rows
+                               if r.hard and residuals[r.name] > cfg.residual_tolerance),
                               key=lambda t: -residuals[t]))
         if status != 'solved':
             if failed:
@@ -498,7 +471,8 @@ class WholeBodyIK:
             if status == 'held':
                 reason += '; relaxed solve failed too (%s): zero velocity' % rr.info.status
         # ---- commit ---------------------------------------------------------------------
-        self._int_com, self._int_l, self._int_r = int_com, int_l, int_r
+        for task in self.tasks:
+            task.commit()
         sdot_full = np.zeros(self.nj)
         sdot_full[self.jidx] = x[6:]
         v = self.kin.nu_to_v(q, x)
@@ -508,13 +482,9 @@ class WholeBodyIK:
             s_cmd = q_next[7:].copy()
         else:
             s_cmd = q_next[7:].copy()           # convenience: measured + dt * command
-        errors = {'com': float(np.linalg.norm(e_com)), 'l_foot_pos': float(np.linalg.norm(e_l)),
-                  'r_foot_pos': float(np.linalg.norm(e_r)),
-                  'l_foot_rot': rotation_angle(K.T_world_lsole.rotation,
-                                               refs.T_world_lsole.rotation),
-                  'r_foot_rot': rotation_angle(K.T_world_rsole.rotation,
-                                               refs.T_world_rsole.rotation),
-                  'torso_rot': rotation_angle(K.R_world_torso, refs.R_world_torso)}
+        errors = {}
+        for r in rows:
+            errors.update(r.errors)
         self._out = WbcOutput(valid=True, s_command=s_cmd, sdot_command=sdot_full, nu=x,
                               q_desired=q_next if cfg.mode == 'position' else q.copy(),
                               status=status, solver_status=solver_status, qp_iterations=iters,

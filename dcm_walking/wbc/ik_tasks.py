@@ -1,0 +1,251 @@
+"""Tasks of the whole-body QP (paper Sec. III-C, eq. (14)-(19)), one small class each.
+
+Each task has one function, `rows(K, q, refs)`, that gives its rows of the QP as a `TaskRows`:
+a Jacobian block over some columns of nu, the desired task velocity v*, and either a cost
+weight (soft task, a term 1/2 (v* - J nu)^T W (v* - J nu) of eq. (14)) or `weight=None` (hard
+task, an equality J nu = v* of eq. (16)). `assemble_qp` turns the rows of all tasks into the
+H, g of eq. (14) and the stacked A_c, b_c of eq. (16); the joint velocity bounds of eq. (18)
+are `JointVelocityBounds`. So adding a task to the IK means adding one class here and one
+line to `WholeBodyIK`'s task list (as in the `pink` library).
+
+Tasks with an integral term (CoM, feet) keep the integral of their error: `rows` computes the
+candidate integral of this tick, `commit()` keeps it (called only once the tick's command is
+committed), `reset()` clears it.
+
+The arithmetic is the one WholeBodyIK.advance used to write inline, in the same order, so the
+QP matrices are bit-identical to the previous inline version.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+import pinocchio as pin
+
+from .tasks import TaskJacobians, rotation_angle, rotation_error
+
+
+@dataclass
+class TaskRows:
+    """The rows one task adds to the QP of eq. (19), over the columns `cols` of nu."""
+    name: str
+    cols: slice                     #: columns of nu the task acts on
+    J: Optional[np.ndarray]         #: (m, len(cols)); None: the identity (a selector of nu[cols])
+    v_des: np.ndarray               #: (m,) desired task velocity v*
+    weight: Optional[np.ndarray]    #: (m,) cost weight of a soft task; None: hard task
+    errors: dict                    #: tracking errors at the evaluated state [m] / [rad]
+    residual_reported: bool         #: |J nu - v*| goes into WbcOutput.task_residuals
+
+    @property
+    def hard(self) -> bool:
+        return self.weight is None
+
+    def residual(self, nu: np.ndarray) -> float:
+        x = nu[self.cols]
+        Jx = x if self.J is None else self.J @ x
+        return float(np.linalg.norm(Jx - self.v_des))
+
+
+class IkTask:
+    """A task of the QP: `rows` gives its rows at the evaluated state (None: off this tick).
+    `hard` says whether the rows are equalities (eq. (16)) or cost terms (eq. (14)); a hard
+    task also gives `dim`, its number of rows (the constraint pattern is fixed at setup).
+    `reset` and `commit` do nothing unless the task keeps state (an error integral)."""
+    name = ''
+    hard = False
+    dim = 0
+
+    def reset(self) -> None:
+        """Clear the task's state (WholeBodyIK.reset)."""
+
+    def commit(self) -> None:
+        """Keep the state computed by this tick's `rows` (the tick's command is committed)."""
+
+    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> Optional[TaskRows]:
+        raise NotImplementedError
+
+
+def _clamped_integral(integral: np.ndarray, e: np.ndarray, dt: float, limit: float) -> np.ndarray:
+    return np.clip(integral + e * dt, -limit, limit)
+
+
+class ComTask(IkTask):
+    """Hard CoM position task, eq. (16): J_C nu = v_C* with
+    v_C* = xdot* - K_C^p (x - x*) - K_C^i int(x - x*) dt (the equation after eq. (17))."""
+    name = 'com'
+    dim = 3
+    hard = True
+
+    def __init__(self, kp, ki, dt: float, integral_limit: float):
+        self.kp, self.ki = np.asarray(kp, float), np.asarray(ki, float)
+        self.dt, self.integral_limit = dt, integral_limit
+        self.reset()
+
+    def reset(self) -> None:
+        self._integral = np.zeros(3)
+        self._pending = self._integral
+
+    def commit(self) -> None:
+        self._integral = self._pending
+
+    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
+        e = K.p_world_com - refs.p_world_com
+        integral = _clamped_integral(self._integral, e, self.dt, self.integral_limit)
+        self._pending = integral
+        v = refs.v_world_com - self.kp * e - self.ki * integral
+        return TaskRows(self.name, slice(0, K.J_com.shape[1]), K.J_com, v, None,
+                        {'com': float(np.linalg.norm(e))}, True)
+
+
+class FootPoseTask(IkTask):
+    """Hard sole pose task, eq. (16)-(17): J_#F nu = v_#F* with
+    v_#F* = [p_dot*; omega*] - [K^p e^p + K^i int e^p dt;  K_w sk(R R*^T)^vee].
+    `side` is 'l' or 'r': the task reads T_world_<side>sole and J_<side>sole."""
+    dim = 6
+    hard = True
+
+    def __init__(self, side: str, kp, ki, k_rot, dt: float, integral_limit: float):
+        if side not in ('l', 'r'):
+            raise ValueError('FootPoseTask.side: %r is not one of l, r' % (side,))
+        self.side = side
+        self.name = side + '_foot'
+        self.kp, self.ki = np.asarray(kp, float), np.asarray(ki, float)
+        self.k_rot = np.asarray(k_rot, float)
+        self.dt, self.integral_limit = dt, integral_limit
+        self.reset()
+
+    def reset(self) -> None:
+        self._integral = np.zeros(3)
+        self._pending = self._integral
+
+    def commit(self) -> None:
+        self._integral = self._pending
+
+    def _frames(self, K: TaskJacobians, refs):
+        if self.side == 'l':
+            return K.T_world_lsole, K.J_lsole, refs.T_world_lsole, refs.v_world_lsole
+        return K.T_world_rsole, K.J_rsole, refs.T_world_rsole, refs.v_world_rsole
+
+    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
+        T_world_sole, J_sole, T_world_sole_des, v_world_sole_des = self._frames(K, refs)
+        e = T_world_sole.translation - T_world_sole_des.translation
+        integral = _clamped_integral(self._integral, e, self.dt, self.integral_limit)
+        self._pending = integral
+        e_rot = rotation_error(T_world_sole.rotation, T_world_sole_des.rotation)
+        v = v_world_sole_des - np.concatenate([self.kp * e + self.ki * integral,
+                                               self.k_rot * e_rot])
+        errors = {self.name + '_pos': float(np.linalg.norm(e)),
+                  self.name + '_rot': rotation_angle(T_world_sole.rotation,
+                                                     T_world_sole_des.rotation)}
+        return TaskRows(self.name, slice(0, J_sole.shape[1]), J_sole, v, None, errors, True)
+
+
+class TorsoOrientationTask(IkTask):
+    """Soft torso orientation task, eq. (14): weight K_T, v_T* = -K_wT sk(R_T R_T*^T)^vee."""
+    name = 'torso'
+    hard = False
+
+    def __init__(self, k_rot, weight):
+        self.k_rot, self.weight = np.asarray(k_rot, float), np.asarray(weight, float)
+
+    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
+        v = -self.k_rot * rotation_error(K.R_world_torso, refs.R_world_torso)
+        errors = {'torso_rot': rotation_angle(K.R_world_torso, refs.R_world_torso)}
+        return TaskRows(self.name, slice(0, K.J_torso.shape[1]), K.J_torso, v, self.weight,
+                        errors, True)
+
+
+class PostureTask(IkTask):
+    """Soft postural task, eq. (14)-(15): weight Lambda on sdot, sdot* = -K_s (s - s^d).
+    The posture s^d is set with `set_reference` (controlled joints only)."""
+    name = 'posture'
+    hard = False
+
+    def __init__(self, gain: float, weights, controlled_v_idx: np.ndarray):
+        self.gain, self.weights = gain, np.asarray(weights, float)
+        self.jidx = np.asarray(controlled_v_idx, dtype=int)   # index in s of each variable
+        self.s_des: Optional[np.ndarray] = None
+
+    def set_reference(self, s_des_controlled: np.ndarray) -> None:
+        self.s_des = np.asarray(s_des_controlled, dtype=float).copy()
+
+    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
+        s = q[7:][self.jidx]
+        sdot_des = -self.gain * (s - self.s_des)
+        return TaskRows(self.name, slice(6, 6 + len(self.jidx)), None, sdot_des, self.weights,
+                        {}, False)
+
+
+class BaseDampingTask(IkTask):
+    """Soft zero-velocity task on the base twist nu[0:6] with a small weight: a regularization
+    (not in the paper) that keeps H > 0 when the base is otherwise unconstrained in the cost."""
+    name = 'base_damping'
+    hard = False
+
+    def __init__(self, weight: float):
+        self.weight = np.full(6, float(weight))
+        self._zero = np.zeros(6)
+
+    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
+        return TaskRows(self.name, slice(0, 6), None, self._zero, self.weight, {}, False)
+
+
+class BaseOrientationTask(IkTask):
+    """Soft root_link (pelvis) orientation task, the form of eq. (14) applied to the base:
+    weight K_B on omega_base, v_B* = -K_wB sk(R_B R_B*^T)^vee. In the mixed representation
+    omega_base is nu[3:6], so the Jacobian is the selector of those columns. Without it the
+    redundancy is resolved by rotating the (free) pelvis by +-0.2 rad while walking.
+    Off (no rows) when refs.R_world_base is None."""
+    name = 'base'
+    hard = False
+
+    def __init__(self, k_rot, weight):
+        self.k_rot, self.weight = np.asarray(k_rot, float), np.asarray(weight, float)
+
+    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> Optional[TaskRows]:
+        if refs.R_world_base is None:
+            return None
+        R_world_base = pin.Quaternion(q[3:7]).toRotationMatrix()
+        v = -self.k_rot * rotation_error(R_world_base, refs.R_world_base)
+        return TaskRows(self.name, slice(3, 6), None, v, self.weight, {}, False)
+
+
+class JointVelocityBounds:
+    """Bounds of eq. (18) on the controlled joint velocities, intersected with the position
+    limits over one control period: max(sdot-, (s_min - s)/dt) <= sdot <= min(sdot+, (s_max - s)/dt).
+    Outside a position limit the bound still allows moving back and stays ordered."""
+
+    def __init__(self, s_min: np.ndarray, s_max: np.ndarray, v_max: np.ndarray, dt: float):
+        self.s_min, self.s_max, self.v_max, self.dt = s_min, s_max, v_max, dt
+
+    def bounds(self, s: np.ndarray):
+        lb = np.maximum(-self.v_max, (self.s_min - s) / self.dt)
+        ub = np.minimum(self.v_max, (self.s_max - s) / self.dt)
+        lb = np.minimum(lb, self.v_max)
+        ub = np.maximum(ub, -self.v_max)
+        ub = np.maximum(ub, lb)
+        return lb, ub
+
+
+def assemble_qp(rows: list, n: int):
+    """H, g of eq. (14) from the soft rows (in list order) and A_c, b_c of eq. (16) from the
+    hard rows (stacked in list order). Returns (H, g, J_hard, b_hard)."""
+    H = np.zeros((n, n))
+    g = np.zeros(n)
+    J_hard, b_hard = [], []
+    for r in rows:
+        if r.hard:
+            if r.J is None or r.cols != slice(0, n):
+                raise ValueError('hard task %r must give a full-width Jacobian' % r.name)
+            J_hard.append(r.J)
+            b_hard.append(r.v_des)
+        elif r.J is None:
+            idx = np.arange(r.cols.start, r.cols.stop)
+            H[idx, idx] += r.weight
+            g[r.cols] -= r.weight * r.v_des
+        else:
+            JtW = r.J.T * r.weight
+            H[r.cols, r.cols] += JtW @ r.J
+            g[r.cols] -= JtW @ r.v_des
+    return H, g, np.vstack(J_hard), np.concatenate(b_hard)
