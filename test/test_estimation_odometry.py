@@ -205,7 +205,8 @@ def test_ground_truth_source(robot, q0):
 
 
 def test_com_and_dcm_from_kinematics(robot, q0):
-    est = StateEstimator(presets.estimator(), robot)
+    # the raw joint velocities (the params file low-passes them; the filter has its own test)
+    est = StateEstimator(presets.estimator(filter_joint_velocities=False), robot)
     m = Motion(robot, q0[7:], seed=9)
     T_wb0 = pin.XYZQUATToSE3(q0[:7])
     T_L = T_wb0 * T_base(robot, q0[7:], icub.L_SOLE)

@@ -6,6 +6,7 @@
 - dcm_mpc.py            eq. (9)-(12) on OSQP, fixed sparsity, in-place updates, eq. (7) fallback
 - zmp_com.py            eq. (13), walking/standing gain schedule (min-jerk), StableDcmModel
 - pipeline.py           DcmControllerPipeline: estimation + DCM law + ZMP-CoM, one tick
-- presets.py            paper presets as configs (suggested params YAML values)
+- config.py             params section dcm_controller -> PipelineConfig (node and presets)
+- presets.py            the configs of the params YAML, for tests and benchmarks
 - synthetic.py          synthetic straight-walk DCM references (eq. (4)-(6)) for tests/benchmarks
 """

@@ -1,72 +1,130 @@
-"""Paper presets (Humanoids 2018, walking-controllers branch Humanoids2018; docs/design.md, Paper presets) as
-ready-made configs, for tests, the benchmark and as the suggested params YAML values.
-Nodes should build their configs from ROS parameters, not from here.
+"""The control configs of the params YAML, ready-made for tests and benchmarks.
+
+Read from params/dcm_walking.yaml then params/variants/<variant>.yaml (section `dcm_controller`),
+through the same mapping as the dcm_controller node (control/config.pipeline_config), so a
+preset is exactly the config a walk with these files runs: nothing is written twice. Each
+function takes keyword overrides of the config's fields (dataclasses.replace, validated again).
+The variant is named explicitly where it matters; DEFAULT_VARIANT is walk.py's default
+architecture (instantaneous DCM law, position-controlled robot).
 """
 from __future__ import annotations
 
 import dataclasses
+import functools
+import os
 
+import yaml
+
+from dcm_walking.control.config import pipeline_config
 from dcm_walking.control.dcm_instantaneous import DcmInstantaneousConfig
 from dcm_walking.control.dcm_mpc import DcmMpcConfig
 from dcm_walking.control.pipeline import PipelineConfig
 from dcm_walking.control.zmp_com import ZmpComConfig
-from dcm_walking.estimation.legged_odometry import LeggedOdometryConfig
+from dcm_walking.errors import ConfigError
 from dcm_walking.estimation.state_estimator import StateEstimatorConfig
-from dcm_walking.estimation.zmp import ZmpEstimatorConfig
+from dcm_walking.paths import params_dir
 
-DT = 0.01            #: 100 Hz
-COM_HEIGHT = 0.53
-GRAVITY = 9.81
+NODE = 'dcm_controller'
+VARIANTS = ('instantaneous_position', 'instantaneous_velocity', 'predictive_position',
+            'predictive_velocity')
+DEFAULT_VARIANT = 'instantaneous_position'
+
+
+class YamlSection:
+    """One node's parameters from params files (later files override earlier ones), with the
+    typed getters of control/config.py's reader. Missing key or wrong type: ConfigError naming
+    the files and the key (no defaults; an int is not a float, as in rcl)."""
+
+    def __init__(self, node: str, files: list):
+        self.node, self.files = node, list(files)
+        self.values = {}
+        for path in self.files:
+            with open(path) as f:
+                doc = yaml.safe_load(f) or {}
+            section = (doc.get(node) or {}).get('ros__parameters') or {}
+            self._flatten(section, '')
+
+    def _flatten(self, d: dict, prefix: str):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                self._flatten(v, prefix + k + '.')
+            else:
+                self.values[prefix + k] = v
+
+    def _get(self, name, types, what):
+        if name not in self.values:
+            raise ConfigError('%s: node %s: parameter %s is not set'
+                              % (', '.join(self.files), self.node, name))
+        v = self.values[name]
+        if type(v) not in types:
+            raise ConfigError('%s: node %s: parameter %s = %r, expected %s'
+                              % (', '.join(self.files), self.node, name, v, what))
+        return v
+
+    def float(self, name) -> float:
+        return self._get(name, (float,), 'a double')
+
+    def int(self, name) -> int:
+        return self._get(name, (int,), 'an integer')
+
+    def bool(self, name) -> bool:
+        return self._get(name, (bool,), 'a bool')
+
+    def str(self, name) -> str:
+        return self._get(name, (str,), 'a string')
+
+    def floats(self, name) -> list:
+        v = self._get(name, (list,), 'a list of doubles')
+        if not all(type(x) is float for x in v):
+            raise ConfigError('%s: node %s: parameter %s = %r, expected a list of doubles'
+                              % (', '.join(self.files), self.node, name, v))
+        return list(v)
+
+    def choice(self, name, options) -> str:
+        v = self.str(name)
+        if v not in options:
+            raise ConfigError('%s: node %s: parameter %s = %r, expected one of %s'
+                              % (', '.join(self.files), self.node, name, v, ', '.join(options)))
+        return v
+
+
+def params_files(variant: str) -> list:
+    """The files walk.py applies for this variant, in order."""
+    if variant not in VARIANTS:
+        raise ConfigError('preset variant %r is not one of %s' % (variant, ', '.join(VARIANTS)))
+    d = params_dir()
+    return [os.path.join(d, 'dcm_walking.yaml'), os.path.join(d, 'variants', variant + '.yaml')]
+
+
+@functools.lru_cache(maxsize=None)
+def _pipeline(variant: str) -> PipelineConfig:
+    P = YamlSection(NODE, params_files(variant))
+    try:
+        return pipeline_config(P, lockstep=P.bool('lockstep'))
+    except ValueError as e:
+        raise ConfigError('%s: node %s: %s' % (', '.join(P.files), NODE, e)) from e
+
+
+def pipeline(variant: str = DEFAULT_VARIANT, **overrides) -> PipelineConfig:
+    return dataclasses.replace(_pipeline(variant), **overrides)
 
 
 def instantaneous(**overrides) -> DcmInstantaneousConfig:
-    d = dict(dt=DT, com_height=COM_HEIGHT, gravity=GRAVITY, kp=(1.1, 1.1), ki=(0.042, 0.042),
-             integral_limit=(0.1, 0.1), saturate_zmp=False)
-    d.update(overrides)
-    return DcmInstantaneousConfig(**d)
+    return dataclasses.replace(_pipeline(DEFAULT_VARIANT).instantaneous, **overrides)
 
 
 def mpc(**overrides) -> DcmMpcConfig:
-    d = dict(dt=DT, com_height=COM_HEIGHT, gravity=GRAVITY, horizon=2.0, knot_dt=0.05,
-             q=(10.0, 10.0), r=(0.02, 0.02), q_terminal=(100.0, 100.0), max_polygon_edges=8,
-             max_iter=4000, time_limit=0.005, eps_abs=1e-5, eps_rel=1e-5, polishing=True,
-             warm_starting=True, accept_inaccurate=False, slack_weight=1e3,
-             slack_linear_weight=10.0)
-    d.update(overrides)
-    return DcmMpcConfig(**d)
+    return dataclasses.replace(_pipeline(DEFAULT_VARIANT).mpc, **overrides)
 
 
 def zmp_com(**overrides) -> ZmpComConfig:
-    d = dict(dt=DT, com_height=COM_HEIGHT, gravity=GRAVITY, walking_k_zmp=(1.0, 1.0),
-             walking_k_com=(5.0, 5.0), standing_k_zmp=(0.5, 0.5), standing_k_com=(4.5, 4.5),
-             gain_transition_duration=1.0, slow_walking_k_zmp=(1.0, 1.0),
-             k_zmp_speed_range=(0.22, 0.28), k_zmp_speed_window=2.0,
-             k_zmp_rate_limits=(50.0, 0.25))
-    d.update(overrides)
-    return ZmpComConfig(**d)
+    return dataclasses.replace(_pipeline(DEFAULT_VARIANT).zmp_com, **overrides)
 
 
 def estimator(**overrides) -> StateEstimatorConfig:
-    d = dict(dt=DT, com_height=COM_HEIGHT, gravity=GRAVITY,
-             odometry=LeggedOdometryConfig(base_source='legged_odometry', stance_source='force',
-                                           stance_switch_hysteresis=20.0,
-                                           use_imu_roll_pitch=False,
-                                           flat_ground_reprojection=True),
-             zmp=ZmpEstimatorConfig(gravity=GRAVITY, contact_force_threshold=20.0,
-                                    support_margin=0.01, frozen_ticks=50,
-                                    compensate_foot_mass=True),
-             filter_joint_velocities=False, joint_velocity_cutoff_hz=10.0)
-    d.update(overrides)
-    return StateEstimatorConfig(**d)
+    return dataclasses.replace(_pipeline(DEFAULT_VARIANT).estimator, **overrides)
 
 
-def pipeline(**overrides) -> PipelineConfig:
-    d = dict(dt=DT, com_height=COM_HEIGHT, gravity=GRAVITY, dcm_controller='instantaneous',
-             instantaneous=instantaneous(), mpc=mpc(), zmp_com=zmp_com(),
-             estimator=estimator(), com_reference_source='planner', feedback_frame='odometry', support_margin=0.01,
-             reference_timeout=0.1, walking_dcm_velocity_threshold=0.001)
-    d.update(overrides)
-    return PipelineConfig(**d)
-
-
-replace = dataclasses.replace
+DT = _pipeline(DEFAULT_VARIANT).dt                   #: control period [s] (100 Hz)
+COM_HEIGHT = _pipeline(DEFAULT_VARIANT).com_height   #: LIPM height z0 [m]
+GRAVITY = _pipeline(DEFAULT_VARIANT).gravity

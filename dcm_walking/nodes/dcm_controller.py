@@ -21,12 +21,13 @@ from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dcm_walking import validation
+from dcm_walking.control.config import pair_value
 from dcm_walking.control.pipeline import DcmControllerPipeline
 from dcm_walking.estimation.state_estimator import EstimatorInput
 from dcm_walking.nodes.common import (NS, Throttled, diag_cdr, load_config, pub, quat_xyzw, run_main,
                                       stamp_to_ns, sub, wait_matched)
 from dcm_walking.nodes.conversions import JointStateReader
-from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, _pair_value, command_rows,
+from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_rows,
                                                  dcm_reference, diag_pairs, measured_rows,
                                                  read_config)
 from dcm_walking.nodes.refs import PointEncoder, TickGate, read_reference
@@ -85,7 +86,7 @@ class DcmControllerNode:
                                                                           ', '.join(RUNTIME_PARAMETERS))
         old = self.pipe.config.instantaneous
         try:
-            new = dataclasses.replace(old, **{k.split('.', 1)[1]: _pair_value(k, v)
+            new = dataclasses.replace(old, **{k.split('.', 1)[1]: pair_value(k, v)
                                               for k, v in changes.items()})
             self.pipe.set_instantaneous_config(new)
         except ValueError as e:

@@ -22,6 +22,8 @@ import os
 import sys
 import time
 
+from dcm_walking.paths import params_dir
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.normpath(os.path.join(HERE, '..', '..'))
 
@@ -32,14 +34,6 @@ NODES = {'recorder': 'dcm_walking.nodes.recorder', 'planner': 'dcm_walking.nodes
 #: stop order: the clock first, the recorder last (so it records everything and finalizes)
 STOP_ORDER = ['composed', 'sim_bridge', 'wbc', 'dcm_controller', 'planner', 'recorder']
 COMPOSED = ('planner', 'dcm_controller', 'wbc', 'sim_bridge')   # --composed: one process
-
-
-def params_dir() -> str:
-    d = os.path.join(REPO, 'params')
-    if os.path.isdir(d):
-        return d
-    import sysconfig
-    return os.path.join(sysconfig.get_paths()['data'], 'share', 'dcm_walking', 'params')
 
 
 def _number(lo=None, hi=None, lo_open=False):
