@@ -10,20 +10,9 @@ from dcm_walking.control.synthetic import straight_walk
 from dcm_walking.estimation.state_estimator import EstimatorInput
 from dcm_walking.robot import icub
 
-SEED = (('l_hip_pitch', 0.5), ('r_hip_pitch', 0.5), ('l_knee', -1.0), ('r_knee', -1.0),
-        ('l_ankle_pitch', -0.5), ('r_ankle_pitch', -0.5))
+from helpers_robot import q0, robot  # noqa: F401 (pytest fixtures)
+
 G = presets.GRAVITY
-
-
-@pytest.fixture(scope='module')
-def robot():
-    return icub.IcubModel()
-
-
-@pytest.fixture(scope='module')
-def q0(robot):
-    return icub.standing_posture(robot, icub.StandingPostureConfig(
-        com_height=0.53, foot_width=0.14, com_x_offset=0.0, torso_pitch=0.1, s_seed=SEED))
 
 
 def static_wrench(robot, q, sensor, cop, fz):

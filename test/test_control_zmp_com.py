@@ -6,10 +6,10 @@ from dcm_walking.control import presets
 from dcm_walking.control.dcm_instantaneous import DcmInstantaneousController
 from dcm_walking.control.lipm import min_jerk
 from dcm_walking.control.synthetic import straight_walk
-from dcm_walking.control.zmp_com import (GainSchedule, StableDcmModel, ZmpComController, planned_speed,
-                                         speed_scheduled_k_zmp)
+from dcm_walking.control.zmp_com import (GainSchedule, SpeedScheduledKzmp, StableDcmModel,
+                                         ZmpComController, planned_speed)
 
-OMEGA = np.sqrt(presets.GRAVITY / presets.COM_HEIGHT)   # 4.302
+OMEGA = np.sqrt(presets.GRAVITY / presets.COM_HEIGHT)   # 4.34 at the YAML's 0.52 m
 
 
 @pytest.mark.parametrize('field,value,bound', [
@@ -172,7 +172,7 @@ def test_zmp_com_schedule_in_controller():
 def test_speed_scheduled_k_zmp_is_linear_between_the_speed_bounds():
     c = presets.zmp_com(walking_k_zmp=(1.5, 2.0), slow_walking_k_zmp=(1.0, 1.0), k_zmp_speed_range=(0.25, 0.35))
     for v, k in ((0.0, [1.0, 1.0]), (0.25, [1.0, 1.0]), (0.30, [1.25, 1.5]), (0.35, [1.5, 2.0]), (0.6, [1.5, 2.0])):
-        np.testing.assert_allclose(speed_scheduled_k_zmp(c, v), k, atol=1e-12)
+        np.testing.assert_allclose(SpeedScheduledKzmp(c).target(v), k, atol=1e-12)
     for bad in ((0.3, 0.3), (0.4, 0.3), (-0.1, 0.3)):
         with pytest.raises(ValueError, match='k_zmp_speed_range'):
             presets.zmp_com(k_zmp_speed_range=bad)

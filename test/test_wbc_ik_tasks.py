@@ -4,22 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dcm_walking.robot.icub import IcubModel, StandingPostureConfig, standing_posture
 from dcm_walking.wbc import (HARD_TASKS, ComTask, IkTask, TaskRows, WbcReferences, WholeBodyIK,
                              assemble_qp)
 
-from test_wbc_qp_ik import SEED, make_cfg
-
-
-@pytest.fixture(scope='module')
-def robot():
-    return IcubModel()
-
-
-@pytest.fixture(scope='module')
-def q_stand(robot):
-    return standing_posture(robot, StandingPostureConfig(
-        com_height=0.50, foot_width=0.14, com_x_offset=0.0, torso_pitch=0.1, s_seed=SEED))
+from test_wbc_qp_ik import make_cfg, q_stand, robot  # noqa: F401 (pytest fixtures)
 
 
 def standing_refs(ik, q):

@@ -112,12 +112,6 @@ def planned_speed(xi_ref: np.ndarray, k: int, dt: float, window: float) -> float
     return float(np.sqrt((d * d).sum(axis=1)).max() / (n * dt))
 
 
-def speed_scheduled_k_zmp(c: ZmpComConfig, v: float) -> np.ndarray:
-    """Walking K_zmp at planned speed v: slow_walking_k_zmp up to v_lo, walking_k_zmp from v_hi,
-    linear in between (see the module docstring)."""
-    return SpeedScheduledKzmp(c).target(v)
-
-
 class SpeedScheduledKzmp:
     """The walking K_zmp of the speed schedule: target(v) from the planned speed, and the value in
     use, which moves towards the latest target by at most k_zmp_rate_limits per second.

@@ -66,15 +66,9 @@ class IkTask:
         raise NotImplementedError
 
 
-def _clamped_integral(integral: np.ndarray, e: np.ndarray, dt: float, limit: float) -> np.ndarray:
-    return np.clip(integral + e * dt, -limit, limit)
-
-
-class ComTask(IkTask):
-    """Hard CoM position task, eq. (16): J_C nu = v_C* with
-    v_C* = xdot* - K_C^p (x - x*) - K_C^i int(x - x*) dt (the equation after eq. (17))."""
-    name = 'com'
-    dim = 3
+class _IntegralTask(IkTask):
+    """A hard position task with the PI law of eq. (16)-(17): gains K^p, K^i and the clamped
+    integral of its position error (`_integrate` gives this tick's candidate, `commit` keeps it)."""
     hard = True
 
     def __init__(self, kp, ki, dt: float, integral_limit: float):
@@ -89,38 +83,39 @@ class ComTask(IkTask):
     def commit(self) -> None:
         self._integral = self._pending
 
+    def _integrate(self, e: np.ndarray) -> np.ndarray:
+        self._pending = np.clip(self._integral + e * self.dt, -self.integral_limit,
+                                self.integral_limit)
+        return self._pending
+
+
+class ComTask(_IntegralTask):
+    """Hard CoM position task, eq. (16): J_C nu = v_C* with
+    v_C* = xdot* - K_C^p (x - x*) - K_C^i int(x - x*) dt (the equation after eq. (17))."""
+    name = 'com'
+    dim = 3
+
     def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
         e = K.p_world_com - refs.p_world_com
-        integral = _clamped_integral(self._integral, e, self.dt, self.integral_limit)
-        self._pending = integral
+        integral = self._integrate(e)
         v = refs.v_world_com - self.kp * e - self.ki * integral
         return TaskRows(self.name, slice(0, K.J_com.shape[1]), K.J_com, v, None,
                         {'com': float(np.linalg.norm(e))}, True)
 
 
-class FootPoseTask(IkTask):
+class FootPoseTask(_IntegralTask):
     """Hard sole pose task, eq. (16)-(17): J_#F nu = v_#F* with
     v_#F* = [p_dot*; omega*] - [K^p e^p + K^i int e^p dt;  K_w sk(R R*^T)^vee].
     `side` is 'l' or 'r': the task reads T_world_<side>sole and J_<side>sole."""
     dim = 6
-    hard = True
 
     def __init__(self, side: str, kp, ki, k_rot, dt: float, integral_limit: float):
         if side not in ('l', 'r'):
             raise ValueError('FootPoseTask.side: %r is not one of l, r' % (side,))
         self.side = side
         self.name = side + '_foot'
-        self.kp, self.ki = np.asarray(kp, float), np.asarray(ki, float)
         self.k_rot = np.asarray(k_rot, float)
-        self.dt, self.integral_limit = dt, integral_limit
-        self.reset()
-
-    def reset(self) -> None:
-        self._integral = np.zeros(3)
-        self._pending = self._integral
-
-    def commit(self) -> None:
-        self._integral = self._pending
+        super().__init__(kp, ki, dt, integral_limit)
 
     def _frames(self, K: TaskJacobians, refs):
         if self.side == 'l':
@@ -130,8 +125,7 @@ class FootPoseTask(IkTask):
     def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
         T_world_sole, J_sole, T_world_sole_des, v_world_sole_des = self._frames(K, refs)
         e = T_world_sole.translation - T_world_sole_des.translation
-        integral = _clamped_integral(self._integral, e, self.dt, self.integral_limit)
-        self._pending = integral
+        integral = self._integrate(e)
         e_rot = rotation_error(T_world_sole.rotation, T_world_sole_des.rotation)
         v = v_world_sole_des - np.concatenate([self.kp * e + self.ki * integral,
                                                self.k_rot * e_rot])
