@@ -47,9 +47,8 @@ def main(argv=None) -> int:
     ts, n_steps = [], 0
     for k in range(args.repeats):
         p = fresh(cfg10)
-        goal = (0.2, 0.3 * np.sin(k), 0.0)
         t0 = time.perf_counter()
-        p.set_goal(*goal, 0.0)
+        p.set_goal(forward=0.2, yaw_rate=0.3 * np.sin(k), lateral=0.0, t_apply=0.0)
         ts.append(time.perf_counter() - t0)
         n_steps = len(p.footsteps()) - 2
     res["plan_10s"] = stats(ts) | {"steps": n_steps}
@@ -58,17 +57,17 @@ def main(argv=None) -> int:
     ts = []
     for k in range(args.repeats):
         p = fresh(base)
-        p.set_goal(0.2, 0.0, 0.0, 0.0)
+        p.set_goal(forward=0.2, yaw_rate=0.0, lateral=0.0, t_apply=0.0)
         for t in np.arange(0.0, 4.0, 0.1):
             p.advance(float(t))
         t0 = time.perf_counter()
-        p.set_goal(0.15, 0.25 * (1 if k % 2 else -1), 0.0, p.t_now)
+        p.set_goal(forward=0.15, yaw_rate=0.25 * (1 if k % 2 else -1), lateral=0.0, t_apply=p.t_now)
         ts.append(time.perf_counter() - t0)
     res["replan"] = stats(ts)
 
     # 3) per-tick advance at 100 Hz over 20 s of walking (includes the horizon extensions)
     p = fresh(base)
-    p.set_goal(0.2, 0.1, 0.0, 0.0)
+    p.set_goal(forward=0.2, yaw_rate=0.1, lateral=0.0, t_apply=0.0)
     ts = []
     for k in range(2000):
         t0 = time.perf_counter()

@@ -21,9 +21,9 @@ def build(args) -> WalkingPlanner:
     p = WalkingPlanner(PlannerConfig.from_dict(PAPER_PRESET))
     w = PAPER_PRESET["footsteps"]["nominal_step_width"] / 2
     p.initialize(InitialState(0.0, SolePose(0.0, w, 0.0, 0.0), SolePose(0.0, -w, 0.0, 0.0), (0.0, 0.0)))
-    p.set_goal(args.forward, args.yaw_rate, args.lateral, args.t_start)
+    p.set_goal(forward=args.forward, yaw_rate=args.yaw_rate, lateral=args.lateral, t_apply=args.t_start)
     if args.forward2 is not None:
-        p.set_goal(args.forward2, args.yaw_rate2, 0.0, args.t_change)
+        p.set_goal(forward=args.forward2, yaw_rate=args.yaw_rate2, lateral=0.0, t_apply=args.t_change)
     p.stop(args.t_stop)
     for t in np.arange(0.0, args.t_stop + 10.0, 0.01):
         p.advance(float(t))

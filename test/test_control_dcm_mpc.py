@@ -172,7 +172,7 @@ def run_mpc(cfg, W, e0):
         m.set_input(xi, xk, W.xi_dot[k], A, b)
         m.advance()
         r = m.output().r_zmp_ref
-        Aj, bj = halfspaces(support_polygon(W.left_foot[k], W.right_foot[k], W.left_contact[k],
+        Aj, bj = halfspaces(support_polygon(W.pose_world_lsole[k], W.pose_world_rsole[k], W.left_contact[k],
                                             W.right_contact[k], 0.01))
         viol.append(np.max(Aj @ r - bj))
         errs.append(xi - W.xi[k])
@@ -198,7 +198,7 @@ def test_large_error_zmp_stays_in_support_where_eq7_would_leave_it():
     inst = DcmInstantaneousController(presets.instantaneous(kp=(2.0, 2.0)))
     inst.set_input(W.xi[0] + e0, W.xi[0], W.xi_dot[0])
     inst.advance()
-    Aj, bj = halfspaces(support_polygon(W.left_foot[0], W.right_foot[0], True, True, 0.01))
+    Aj, bj = halfspaces(support_polygon(W.pose_world_lsole[0], W.pose_world_rsole[0], True, True, 0.01))
     assert np.max(Aj @ inst.output().r_zmp_ref - bj) > 0.01
     cfg = presets.mpc(knot_dt=0.05, q=(10.0, 10.0), r=(0.02, 0.02), time_limit=0.0)
     m, errs, viol = run_mpc(cfg, W, e0)

@@ -57,7 +57,7 @@ def standing_reference(robot, q, t0, n, xi):
     return DcmReference(t0=t0, dt=presets.DT, xi=np.tile(xi, (n, 1)), xi_dot=np.zeros((n, 2)),
                         com=np.tile(xi, (n, 1)), com_dot=np.zeros((n, 2)),
                         left_contact=np.ones(n, bool), right_contact=np.ones(n, bool),
-                        left_foot=np.tile(lf, (n, 1)), right_foot=np.tile(rf, (n, 1)))
+                        pose_world_lsole=np.tile(lf, (n, 1)), pose_world_rsole=np.tile(rf, (n, 1)))
 
 
 def test_standing_without_reference_is_safe(robot, q0):

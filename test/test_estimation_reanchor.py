@@ -26,7 +26,7 @@ def _estimate(T_stance, T_other, p_com, v_com, xi, zmp):
                     contact_right=False, fz_left=300.0, fz_right=0.0, cop_left=np.asarray(zmp, float),
                     cop_right=np.array([np.nan, np.nan]), distance_outside=-0.01)
     return StateEstimate(base=base, p_world_com=np.asarray(p_com, float), v_world_com=np.asarray(v_com, float),
-                         xi=np.asarray(xi, float), zmp=z, T_world_l_sole=T_stance, T_world_r_sole=T_other,
+                         xi=np.asarray(xi, float), zmp=z, T_world_lsole=T_stance, T_world_rsole=T_other,
                          sdot_used=np.zeros(3))
 
 
@@ -43,15 +43,15 @@ def test_stance_sole_lands_on_its_planned_pose_and_relative_geometry_is_kept():
     assert np.allclose(Ts.translation[:2], plan[:2], atol=1e-12)
     assert math.atan2(Ts.rotation[1, 0], Ts.rotation[0, 0]) == pytest.approx(plan[2], abs=1e-12)
     assert Ts.translation[2] == pytest.approx(T_stance.translation[2], abs=1e-15)   # height kept
-    assert np.allclose(out.T_world_l_sole.homogeneous, Ts.homogeneous)
+    assert np.allclose(out.T_world_lsole.homogeneous, Ts.homogeneous)
     # every quantity relative to the stance sole is unchanged (the point of re-anchoring)
     for a, b in ((est.p_world_com, out.p_world_com),):
         assert np.allclose(T_stance.actInv(a), Ts.actInv(b), atol=1e-12)
     for a2, b2 in ((est.xi, out.xi), (est.zmp.p_world_zmp, out.zmp.p_world_zmp)):
         a3, b3 = np.r_[a2, 0.0], np.r_[b2, 0.0]
         assert np.allclose(T_stance.actInv(a3)[:2], Ts.actInv(b3)[:2], atol=1e-12)
-    assert np.allclose((T_stance.inverse() * est.T_world_r_sole).homogeneous,
-                       (Ts.inverse() * out.T_world_r_sole).homogeneous, atol=1e-12)
+    assert np.allclose((T_stance.inverse() * est.T_world_rsole).homogeneous,
+                       (Ts.inverse() * out.T_world_rsole).homogeneous, atol=1e-12)
     assert np.allclose((T_stance.inverse() * est.base.T_world_base).homogeneous,
                        (Ts.inverse() * out.base.T_world_base).homogeneous, atol=1e-12)
     # velocities rotate with the frame; q carries the new base pose

@@ -66,7 +66,7 @@ def kinematic_walk(robot: IcubModel, wbc_cfg, posture, planner_cfg, foot_width: 
     for k in range(int(round(duration / dt))):
         t = k * dt
         if not goal_set and t >= start - 1e-9:
-            planner.set_goal(speed, 0.0, 0.0, 1.0)
+            planner.set_goal(forward=speed, yaw_rate=0.0, lateral=0.0, t_apply=1.0)
             goal_set = True
         planner.advance(t)
         planner.ensure_horizon(t)

@@ -60,8 +60,8 @@ class KnotSampler:
         ik = idx[:N]
         lc = np.asarray(ref.left_contact, bool)[ik]
         rc = np.asarray(ref.right_contact, bool)[ik]
-        lp = np.asarray(ref.left_foot, float)[ik] * lc[:, None]
-        rp = np.asarray(ref.right_foot, float)[ik] * rc[:, None]
+        lp = np.asarray(ref.pose_world_lsole, float)[ik] * lc[:, None]
+        rp = np.asarray(ref.pose_world_rsole, float)[ik] * rc[:, None]
         key = np.column_stack([lc, rc, lp, rp])
         change = np.ones(N, dtype=bool)
         change[1:] = np.any(key[1:] != key[:-1], axis=1)

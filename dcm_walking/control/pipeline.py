@@ -99,7 +99,7 @@ class PipelineConfig:
 class DcmReference:
     """Planner output sampled every dt from t0 (world frame, planar). M samples.
 
-    left_foot / right_foot are the planar poses (x, y, yaw) of the sole frames; the contact
+    pose_world_lsole / pose_world_rsole are the planar poses (x, y, yaw) of the sole frames; the contact
     flags say which feet are planned on the ground (both: double support)."""
     t0: float
     dt: float
@@ -109,8 +109,8 @@ class DcmReference:
     com_dot: np.ndarray           #: (M, 2)
     left_contact: np.ndarray      #: (M,) bool
     right_contact: np.ndarray     #: (M,) bool
-    left_foot: np.ndarray         #: (M, 3)
-    right_foot: np.ndarray        #: (M, 3)
+    pose_world_lsole: np.ndarray         #: (M, 3)
+    pose_world_rsole: np.ndarray        #: (M, 3)
 
     def validate(self) -> str:
         M = len(self.xi)
@@ -119,7 +119,7 @@ class DcmReference:
         if not (np.isfinite(self.t0) and np.isfinite(self.dt) and self.dt > 0):
             return 'reference t0/dt invalid'
         for name, shape in (('xi', (M, 2)), ('xi_dot', (M, 2)), ('com', (M, 2)),
-                            ('com_dot', (M, 2)), ('left_foot', (M, 3)), ('right_foot', (M, 3)),
+                            ('com_dot', (M, 2)), ('pose_world_lsole', (M, 3)), ('pose_world_rsole', (M, 3)),
                             ('left_contact', (M,)), ('right_contact', (M,))):
             a = np.asarray(getattr(self, name))
             if a.shape != shape:
@@ -228,8 +228,8 @@ class DcmControllerPipeline:
             com_dot=np.asarray(ref.com_dot, float),
             left_contact=np.asarray(ref.left_contact, bool),
             right_contact=np.asarray(ref.right_contact, bool),
-            left_foot=np.asarray(ref.left_foot, float),
-            right_foot=np.asarray(ref.right_foot, float))
+            pose_world_lsole=np.asarray(ref.pose_world_lsole, float),
+            pose_world_rsole=np.asarray(ref.pose_world_rsole, float))
         if abs(ref.dt - self.config.dt) > 1e-9:
             return 'reference dt %g differs from the control dt %g' % (ref.dt, self.config.dt)
         self._pending = ref
@@ -266,7 +266,7 @@ class DcmControllerPipeline:
         lc, rc = z.contact_left, z.contact_right
         if not (lc or rc):
             lc = rc = True
-        Tl, Tr = est.T_world_l_sole, est.T_world_r_sole
+        Tl, Tr = est.T_world_lsole, est.T_world_rsole
         lp = (Tl.translation[0], Tl.translation[1],
               np.arctan2(Tl.rotation[1, 0], Tl.rotation[0, 0]))
         rp = (Tr.translation[0], Tr.translation[1],
@@ -323,7 +323,7 @@ class DcmControllerPipeline:
             com_dot_planned = np.asarray(ref.com_dot[k], float)
             polygon_now = None
             if c.instantaneous.saturate_zmp:
-                polygon_now = support_polygon(ref.left_foot[k], ref.right_foot[k],
+                polygon_now = support_polygon(ref.pose_world_lsole[k], ref.pose_world_rsole[k],
                                               bool(ref.left_contact[k]),
                                               bool(ref.right_contact[k]), c.support_margin)
 
@@ -392,7 +392,7 @@ class DcmControllerPipeline:
         if ref is not None and self._A_switches != switches:
             left = est.base.stance == 'left'
             if bool(ref.left_contact[k] if left else ref.right_contact[k]):
-                plan = ref.left_foot[k] if left else ref.right_foot[k]
+                plan = ref.pose_world_lsole[k] if left else ref.pose_world_rsole[k]
                 self._A = planar_transform(est.base.T_world_stance, plan)
                 self._A_switches = switches
         if self._A is None:

@@ -31,8 +31,8 @@ class SyntheticWalk:
     com_dot: np.ndarray
     left_contact: np.ndarray  #: (M,) bool
     right_contact: np.ndarray
-    left_foot: np.ndarray     #: (M, 3) sole (x, y, yaw)
-    right_foot: np.ndarray
+    pose_world_lsole: np.ndarray     #: (M, 3) sole (x, y, yaw)
+    pose_world_rsole: np.ndarray
 
     def reference(self, start: int = 0, length: int = None) -> DcmReference:
         """DcmReference window of samples [start, start + length) (to the end by default)."""
@@ -41,7 +41,7 @@ class SyntheticWalk:
                             xi_dot=self.xi_dot[sl], com=self.com[sl], com_dot=self.com_dot[sl],
                             left_contact=self.left_contact[sl],
                             right_contact=self.right_contact[sl],
-                            left_foot=self.left_foot[sl], right_foot=self.right_foot[sl])
+                            pose_world_lsole=self.pose_world_lsole[sl], pose_world_rsole=self.pose_world_rsole[sl])
 
 
 def straight_walk(n_steps: int, step_length: float, step_width: float, step_time: float,
@@ -139,5 +139,5 @@ def straight_walk(n_steps: int, step_length: float, step_width: float, step_time
         com[k + 1] = a + bb * dt - bb / w + (com[k] - a + bb / w) * e
     comd = w * (xi - com)
     return SyntheticWalk(dt=dt, omega=w, t=t, xi=xi, xi_dot=xid, zmp=zmp, com=com,
-                         com_dot=comd, left_contact=lc, right_contact=rc, left_foot=lf,
-                         right_foot=rf)
+                         com_dot=comd, left_contact=lc, right_contact=rc, pose_world_lsole=lf,
+                         pose_world_rsole=rf)

@@ -55,5 +55,5 @@ def reanchor(est: StateEstimate, A: pin.SE3) -> StateEstimate:
                               cop_left=R2 @ z.cop_left + t2, cop_right=R2 @ z.cop_right + t2)
     return dataclasses.replace(est, base=base, p_world_com=R @ est.p_world_com + t,
                                v_world_com=R @ est.v_world_com, xi=R2 @ est.xi + t2, zmp=zmp,
-                               T_world_l_sole=A * est.T_world_l_sole,
-                               T_world_r_sole=A * est.T_world_r_sole)
+                               T_world_lsole=A * est.T_world_lsole,
+                               T_world_rsole=A * est.T_world_rsole)

@@ -75,8 +75,8 @@ class StateEstimate:
     v_world_com: np.ndarray       #: CoM velocity (3) [m/s]
     xi: np.ndarray                #: DCM (2) [m], x + xdot / omega (planar)
     zmp: ZmpEstimate
-    T_world_l_sole: pin.SE3
-    T_world_r_sole: pin.SE3
+    T_world_lsole: pin.SE3
+    T_world_rsole: pin.SE3
     sdot_used: np.ndarray         #: joint velocities after the optional filter
 
 
@@ -190,7 +190,7 @@ class StateEstimator:
         v_com = T_wb.rotation @ (Jcom @ v)
         xi = p_com[:2] + v_com[:2] / self.omega
         self._out = StateEstimate(base=base, p_world_com=p_com, v_world_com=v_com, xi=xi,
-                                  zmp=z, T_world_l_sole=Tl, T_world_r_sole=Tr, sdot_used=sdot)
+                                  zmp=z, T_world_lsole=Tl, T_world_rsole=Tr, sdot_used=sdot)
         return ''
 
     def output(self) -> StateEstimate:

@@ -121,7 +121,7 @@ class ZmpEstimate:
 
 class ZmpEstimator:
     """Per tick: set_input(wrench_left, wrench_right, T_world_l_sensor, T_world_r_sensor,
-    T_world_l_sole, T_world_r_sole); advance(); output(). Wrenches in iCub convention (above)."""
+    T_world_lsole, T_world_rsole); advance(); output(). Wrenches in iCub convention (above)."""
 
     def __init__(self, config: ZmpEstimatorConfig, model: pin.Model, left_sensor_frame: str,
                  right_sensor_frame: str):
@@ -145,10 +145,10 @@ class ZmpEstimator:
         self._out = None
 
     def set_input(self, wrench_left, wrench_right, T_world_l_sensor: pin.SE3,
-                  T_world_r_sensor: pin.SE3, T_world_l_sole: pin.SE3,
-                  T_world_r_sole: pin.SE3) -> None:
+                  T_world_r_sensor: pin.SE3, T_world_lsole: pin.SE3,
+                  T_world_rsole: pin.SE3) -> None:
         self._inp = (np.asarray(wrench_left, float), np.asarray(wrench_right, float),
-                     T_world_l_sensor, T_world_r_sensor, T_world_l_sole, T_world_r_sole)
+                     T_world_l_sensor, T_world_r_sensor, T_world_lsole, T_world_rsole)
 
     def ground_wrench(self, side: int, wrench_sensor: np.ndarray, T_world_sensor: pin.SE3):
         """(f, tau about the world origin) of the ground on foot `side` (0 left, 1 right)."""

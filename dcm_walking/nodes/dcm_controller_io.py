@@ -43,8 +43,8 @@ def dcm_reference(ref) -> DcmReference:
         xi_dot=ref.lin['dcm'][:, :2].copy(), com=ref.pos['com'][:, :2].copy(),
         com_dot=ref.lin['com'][:, :2].copy(), left_contact=ref.pos['contact'][:, 0] > 0.5,
         right_contact=ref.pos['contact'][:, 1] > 0.5,
-        left_foot=np.column_stack([ref.pos['l_sole'][:, :2], yl]),
-        right_foot=np.column_stack([ref.pos['r_sole'][:, :2], yr]))
+        pose_world_lsole=np.column_stack([ref.pos['l_sole'][:, :2], yl]),
+        pose_world_rsole=np.column_stack([ref.pos['r_sole'][:, :2], yr]))
 
 
 def _se3_parts(M: pin.SE3):
@@ -91,8 +91,8 @@ def measured_rows(out, ref, t_ns: int, com_height: float) -> np.ndarray:
         'zmp_ref': (r('zmp'), ident),
         'zmp_des': ((out.r_zmp_ref[0], out.r_zmp_ref[1], 0.0), ident),
         'base': (bp, bq),
-        'l_sole': _se3_parts(est.T_world_l_sole),
-        'r_sole': _se3_parts(est.T_world_r_sole),
+        'l_sole': _se3_parts(est.T_world_lsole),
+        'r_sole': _se3_parts(est.T_world_rsole),
         'l_sole_ref': (r('l_sole'), rq('l_sole')),
         'r_sole_ref': (r('r_sole'), rq('r_sole')),
     }

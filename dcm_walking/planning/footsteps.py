@@ -56,7 +56,8 @@ class VelocityGoal:
         return abs(self.forward) <= tol and abs(self.yaw_rate) <= tol and abs(self.lateral) <= tol
 
     def scaled(self, alpha: float) -> "VelocityGoal":
-        return VelocityGoal(self.forward * alpha, self.yaw_rate * alpha, self.lateral * alpha)
+        return VelocityGoal(forward=self.forward * alpha, yaw_rate=self.yaw_rate * alpha,
+                            lateral=self.lateral * alpha)
 
 
 @dataclass(frozen=True)
@@ -156,7 +157,7 @@ class UnicycleFootstepPlanner:
         v = min(max(goal.forward, -c.max_backward_speed), c.max_forward_speed)
         w = min(max(goal.yaw_rate, -c.max_yaw_rate), c.max_yaw_rate)
         vy = min(max(goal.lateral, -c.max_lateral_speed), c.max_lateral_speed)
-        out = VelocityGoal(v, w, vy)
+        out = VelocityGoal(forward=v, yaw_rate=w, lateral=vy)
         return out, out != goal
 
     def first_swing_side(self, goal: Optional[VelocityGoal]) -> str:
@@ -330,12 +331,12 @@ class UnicycleFootstepPlanner:
                 if backwards:
                     e = float(wrap_angle(e + math.pi))
                 if abs(e) > POSE_WALK_HEADING:
-                    return VelocityGoal(0.0, turn(e), 0.0)
+                    return VelocityGoal(forward=0.0, yaw_rate=turn(e), lateral=0.0)
                 v = min(v_back if backwards else v_fwd, d / c.nominal_step_duration) * math.cos(e)
-                return VelocityGoal(-v if backwards else v, turn(e), 0.0)
+                return VelocityGoal(forward=-v if backwards else v, yaw_rate=turn(e), lateral=0.0)
             e = float(wrap_angle(target.yaw - u.theta))
             if abs(e) > 0.02:
-                return VelocityGoal(0.0, turn(e), 0.0)
+                return VelocityGoal(forward=0.0, yaw_rate=turn(e), lateral=0.0)
             return None
 
         return fn

@@ -176,7 +176,7 @@ class GoalSender:
         goal = self.heading.goal(t, *user_goal)
         if goal != self.sent and (user_goal != self.sent_user or not self.planner.is_starting(t)):
             user_changed = self.sent_user is None or user_goal[2] != self.sent_user[2]
-            self.planner.set_goal(goal[0], goal[2], goal[1], t)
+            self.planner.set_goal(forward=goal[0], yaw_rate=goal[2], lateral=goal[1], t_apply=t)
             self.planner.advance(t)   # merge it now (the node advances to t right after anyway)
             self.sent, self.sent_user = goal, user_goal
             if user_changed:   # the plan starts turning at the first lift-off after the merge

@@ -5,7 +5,7 @@ Life cycle (BLF Advanceable-like)::
 
     planner = WalkingPlanner(PlannerConfig.from_dict(params))
     planner.initialize(InitialState(...))       # standing, DCM at mid feet
-    planner.set_goal(0.2, 0.0, 0.0, t_apply)    # queued until t_apply
+    planner.set_goal(forward=0.2, yaw_rate=0.0, lateral=0.0, t_apply=t)   # queued until t
     every tick: planner.advance(t); ref = planner.sample(t, 300, 0.01)
 
 Merging: a goal due at time t is merged at the next merge point t_m >= t: the next impact
@@ -178,7 +178,7 @@ class WalkingPlanner:
         self._t_standing = self._t0  # standing (for good) from this time
         self._stopped = True  # current plan ends because the goal is zero / reached
         self._goal_fn: Optional[GoalFn] = None
-        self._goal_key: tuple = ("velocity", VelocityGoal(0.0, 0.0, 0.0))
+        self._goal_key: tuple = ("velocity", VelocityGoal(forward=0.0, yaw_rate=0.0, lateral=0.0))
         self._pending: list[tuple[float, int, tuple]] = []
         self._seq = 0
         self.merge_times: list[float] = []
@@ -195,7 +195,8 @@ class WalkingPlanner:
         point at or after it). Returns the goal after saturation to the configured limits.
         A zero goal means stop (closing step, back to standing)."""
         self._check()
-        goal, _ = self.footstep_planner.saturate(VelocityGoal(float(forward), float(yaw_rate), float(lateral)))
+        goal, _ = self.footstep_planner.saturate(VelocityGoal(forward=float(forward), yaw_rate=float(yaw_rate),
+                                                              lateral=float(lateral)))
         self._queue(t_apply, ("velocity", goal))
         return goal
 
@@ -205,7 +206,7 @@ class WalkingPlanner:
         self._queue(t_apply, ("pose", PoseGoal(float(x), float(y), float(yaw))))
 
     def stop(self, t_apply: float) -> None:
-        self.set_goal(0.0, 0.0, 0.0, t_apply)
+        self.set_goal(forward=0.0, yaw_rate=0.0, lateral=0.0, t_apply=t_apply)
 
     def _queue(self, t_apply: float, key: tuple) -> None:
         if not isinstance(t_apply, (int, float)) or not math.isfinite(t_apply):

@@ -155,7 +155,7 @@ def push(a) -> int:
                             name += '_%d' % int(time.time())
                         ev = walk_ev + [{'t': t_push, 'push': {'body': 'root_link', 'force': f, 'torque': [0.0, 0.0, 0.0],
                                                                'duration': a.push_duration}}]
-                        r = _walk(arch, a, out, name, ev, t_push + a.push_duration + a.observe, extra)
+                        r = _walk(arch, a, out, name, ev, round(t_push + a.push_duration + a.observe, 2), extra)
                         r.update(architecture=arch, step_adjustment=sa, direction=direction, phase=phase,
                                  t_push_s=t_push, force_n=force, survived=not r['fell'] and r['exit'] == 0)
                         trials.append(r)

@@ -214,6 +214,12 @@ def run(a) -> int:
     ov['recorder']['bag_path'] = bag
     # -- preflight: every node's parameters, before anything starts ---------------------------
     configs, errors = node_configs(files, ov)
+    if 'sim_bridge' in configs:
+        # the end on the tick grid (a duration between two ticks, 7.680000000000001 s, is never
+        # reached: the bridge holds at the last tick before it)
+        dt_ns = configs['sim_bridge'].dt_ns
+        scen.duration = math.ceil(round(scen.duration * 1e9 / dt_ns, 6)) * dt_ns / 1e9
+        ov['sim_bridge']['max_sim_time'] = float(scen.duration)
     errors += check_sections(files, list(NODES)) + reference_period_errors(configs, files)
     if errors:
         for e in errors:
