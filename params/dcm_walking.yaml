@@ -1,16 +1,41 @@
 # dcm_walking parameters (ROS 2 parameter file: node_name: {ros__parameters: {...}}).
 # Every parameter a node declares must be set here (or by -p); unknown keys and wrong types stop
 # the start with an error naming file, node and key. Values shared by several nodes (control
-# period, mode, posture) are repeated in each section; test/test_params.py checks they agree.
+# period, mode, posture, ...) are set once, in the /** section (rcl's wildcard: every node).
 # The architecture variants (params/variants/*.yaml) override the controller / mode specific
 # values; see params/README.md for every key with units and reasons.
+
+/**:
+  ros__parameters:
+    # Shared by every node that declares them: set once here (walk.py refuses a node section, in any
+    # params file, that sets one of these again).
+    robot_name: iCubGazeboV2_7      # icub-models robot (bridge model, IK model, IMU mounting, /tf links)
+    control_period: 0.01            # [s] 100 Hz, as the paper
+    lockstep: true                  # true: the bridge waits for /joint_command stamped t_k before stepping, and the
+                                    # controllers for the references and inputs of t_k (walk.py sets it: --realtime)
+    mode: position                  # position | velocity actuators (paper Sec. III-C.1): bridge and wbc
+    reference_period: 0.5           # [s] the planner sends a reference (or 'unchanged') every this; the consumers
+                                    # wait for it. Divides planner.replan_period; below it only with step adjustment
+                                    # (params/step_adjustment.yaml: 0.1)
+    prepare_duration: 0.5           # [s] min-jerk move to the walking posture before walking (wbc); /walking/state
+                                    # is 'preparing' before this (planner)
+    posture:                        # standing posture: the bridge's initial state, the wbc's walking posture,
+                                    # the planner's initial stance
+      # Gait design for reach (measured, see docs/results.md 'What limits the speed'): iCub's ankle pitch stops at
+      # -0.611 rad; at 0.51 m with the CoM over mid-foot the stance shin already sits at -0.51 and the
+      # trailing ankle hits the stop once the CoM is 6 cm ahead of it (falls from 0.22 m/s). CoM 1 cm
+      # higher, over the ankle, with the chest pitched 0.3 rad forward, stands at -0.26 and leaves
+      # 0.056 rad of ankle and 0.32 rad of knee at 0.5 m/s (short fast steps, planner below).
+      com_height: 0.52              # [m] initial / walking CoM height
+      foot_width: 0.14              # [m] distance between the sole frames
+      com_x_offset: 0.0             # [m] CoM ahead of the sole midpoint: over the ankles (= plan.dcm.zmp_offset_x)
+      torso_pitch: 0.3              # [rad] chest forward lean (= plan.swing.torso_pitch)
+      seed_joints: [l_hip_pitch, r_hip_pitch, l_knee, r_knee, l_ankle_pitch, r_ankle_pitch, l_shoulder_pitch, r_shoulder_pitch, l_shoulder_roll, r_shoulder_roll, l_elbow, r_elbow]
+      seed_values: [0.54, 0.54, -1.04, -1.04, -0.5, -0.5, -0.16, -0.16, 0.35, 0.35, 0.5, 0.5]
 
 sim_bridge:
   ros__parameters:
     use_sim_time: false             # the bridge is the clock
-    robot_name: iCubGazeboV2_7      # icub-models robot
-    control_period: 0.01            # [s] 100 Hz, as the paper
-    lockstep: true                  # true: wait for /joint_command stamped t_k before stepping
     lockstep_timeout_s: 10.0        # [s wall] then hold the last command, count a missed tick
     startup_wait_subscribers: 4     # /joint_states readers to wait for (planner, dcm_controller, wbc, recorder;
                                     # walk.py sets it from the contract, + 1 for its monitor)
@@ -22,7 +47,6 @@ sim_bridge:
     tf_every_ticks: 2               # publish /tf every N ticks (50 Hz)
     diagnostics_every_ticks: 50     # full timing statistics every N ticks (0.5 s)
     max_sim_time: 0.0               # [s] stop stepping after this (0 = no limit; walk.py ends runs)
-    mode: position                  # position | velocity actuators (must match wbc.mode)
     position_velocity_feedforward: true   # position mode: /joint_command.velocity is the PD's velocity reference
     physics_timestep: 0.002         # [s] MuJoCo step (docs/design.md, MuJoCo iCub model facts: 2 ms implicitfast stands)
     integrator: implicitfast
@@ -62,18 +86,6 @@ sim_bridge:
       gyro: 0.005                   # [rad/s]
       acc: 0.02                     # [m/s^2]
       orientation: 0.003490658503988659          # [rad] 0.2 deg
-    posture:
-      # Gait design for reach (measured, see docs/results.md 'What limits the speed'): iCub's ankle pitch stops at
-      # -0.611 rad; at 0.51 m with the CoM over mid-foot the stance shin already sits at -0.51 and the
-      # trailing ankle hits the stop once the CoM is 6 cm ahead of it (falls from 0.22 m/s). CoM 1 cm
-      # higher, over the ankle, with the chest pitched 0.3 rad forward, stands at -0.26 and leaves
-      # 0.056 rad of ankle and 0.32 rad of knee at 0.5 m/s (short fast steps, planner below).
-      com_height: 0.52              # [m] initial / walking CoM height
-      foot_width: 0.14              # [m] distance between the sole frames
-      com_x_offset: 0.0             # [m] CoM ahead of the sole midpoint: over the ankles (= plan.dcm.zmp_offset_x)
-      torso_pitch: 0.3              # [rad] chest forward lean (= plan.swing.torso_pitch)
-      seed_joints: [l_hip_pitch, r_hip_pitch, l_knee, r_knee, l_ankle_pitch, r_ankle_pitch, l_shoulder_pitch, r_shoulder_pitch, l_shoulder_roll, r_shoulder_roll, l_elbow, r_elbow]
-      seed_values: [0.54, 0.54, -1.04, -1.04, -0.5, -0.5, -0.16, -0.16, 0.35, 0.35, 0.5, 0.5]
 
 recorder:
   ros__parameters:
@@ -85,7 +97,6 @@ recorder:
     history_depth: 1000             # reader history per topic (at least the contract's depth): a recorder that
                                     # falls behind on a loaded machine must not lose reliable samples
     tf_period_s: 0.02               # [s] sim time between the /tf messages the recorder writes from the states
-    robot_name: iCubGazeboV2_7      # URDF whose links /tf carries
     markers:                        # /walking/markers (made and published by the recorder, when recorded)
       period_s: 0.5                 # [s] sim time between MarkerArrays (each ~0.4 ms to build and encode)
       history_s: 5.0                # [s] length of the DCM / ZMP / CoM paths drawn
@@ -95,15 +106,9 @@ recorder:
 planner:
   ros__parameters:
     use_sim_time: true
-    control_period: 0.01            # [s] reference sampling period (= control period)
-    lockstep: true
     replan_period: 0.5              # [s] sim time between replans (goals applied, plan extended, heading hold)
-    reference_period: 0.5           # [s] a reference (or 'unchanged') every this (consumers wait for it); divides
-                                    # replan_period; below it only with step_adjustment (params/step_adjustment.yaml: 0.1)
     reference_duration: 2.6         # [s] covered by each reference: MPC horizon 2 s + replan period + margin
     diagnostics_every_ticks: 50
-    robot_name: iCubGazeboV2_7      # for the IMU mounting (heading hold, fall detection)
-    prepare_duration: 0.5           # [s] /walking/state is 'preparing' before this (= wbc.prepare_duration)
     fall_tilt: 0.6                  # [rad] /walking/state turns 'fallen' (latched) when the pelvis tilts more (IMU)
     state_every_ticks: 10           # check the walking state every N ticks (and at every replan); published on change
     goal_ramp:
@@ -136,10 +141,6 @@ planner:
       max_correction: 0.15          # [rad/s] (the planner's max_yaw_rate is 0.35)
       max_error: 0.3                # [rad] anti-windup: the heading reference stays this close to the measured one
       filter_time_constant: 0.5     # [s] low-pass of the IMU heading (the pelvis sways in yaw with every step)
-    posture:                        # initial stance (same values as sim_bridge.posture)
-      com_height: 0.52
-      foot_width: 0.14
-      com_x_offset: 0.0
     plan:
       horizon: 3.0                  # [s] the plan always covers t + horizon (2 s MPC + one step)
       goal_pose_tolerance: 0.02     # [m] goal-pose mode: the plan stops this close (then turns to the heading)
@@ -188,24 +189,11 @@ planner:
 wbc:
   ros__parameters:
     use_sim_time: true
-    robot_name: iCubGazeboV2_7
-    control_period: 0.01
-    lockstep: true
-    reference_period: 0.5           # = planner.reference_period (which reference to wait for)
     reference_wait_timeout_s: 5.0   # [s wall] lockstep: proceed without the scheduled reference after this
     diagnostics_every_ticks: 50
     startup_wait_subscribers: 2     # /joint_command readers before the first command (sim_bridge, recorder)
     startup_timeout_s: 60.0         # [s wall] (= sim_bridge.startup_timeout_s)
-    mode: position                  # position | velocity (paper Sec. III-C.1); = sim_bridge.mode
-    prepare_duration: 0.5           # [s] min-jerk move to the walking posture before walking
     velocity_posture_gain: 10.0     # [1/s] velocity mode: posture feedback during prepare only
-    posture:                        # walking posture (same values as sim_bridge.posture)
-      com_height: 0.52
-      foot_width: 0.14
-      com_x_offset: 0.0
-      torso_pitch: 0.3
-      seed_joints: [l_hip_pitch, r_hip_pitch, l_knee, r_knee, l_ankle_pitch, r_ankle_pitch, l_shoulder_pitch, r_shoulder_pitch, l_shoulder_roll, r_shoulder_roll, l_elbow, r_elbow]
-      seed_values: [0.54, 0.54, -1.04, -1.04, -0.5, -0.5, -0.16, -0.16, 0.35, 0.35, 0.5, 0.5]
     controlled_joints: [l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll, r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll, torso_pitch, torso_roll, torso_yaw, l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow]
     frame_l_sole: l_sole
     frame_r_sole: r_sole
@@ -239,16 +227,10 @@ wbc:
 dcm_controller:
   ros__parameters:
     use_sim_time: true
-    robot_name: iCubGazeboV2_7
-    control_period: 0.01
-    lockstep: true
-    reference_period: 0.5           # = planner.reference_period
     reference_wait_timeout_s: 5.0   # [s wall]
     diagnostics_every_ticks: 50
     startup_wait_subscribers: 2     # /walking/com_command readers before the first output (wbc, recorder)
     startup_timeout_s: 60.0         # [s wall] (= sim_bridge.startup_timeout_s)
-    posture:
-      foot_width: 0.14              # = sim_bridge.posture.foot_width
     com_height: 0.52                # [m] LIPM height z0 (= posture.com_height); omega = sqrt(g / z0)
     gravity: 9.81
     controller: instantaneous       # instantaneous (eq. 7) | predictive (MPC, eq. 9-12); set by the variant

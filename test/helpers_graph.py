@@ -94,8 +94,10 @@ def stamp_ns(stamp) -> int:
 
 # ------------------------------------------------------------------------------ node processes
 def node_argv(module: str, params_files, overrides: dict) -> list:
+    import importlib
     from dcm_walking.tools.supervisor import python_node_argv
-    return python_node_argv(module, list(params_files), overrides)
+    return python_node_argv(module, list(params_files), overrides,
+                            target=importlib.import_module(module).NODE_NAME)
 
 
 class NodeProc:

@@ -60,12 +60,18 @@ def _flat_sections(doc) -> dict:
     return out
 
 
+WILD = '/**'   #: the shared section (every node takes the keys it declares)
+
+
 def _merged(*paths) -> dict:
-    out = {}
+    """{node: its effective flat parameters} of the files applied in order: the shared section's
+    values under each node's own (rcl: a node's section overrides the wildcard one)."""
+    raw = {}
     for p in paths:
         for node, flat in _flat_sections(_yaml(p)).items():
-            out.setdefault(node, {}).update(flat)
-    return out
+            raw.setdefault(node, {}).update(flat)
+    wild = raw.pop(WILD, {})
+    return {node: {**wild, **own} for node, own in raw.items()}
 
 
 VARIANTS = sorted(glob.glob(os.path.join(VARIANTS_DIR, '*.yaml')))
@@ -217,17 +223,36 @@ def variant_problems(base: dict, var: dict) -> list:
 
 @pytest.mark.parametrize('variant', [None] + VARIANTS,
                          ids=['base'] + [os.path.basename(v)[:-5] for v in VARIANTS])
-def test_parameters_shared_between_nodes_agree(variant):
-    flat = _merged(PARAMS, *([variant] if variant else []))
-    dup = {k for k in {k for f in flat.values() for k in f}
-           if sum(k in f for f in flat.values()) > 1} - PER_NODE
-    # not vacuous: these are duplicated on purpose (README / params comments)
-    for k in ('control_period', 'lockstep', 'reference_period', 'robot_name', 'mode', 'posture.com_height',
-              'posture.foot_width', 'posture.com_x_offset', 'posture.torso_pitch', 'posture.seed_joints',
-              'posture.seed_values'):
-        assert k in dup, k
-    bad = shared_disagreements(flat)
+def test_shared_parameters_are_set_once_and_agree(variant):
+    files = [PARAMS] + ([variant] if variant else [])
+    raw = [_flat_sections(_yaml(f)) for f in files]
+    # set once: these keys are in the shared section, and no node section repeats one
+    shared = set().union(*(r.get(WILD, {}) for r in raw))
+    for k in ('control_period', 'lockstep', 'reference_period', 'robot_name', 'mode', 'prepare_duration',
+              'posture.com_height', 'posture.foot_width', 'posture.com_x_offset', 'posture.torso_pitch',
+              'posture.seed_joints', 'posture.seed_values'):
+        assert k in shared, k
+    for r in raw:
+        for node, flat in r.items():
+            if node != WILD:
+                assert not shared & set(flat), (node, shared & set(flat))
+    # and what is still duplicated (per-node keys, values under other names) agrees
+    flat = _merged(*files)
+    bad = shared_disagreements({n: {k: v for k, v in f.items() if k not in shared} | {
+        k: f[k] for k in f if k in shared and any(k == c[1] for pair in CROSS for c in pair)} for n, f in flat.items()})
     assert not bad, 'shared parameters disagree (%s):\n%s' % (variant or PARAMS, '\n'.join(bad))
+
+
+def test_walk_refuses_a_shared_key_set_again_or_misspelt(tmp_path):
+    from dcm_walking.nodes.preflight import shared_key_errors
+    f = tmp_path / 'over.yaml'
+    f.write_text('wbc:\n  ros__parameters:\n    posture: {com_height: 0.5}\n'
+                 '/**:\n  ros__parameters:\n    contrl_period: 0.01\n')
+    declared = {'wbc': {'posture.com_height', 'control_period'}, 'planner': {'control_period'}}
+    errs = shared_key_errors([PARAMS, str(f)], declared)
+    assert any('contrl_period: declared by no node' in e for e in errs), errs
+    assert any('node wbc: key posture.com_height is shared' in e for e in errs), errs
+    assert not [e for e in shared_key_errors([PARAMS], {n: set(v) for n, v in _merged(PARAMS).items()})]
 
 
 def test_shared_parameter_check_catches_disagreements():
@@ -261,11 +286,11 @@ def test_variant_only_overrides_existing_keys(variant):
 
 def test_variant_check_catches_new_keys_and_types():
     base = _flat_sections(_yaml(PARAMS))
-    bad = {'wbc': {'mode': 'position', 'modee': 'velocity'}, 'dcm_controler': {'controller': 'x'},
-           'sim_bridge': {'mode': 1}}
+    bad = {WILD: {'mode': 'position', 'modee': 'velocity'}, 'dcm_controler': {'controller': 'x'},
+           'dcm_controller': {'controller': 1}}
     problems = variant_problems(base, bad)
     assert len(problems) == 3 and any('modee' in p for p in problems) and \
-        any('dcm_controler' in p for p in problems) and any('sim_bridge.mode' in p for p in problems)
+        any('dcm_controler' in p for p in problems) and any('dcm_controller.controller' in p for p in problems)
 
 
 def _write(tmp_path, name, doc):
@@ -280,8 +305,8 @@ def _bad_files(tmp_path):
     p = _write(tmp_path, 'unknown.yaml', {'planner': {'ros__parameters': {
         'plan': {'footsteps': {'max_step_lenght': 0.3}}}}})
     out.append(('unknown_key', 'planner', 'plan.footsteps.max_step_lenght', p, [PARAMS, p]))
-    p = _write(tmp_path, 'wrong_type.yaml', {'wbc': {'ros__parameters': {'control_period': 'fast'}}})
-    out.append(('wrong_type', 'wbc', 'control_period', p, [PARAMS, p]))
+    p = _write(tmp_path, 'wrong_type.yaml', {'wbc': {'ros__parameters': {'velocity_posture_gain': 'fast'}}})
+    out.append(('wrong_type', 'wbc', 'velocity_posture_gain', p, [PARAMS, p]))
     p = _write(tmp_path, 'int_for_float.yaml', {'dcm_controller': {'ros__parameters': {'com_height': 1}}})
     out.append(('int_for_float', 'dcm_controller', 'com_height', p, [PARAMS, p]))
     full = _yaml(PARAMS)
@@ -338,7 +363,7 @@ def test_walk_refuses_bad_params_before_starting(tmp_path):
     # exist -- a misspelt node name must not be ignored silently): every problem is named
     typo = _write(tmp_path, 'typo_node.yaml', {'dcm_contoller': {'ros__parameters': {'com_height': 0.6}}})
     paths = [cases['wrong_type'][3], cases['int_for_float'][3], typo]
-    err = _walk_refuses(tmp_path, paths, paths + ['wbc', 'control_period', 'dcm_controller', 'com_height',
+    err = _walk_refuses(tmp_path, paths, paths + ['wbc', 'velocity_posture_gain', 'dcm_controller', 'com_height',
                                                   'dcm_contoller'])
     assert len([ln for ln in err.splitlines() if ln.startswith('error: ')]) == 4, err
 

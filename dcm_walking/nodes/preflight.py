@@ -36,21 +36,54 @@ class _ParamsOnlyNode:
         self._params.check_complete()
 
 
-def read_node_config(module: str, argv: list):
+def read_node_config(module: str, argv: list, declared: set = None):
     """The validated config of the node `module` (its own `read_config`) from the parameters in
-    argv (ROS arguments: --ros-args --params-file F ...). Raises ConfigError."""
+    argv (ROS arguments: --ros-args --params-file F ...); the names it declares are added to
+    `declared`. Raises ConfigError."""
     mod = importlib.import_module(module)
     node = _ParamsOnlyNode(mod.NODE_NAME, argv)   # parses the files: YAML / layout errors
-    return load_config(mod.read_config, node)
+    try:
+        return load_config(mod.read_config, node)
+    finally:
+        if declared is not None:
+            declared.update(node._params.params)
 
 
-def node_config(module: str, argv: list):
+def node_config(module: str, argv: list, declared: set = None):
     """(config, None) if the node `module` accepts its parameters in argv, else (None, the
     one-line error)."""
     try:
-        return read_node_config(module, argv), None
+        return read_node_config(module, argv, declared), None
     except ConfigError as e:
         return None, '%s: %s' % (importlib.import_module(module).NODE_NAME, e)
+
+
+def shared_key_errors(params_files, declared: dict) -> list:
+    """The shared keys (wildcard sections, ``/**``) are set once: one error line per key of a
+    wildcard section that no node declares (a misspelt key would be ignored by every node), and
+    per key of a node's own section that a wildcard section of any file sets (two sources)."""
+    from dcm_walking.ros._params import load_params_file
+    errors, shared, files = [], {}, []
+    for path in params_files:
+        try:
+            files.append((path, load_params_file(path)))
+        except ParameterError:
+            continue  # reported by check_node
+    for path, pf in files:
+        for section, values in pf.sections.items():
+            if '*' in section:
+                for k in values:
+                    shared.setdefault(k, path)
+                    if not any(k in d for d in declared.values()):
+                        errors.append('params file %s: node %s: key %s: declared by no node' % (path, section, k))
+    for path, pf in files:
+        for section, values in pf.sections.items():
+            if '*' not in section:
+                for k in values:
+                    if k in shared:
+                        errors.append('params file %s: node %s: key %s is shared: set it once, in the /** '
+                                      'section (as %s does)' % (path, section.lstrip('/'), k, shared[k]))
+    return errors
 
 
 def check_node(module: str, argv: list):

@@ -217,6 +217,11 @@ class RosArgs:
         return out
 
 
+def is_wildcard_source(source: str) -> bool:
+    """Whether a value's source (RosArgs.values_for) is a wildcard section of a params file."""
+    return source.startswith('params file ') and '*' in source.rsplit(': node ', 1)[-1]
+
+
 _ARG_RE = re.compile(r'^(?:([A-Za-z_][\w/]*):)?([^:=]+):=(.*)$', re.S)
 
 
@@ -348,7 +353,10 @@ class ParameterStore:
             raise ParameterNotDeclaredError(f'node {self.node_name}: key {name}: parameter not declared') from None
 
     def check_complete(self):
-        extra = [n for n in self.values if n not in self.params]
+        """Refuse keys set for this node that it never declared, except those of a wildcard
+        section (``/**``: shared keys, each node takes those it declares; walk.py checks that
+        every shared key is declared by some node, nodes/preflight.py shared_key_errors)."""
+        extra = [n for n in self.values if n not in self.params and not is_wildcard_source(self.values[n][1])]
         if extra:
             name = extra[0]
             more = f' (and {len(extra) - 1} more: {", ".join(extra[1:])})' if len(extra) > 1 else ''

@@ -103,8 +103,9 @@ def params_markdown() -> str:
            ' every node before it starts any process;',
            '- files are applied in order (later ones override): `dcm_walking.yaml`, then'
            ' `variants/<controller>_<mode>.yaml`, then the `--params` files of `walk.py`;',
-           '- values shared by several nodes (control period, mode, posture, CoM height, replan'
-           ' period) are repeated per node section; `test/test_contract.py` checks that they agree.', '']
+           '- values shared by several nodes (control period, mode, posture, reference period, ...) are'
+           ' set once, in the `/**` section (rcl\'s wildcard: each node takes the keys it declares);'
+           ' `walk.py` refuses a node section that sets one again, and a shared key no node declares.', '']
     with open(os.path.join(REPO, 'params', 'dcm_walking.yaml')) as f:
         doc = y.load(f)
     for node, sect in doc.items():

@@ -115,8 +115,12 @@ class Supervisor:
             return ''
 
 
-def python_node_argv(module: str, params_files: list, overrides: dict, node_name: str = None):
-    """argv to run `python -m module --ros-args --params-file F ... -p k:=v ...`."""
+def python_node_argv(module: str, params_files: list, overrides: dict, node_name: str = None,
+                     target: str = None):
+    """argv to run `python -m module --ros-args --params-file F ... -p [target:]k:=v ...`.
+    With a target (the node's name), the overrides go to that node only: rcl files them under it,
+    after its params-file section, so they win over it (untargeted ones go under /**, which a
+    node's own section in a file overrides)."""
     argv = [sys.executable, '-m', module, '--ros-args']
     if node_name:
         argv += ['-r', '__node:=' + node_name]
@@ -125,5 +129,5 @@ def python_node_argv(module: str, params_files: list, overrides: dict, node_name
     for k, v in overrides.items():
         if isinstance(v, bool):
             v = 'true' if v else 'false'
-        argv += ['-p', '%s:=%s' % (k, v)]
+        argv += ['-p', '%s%s:=%s' % (target + ':' if target else '', k, v)]
     return argv

@@ -163,7 +163,7 @@ def processes(files, ov, composed: bool) -> dict:
 
 def node_argv(name, files, overrides):
     from dcm_walking.tools.supervisor import python_node_argv
-    return python_node_argv(NODES[name], files, overrides)
+    return python_node_argv(NODES[name], files, overrides, target=name)
 
 
 def run(a) -> int:
@@ -391,14 +391,16 @@ def node_configs(files, ov):
     """({node: its config}, [one-line errors]): every node's parameters read as the node will
     read them (preflight, before anything starts)."""
     from dcm_walking.nodes.preflight import node_config
-    configs, errors = {}, []
+    from dcm_walking.nodes.preflight import shared_key_errors
+    configs, errors, declared = {}, [], {}
     for n, mod in NODES.items():
-        cfg, err = node_config(mod, ['x'] + node_argv(n, files, ov[n])[3:])
+        declared[n] = set()
+        cfg, err = node_config(mod, ['x'] + node_argv(n, files, ov[n])[3:], declared[n])
         if err:
             errors.append(err)
         else:
             configs[n] = cfg
-    return configs, errors
+    return configs, errors + shared_key_errors(files, declared)
 
 
 def reference_period_errors(configs, files) -> list:

@@ -6,12 +6,11 @@
 # Measured with it (commit 2878cd9, Table I, realistic sensors): 0.219 / 0.168 / 0.237 / 0.213 m/s.
 # Only the gait: gains (K_zmp of eq. 13 was 1.0 then), the heading hold and the simulator's contact
 # (pyramidal friction cone then) stay as in params/dcm_walking.yaml.
-sim_bridge:
+/**:
   ros__parameters:
     posture: {com_height: 0.51, com_x_offset: 0.031, torso_pitch: 0.0}
 planner:
   ros__parameters:
-    posture: {com_height: 0.51, com_x_offset: 0.031}
     plan:
       footsteps:
         nominal_step_duration: 0.85
@@ -23,9 +22,6 @@ planner:
         duration_candidates: 21
       dcm: {com_height: 0.51, zmp_offset_x: 0.031}
       swing: {torso_pitch: 0.0}
-wbc:
-  ros__parameters:
-    posture: {com_height: 0.51, com_x_offset: 0.031, torso_pitch: 0.0}
 dcm_controller:
   ros__parameters:
     com_height: 0.51

@@ -1,9 +1,6 @@
 # Architecture variant: instantaneous DCM law, velocity-controlled robot (paper Table I row instantaneous/velocity).
 # Applied after params/dcm_walking.yaml; only what differs between the four variants lives here.
-sim_bridge:
-  ros__parameters:
-    mode: velocity
-wbc:
+/**:
   ros__parameters:
     mode: velocity
 dcm_controller:

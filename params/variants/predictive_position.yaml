@@ -1,9 +1,6 @@
 # Architecture variant: predictive DCM law, position-controlled robot (paper Table I row predictive/position).
 # Applied after params/dcm_walking.yaml; only what differs between the four variants lives here.
-sim_bridge:
-  ros__parameters:
-    mode: position
-wbc:
+/**:
   ros__parameters:
     mode: position
 dcm_controller:
