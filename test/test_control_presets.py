@@ -40,6 +40,10 @@ def test_yaml_section_refuses_missing_keys_and_wrong_types(tmp_path):
     f = tmp_path / 'p.yaml'
     f.write_text('dcm_controller:\n  ros__parameters:\n    com_height: 1\n    gains: [1.0, 2]\n'
                  '    mode: fast\n')
+    with pytest.raises(ConfigError, match='gains'):      # mixed list: refused as rcl does, at load
+        presets.YamlSection('dcm_controller', [str(f)])
+    f.write_text('dcm_controller:\n  ros__parameters:\n    com_height: 1\n    gains: 1.0\n'
+                 '    mode: fast\n')
     P = presets.YamlSection('dcm_controller', [str(f)])
     with pytest.raises(ConfigError, match='com_height = 1, expected a double'):
         P.float('com_height')

@@ -13,7 +13,6 @@ import dataclasses
 import functools
 import os
 
-import yaml
 
 from dcm_walking.control.config import pipeline_config
 from dcm_walking.control.dcm_instantaneous import DcmInstantaneousConfig
@@ -36,20 +35,9 @@ class YamlSection:
     the files and the key (no defaults; an int is not a float, as in rcl)."""
 
     def __init__(self, node: str, files: list):
+        from dcm_walking.ros._params import RosArgs   # the files as rcl applies them (no middleware)
         self.node, self.files = node, list(files)
-        self.values = {}
-        for path in self.files:
-            with open(path) as f:
-                doc = yaml.safe_load(f) or {}
-            section = (doc.get(node) or {}).get('ros__parameters') or {}
-            self._flatten(section, '')
-
-    def _flatten(self, d: dict, prefix: str):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                self._flatten(v, prefix + k + '.')
-            else:
-                self.values[prefix + k] = v
+        self.values = {k: v for k, (v, _src) in RosArgs(params_files=self.files).values_for(node).items()}
 
     def _get(self, name, types, what):
         if name not in self.values:
