@@ -297,6 +297,8 @@ dcm_controller:
       stance_source: force          # force (F/T normal force, hysteresis) | schedule
       stance_switch_hysteresis: 20.0  # [N]
       use_imu_roll_pitch: false
+      use_imu_gyro: false           # base angular velocity from the gyro (needs use_imu_roll_pitch): the stance
+                                    # sole may roll on its edge (its origin is held), which a flat-sole twist misses
       flat_ground_reprojection: true  # a new stance sole is put flat on z = 0 (flat floor); stops drift
       contact_force_threshold: 20.0 # [N] a foot is in contact above this normal force
       zmp_support_margin: 0.01      # [m] measured ZMP farther outside the hull = invalid

@@ -66,6 +66,7 @@ def pipeline_config(P, lockstep: bool) -> PipelineConfig:
             stance_source=P.choice('estimation.stance_source', ('force', 'schedule')),
             stance_switch_hysteresis=P.float('estimation.stance_switch_hysteresis'),
             use_imu_roll_pitch=P.bool('estimation.use_imu_roll_pitch'),
+            use_imu_gyro=P.bool('estimation.use_imu_gyro'),
             flat_ground_reprojection=P.bool('estimation.flat_ground_reprojection')),
         zmp=ZmpEstimatorConfig(gravity=g,
                                contact_force_threshold=P.float('estimation.contact_force_threshold'),

@@ -41,6 +41,8 @@ class LeggedOdometryConfig:
     stance_switch_hysteresis: float  #: switch if fz_other > fz_stance + this [N] ('force')
     use_imu_roll_pitch: bool         #: base roll/pitch from the IMU orientation
     flat_ground_reprojection: bool   #: new stance sole put on z = 0, flat (x, y, yaw kept)
+    use_imu_gyro: bool = False       #: base angular velocity from the IMU gyro (with use_imu_roll_pitch):
+    #: the stance sole may roll on its edge; its origin is held still instead of the whole sole
 
     def __post_init__(self):
         if self.base_source not in BASE_SOURCES:
@@ -58,6 +60,11 @@ class LeggedOdometryConfig:
         if not isinstance(self.use_imu_roll_pitch, (bool, np.bool_)):
             raise ValueError('use_imu_roll_pitch must be a bool, got %r'
                              % (self.use_imu_roll_pitch,))
+        if not isinstance(self.use_imu_gyro, (bool, np.bool_)):
+            raise ValueError('use_imu_gyro must be a bool, got %r' % (self.use_imu_gyro,))
+        if self.use_imu_gyro and not self.use_imu_roll_pitch:
+            raise ValueError('use_imu_gyro needs use_imu_roll_pitch (the orientation and its rate '
+                             'from the same sensor)')
 
 
 @dataclass
@@ -149,16 +156,29 @@ class LeggedOdometry:
     # -- runtime ----------------------------------------------------------------------------
     def set_input(self, s: np.ndarray, sdot: np.ndarray, R_world_imu: Optional[np.ndarray] = None,
                   T_world_base_gt: Optional[pin.SE3] = None,
-                  v_base_gt: Optional[np.ndarray] = None) -> None:
+                  v_base_gt: Optional[np.ndarray] = None, gyro_imu: Optional[np.ndarray] = None) -> None:
         """Joint positions/velocities (pinocchio order); the IMU orientation (world <- IMU frame)
-        if use_imu_roll_pitch; the true base pose and LOCAL twist if base_source is
-        ground_truth."""
+        if use_imu_roll_pitch, its angular velocity (IMU frame) if use_imu_gyro; the true base
+        pose and LOCAL twist if base_source is ground_truth."""
+        self._gyro = None if gyro_imu is None else np.asarray(gyro_imu, float)
         self._inp = (np.asarray(s, float), np.asarray(sdot, float), R_world_imu,
                      T_world_base_gt, v_base_gt)
 
     def _base_twist(self, sdot: np.ndarray) -> np.ndarray:
         J = pin.getFrameJacobian(self.model, self.data, self.fid[self._stance], pin.LOCAL)
         return -np.linalg.solve(J[:, :6], J[:, 6:] @ sdot)
+
+    def _base_twist_gyro(self, sdot: np.ndarray) -> np.ndarray:
+        """LOCAL base twist with the angular part from the gyro (the base link holds the IMU) and
+        the linear part that keeps the stance sole's origin still: J_lin [v; w; sdot] = 0 (a sole
+        rolling on its edge moves its origin by ~4 mm per 0.1 rad; a flat-sole twist would miss
+        the whole tipping rate)."""
+        if self._gyro is None or not np.all(np.isfinite(self._gyro)):
+            raise ValueError('use_imu_gyro is on but no finite IMU angular velocity was given')
+        w = self.data.oMf[self.fid_imu].rotation @ self._gyro      # base frame (base <- IMU)
+        J = pin.getFrameJacobian(self.model, self.data, self.fid[self._stance], pin.LOCAL)
+        v = -np.linalg.solve(J[:3, :3], J[:3, 3:6] @ w + J[:3, 6:] @ sdot)
+        return np.concatenate([v, w])
 
     def advance(self) -> bool:
         if self._inp is None:
@@ -184,7 +204,7 @@ class LeggedOdometry:
                     T_wb.rotation)[2])
                 p = self._T_world_stance.translation - R @ T_bs.translation
                 T_wb = pin.SE3(R, p)
-            v_b = self._base_twist(sdot)
+            v_b = self._base_twist_gyro(sdot) if self.config.use_imu_gyro else self._base_twist(sdot)
         self._T_wb = T_wb
         self._v_b = v_b
         self._sdot = sdot
@@ -226,7 +246,8 @@ class LeggedOdometry:
             self._T_world_stance = T
             self._switches += 1
             if self.config.base_source != 'ground_truth':
-                self._v_b = self._base_twist(self._sdot)
+                self._v_b = (self._base_twist_gyro(self._sdot) if self.config.use_imu_gyro
+                             else self._base_twist(self._sdot))
             self._make_output()
         return switch
 

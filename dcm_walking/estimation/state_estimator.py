@@ -63,6 +63,7 @@ class EstimatorInput:
     wrench_left: np.ndarray           #: [f, tau] foot-on-leg (URDF child_to_parent), l_foot_ft_sensor frame (iCub)
     wrench_right: np.ndarray          #: same, right foot
     R_world_imu: Optional[np.ndarray] = None        #: IMU orientation (if use_imu_roll_pitch)
+    gyro_imu: Optional[np.ndarray] = None           #: IMU angular velocity, IMU frame (if use_imu_gyro)
     planned_contact: Optional[Tuple[bool, bool]] = None   #: (left, right) ('schedule')
     T_world_base_gt: Optional[pin.SE3] = None       #: ground truth (base_source ground_truth)
     v_base_gt: Optional[np.ndarray] = None          #: ground-truth LOCAL base twist (6)
@@ -144,6 +145,8 @@ class StateEstimator:
                     _describe(R),)
             if np.linalg.norm(np.asarray(R).T @ R - np.eye(3)) > 1e-3:
                 return 'IMU orientation rejected: not a rotation matrix'
+            if oc.use_imu_gyro and not _finite(inp.gyro_imu, (3,)):
+                return 'IMU angular velocity rejected: need 3 finite values, got %s' % (_describe(inp.gyro_imu),)
         if oc.base_source == 'ground_truth':
             if inp.T_world_base_gt is None or inp.v_base_gt is None:
                 return 'ground-truth base missing (base_source is ground_truth)'
@@ -171,7 +174,7 @@ class StateEstimator:
                 self._sdot_f = self._sdot_f + self._alpha * (sdot - self._sdot_f)
             sdot = self._sdot_f.copy()
         odo = self.odometry
-        odo.set_input(s, sdot, inp.R_world_imu, inp.T_world_base_gt, inp.v_base_gt)
+        odo.set_input(s, sdot, inp.R_world_imu, inp.T_world_base_gt, inp.v_base_gt, inp.gyro_imu)
         odo.advance()
         T_wb = odo.output().T_world_base
         Tls, Trs = T_wb * odo.T_base(self.fid_ls), T_wb * odo.T_base(self.fid_rs)

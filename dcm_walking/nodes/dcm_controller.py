@@ -119,7 +119,8 @@ class DcmControllerNode:
             self.throttle.warn(reason)
             return
         R = pin.Quaternion(q[3], q[0], q[1], q[2]).normalized().matrix()
-        self.gate.put('imu', stamp_to_ns(msg.header.stamp), R)
+        w = msg.angular_velocity
+        self.gate.put('imu', stamp_to_ns(msg.header.stamp), (R, np.array([w.x, w.y, w.z])))
         self._run()
 
     def _on_gt(self, msg):
@@ -152,9 +153,9 @@ class DcmControllerNode:
         if not self.started:
             self.pipe.reset_on_ground(s, 'left', (0.0, 0.0), 0.0)
             self.started = True
-        gt = inputs.get('gt')
+        gt, imu = inputs.get('gt'), inputs.get('imu')
         inp = EstimatorInput(s=s, sdot=sd, wrench_left=inputs['wl'], wrench_right=inputs['wr'],
-                             R_world_imu=inputs.get('imu'),
+                             R_world_imu=imu[0] if imu else None, gyro_imu=imu[1] if imu else None,
                              T_world_base_gt=gt[0] if gt else None, v_base_gt=gt[1] if gt else None)
         self.pipe.set_input(t_ns / NS, inp)
         ok = self.pipe.advance()
