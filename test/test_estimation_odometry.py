@@ -232,3 +232,31 @@ def test_joint_velocity_low_pass(robot, q0):
         np.testing.assert_allclose(est.output().sdot_used, expected * step, rtol=1e-12)
     with pytest.raises(ValueError, match='joint_velocity_cutoff_hz'):
         presets.estimator(joint_velocity_cutoff_hz=60.0)
+
+
+def test_imu_gyro_sees_a_sole_rolling_on_its_edge(robot, q0):
+    """The whole robot (joints still) tips about the outer edge of the left sole at w: the true
+    base velocity is w x (p_base - p_edge). The flat-sole twist says 0; the gyro twist holds the
+    sole origin instead of the edge, wrong only by w x (edge - origin) (4.5 cm lever)."""
+    s = q0[7:]
+    T_wb = pin.XYZQUATToSE3(q0[:7])
+    T_L = T_wb * T_base(robot, s, icub.L_SOLE)
+    edge = T_L.translation + T_L.rotation @ np.array([0.0, 0.045, 0.0])   # outer (left) edge
+    w_world = T_L.rotation @ np.array([0.6, 0.0, 0.0])                     # roll outwards, rad/s
+    v_true = np.cross(w_world, T_wb.translation - edge)
+    T_imu = T_wb * T_base(robot, s, icub.IMU)
+    gyro = T_imu.rotation.T @ w_world
+    out = {}
+    for gyro_on in (False, True):
+        odo = LeggedOdometry(cfg(use_imu_roll_pitch=True, use_imu_gyro=gyro_on), robot)
+        odo.reset_from_base(s, T_wb, 'left')
+        odo.set_input(s, np.zeros(robot.nj), R_world_imu=T_imu.rotation, gyro_imu=gyro)
+        odo.advance()
+        out[gyro_on] = odo.output()
+    np.testing.assert_allclose(out[True].w_world_base, w_world, atol=1e-12)
+    np.testing.assert_allclose(out[False].v_world_base, 0.0, atol=1e-9)
+    lever = np.cross(w_world, edge - T_L.translation)
+    np.testing.assert_allclose(out[True].v_world_base, v_true + lever, atol=1e-9)
+    assert np.linalg.norm(lever) < 0.1 * np.linalg.norm(v_true)
+    with pytest.raises(ValueError, match='use_imu_roll_pitch'):
+        cfg(use_imu_gyro=True)
