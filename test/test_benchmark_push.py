@@ -20,7 +20,7 @@ def test_swing_intervals_and_phase_times():
         phase_times(sw, after=4.3)      # the last swing has no next one: no double support
 
 
-@pytest.mark.parametrize('limit', [0.0, 35.0, 57.0, 130.0, 1000.0])
+@pytest.mark.parametrize('limit', [0.0, 7.0, 12.0, 35.0, 57.0, 130.0, 1000.0])
 def test_bisect_force_finds_the_limit_within_the_resolution(limit):
     tried = []
 
@@ -28,8 +28,8 @@ def test_bisect_force_finds_the_limit_within_the_resolution(limit):
         tried.append(f)
         return f <= limit
     best, worst = bisect_force(survives, 40.0, 400.0, 10.0)
-    if limit < 40.0:
-        assert (best, worst) == (None, 40.0) and tried == [40.0]
+    if limit < 10.0:
+        assert best is None and worst <= 20.0 and worst > limit
     elif limit >= 400.0:
         assert (best, worst) == (400.0, None)
     else:

@@ -11,8 +11,8 @@ walking): ss_start (0.02 s after lift-off), ss_mid (mid swing), ds (mid double s
 that swing's impact). A push is a force on root_link (the pelvis) for --push-duration
 (0.2 s) along world +y (lateral, towards the robot's left), +x (forward) or -x (backward). A
 trial survives when the robot has not fallen --observe seconds (3) after the push. The force is
-found by doubling from --start-force (40 N) up to --max-force (400 N), then bisecting down to
---resolution (10 N). With --step-adjustment off on, each cell is measured without and with the
+found by doubling from --start-force (40 N) up to --max-force (400 N), or halving when that
+topples, then bisecting down to --resolution (10 N). With --step-adjustment off on, each cell is measured without and with the
 planner's DCM step adjustment (params/step_adjustment.yaml). Every trial is a walk.py run whose
 bag stays in the output folder; push.json lists them all, push.md is the table.
 """
@@ -63,21 +63,30 @@ def phase_times(swings, after: float) -> Tuple[dict, str]:
 
 def bisect_force(survives: Callable[[float], bool], start: float, max_force: float,
                  resolution: float) -> Tuple[Optional[float], Optional[float]]:
-    """(largest force survived, smallest force that toppled) by doubling from `start` then
-    bisecting; (None, start) when even `start` topples, (max_force, None) when max_force is
-    survived."""
+    """(largest force survived, smallest force that toppled): doubling from `start` while it is
+    survived, or halving while it topples, then bisecting down to `resolution`; (max_force, None)
+    when max_force is survived, (None, f) when even f <= resolution topples."""
     lo, hi, f = None, None, start
-    while True:
-        if survives(f):
+    if survives(f):
+        lo = f
+        while lo < max_force:
+            f = min(2.0 * lo, max_force)
+            if not survives(f):
+                hi = f
+                break
             lo = f
-            if f >= max_force:
-                return lo, None
-            f = min(2.0 * f, max_force)
-        else:
-            hi = f
-            break
-    if lo is None:
-        return None, hi
+        if hi is None:
+            return lo, None
+    else:
+        hi = f
+        while lo is None:
+            f = round(0.5 * hi, 1)
+            if f < resolution:
+                return None, hi
+            if survives(f):
+                lo = f
+            else:
+                hi = f
     while hi - lo > resolution + 1e-9:
         mid = round(0.5 * (lo + hi), 1)
         if survives(mid):
