@@ -21,12 +21,12 @@ from __future__ import annotations
 import datetime
 import json
 import os
-import subprocess
-import sys
 import time
 from typing import Callable, List, Optional, Tuple
 
 import numpy as np
+
+from dcm_walking.tools import report
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.normpath(os.path.join(HERE, '..', '..'))
@@ -101,23 +101,16 @@ def _walk(arch, a, out, name, scenario_events, duration, extra_params) -> dict:
     scen = os.path.join(out, name + '.yaml')
     with open(scen, 'w') as f:
         json.dump({'name': name, 'duration': duration, 'events': scenario_events}, f)   # JSON is YAML
-    cmd = [sys.executable, os.path.join(REPO, 'scripts', 'walk.py'), '--controller', controller, '--mode', mode,
-           '--scenario', scen, '--out', out, '--name', name, '--quiet', '--seed', str(a.seed)]
+    args = ['--controller', controller, '--mode', mode, '--scenario', scen, '--seed', str(a.seed)]
     params = list(a.params) + list(extra_params)
     if params:
-        cmd += ['--params'] + params
+        args += ['--params'] + params
     if a.sensors:
-        cmd += ['--sensors', a.sensors]
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    try:
-        with open(os.path.join(out, name, 'summary.json')) as f:
-            s = json.load(f)
-    except OSError:
-        s = {}
-    return {'exit': p.returncode, 'fell': bool(s.get('fell', True)) if p.returncode == 0 else True,
+        args += ['--sensors', a.sensors]
+    code, s, err = report.run_walk(args, out, name)
+    return {'exit': code, 'fell': bool(s.get('fell', True)) if code == 0 else True,
             'fall_time_s': s.get('fall_time_s'), 'distance_m': s.get('distance_m'),
-            'run_dir': os.path.join(out, name),
-            'error': None if p.returncode == 0 else (p.stderr.strip().splitlines() or [''])[-1]}
+            'run_dir': os.path.join(out, name), 'error': err}
 
 
 def _baseline_phases(run_dir: str, after: float):
@@ -136,7 +129,7 @@ def _baseline_phases(run_dir: str, after: float):
 def push(a) -> int:
     out = os.path.abspath(a.out)
     os.makedirs(out, exist_ok=True)
-    res = {'date': datetime.date.today().isoformat(), 'commit': _commit(), 'speed_mps': a.speed,
+    res = {'date': datetime.date.today().isoformat(), 'commit': report.commit(), 'speed_mps': a.speed,
            'push_duration_s': a.push_duration, 'observe_s': a.observe, 'seed': a.seed,
            'resolution_n': a.resolution, 'max_force_n': a.max_force, 'rows': [], 'trials': []}
     sa_file = os.path.join(REPO, 'params', 'step_adjustment.yaml')
@@ -146,10 +139,10 @@ def push(a) -> int:
             extra = [sa_file] if sa == 'on' else []
             tag = '%s_sa%s' % (arch.replace('/', '_'), sa)
             base = _walk(arch, a, out, tag + '_baseline', walk_ev, a.after + 2.0 + a.observe, extra)
-            _log('%s step adjustment %s: baseline %s' % (arch, sa, 'fell' if base['fell'] else 'ok'))
+            report.log('%s step adjustment %s: baseline %s' % (arch, sa, 'fell' if base['fell'] else 'ok'))
             if base['fell'] or base['exit']:
                 res['rows'].append({'architecture': arch, 'step_adjustment': sa, 'error': 'the walk without a push fell'})
-                _save(out, res)
+                report.save_json(out, 'push.json', res)
                 continue
             phases, foot = _baseline_phases(base['run_dir'], a.after)
             for direction in a.directions:
@@ -169,22 +162,17 @@ def push(a) -> int:
                                  t_push_s=t_push, force_n=force, survived=not r['fell'] and r['exit'] == 0)
                         trials.append(r)
                         res['trials'].append(r)
-                        _log('%s sa %s %s %s (t=%.2f s) %.0f N -> %s' % (arch, sa, direction, phase, t_push, force,
+                        report.log('%s sa %s %s %s (t=%.2f s) %.0f N -> %s' % (arch, sa, direction, phase, t_push, force,
                                                                         'survived' if r['survived'] else 'FELL'))
-                        _save(out, res)
+                        report.save_json(out, 'push.json', res)
                         return r['survived']
 
                     best, worst = bisect_force(survives, a.start_force, a.max_force, a.resolution)
                     res['rows'].append({'architecture': arch, 'step_adjustment': sa, 'direction': direction,
                                         'phase': phase, 'swing_foot': foot, 't_push_s': t_push,
                                         'max_survived_n': best, 'min_toppled_n': worst, 'trials': len(trials)})
-                    _save(out, res)
-    md = markdown(res)
-    with open(os.path.join(out, 'push.md'), 'w') as f:
-        f.write(md)
-    print(md)
-    print(os.path.join(out, 'push.json'))
-    return 0
+                    report.save_json(out, 'push.json', res)
+    return report.finish(out, 'push', markdown(res))
 
 
 def markdown(res) -> str:
@@ -214,23 +202,6 @@ def markdown(res) -> str:
         if 'error' in r:
             lines.append('\n%s, step adjustment %s: %s' % (r['architecture'], r['step_adjustment'], r['error']))
     return '\n'.join(lines) + '\n'
-
-
-def _save(out, res):
-    with open(os.path.join(out, 'push.json'), 'w') as f:
-        json.dump(res, f, indent=1)
-
-
-def _log(msg):
-    print('[%s] %s' % (time.strftime('%H:%M:%S'), msg), flush=True)
-
-
-def _commit() -> str:
-    try:
-        return subprocess.check_output(['git', '-C', REPO, 'rev-parse', '--short', 'HEAD'], text=True,
-                                       stderr=subprocess.DEVNULL).strip()
-    except Exception:  # noqa: BLE001
-        return 'unknown'
 
 
 def add_parser(sub, add_common):

@@ -21,9 +21,10 @@ import argparse
 import datetime
 import json
 import os
-import subprocess
 import sys
 import time
+
+from dcm_walking.tools import report
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.normpath(os.path.join(HERE, '..', '..'))
@@ -31,38 +32,24 @@ COMBOS = [('predictive', 'velocity', 0.19), ('predictive', 'position', 0.20),
           ('instantaneous', 'velocity', 0.22), ('instantaneous', 'position', 0.41)]
 
 
-def _commit() -> str:
-    try:
-        return subprocess.check_output(['git', '-C', REPO, 'rev-parse', '--short', 'HEAD'],
-                                       text=True, stderr=subprocess.DEVNULL).strip()
-    except Exception:  # noqa: BLE001
-        return 'unknown'
-
-
 def run_trial(controller, mode, speed, a, out_dir, name, extra=(), seed=None) -> dict:
     """One walk.py run; returns its summary (plus the trial's verdict)."""
     walk_s = a.distance / (a.speed_tolerance * speed)
     duration = a.start + walk_s + a.settle
-    cmd = [sys.executable, os.path.join(REPO, 'scripts', 'walk.py'), '--controller', controller,
-           '--mode', mode, '--speed', '%.4f' % speed, '--duration', '%.2f' % duration,
-           '--start', '%.2f' % a.start, '--stop-before-end', '%.2f' % (a.settle - 1.0),
-           '--out', out_dir, '--name', name, '--quiet']
+    args = ['--controller', controller, '--mode', mode, '--speed', '%.4f' % speed,
+            '--duration', '%.2f' % duration, '--start', '%.2f' % a.start,
+            '--stop-before-end', '%.2f' % (a.settle - 1.0)]
     if a.sensors:
-        cmd += ['--sensors', a.sensors]
+        args += ['--sensors', a.sensors]
     if seed is not None:
-        cmd += ['--seed', str(seed)]
+        args += ['--seed', str(seed)]
     if a.params:
-        cmd += ['--params'] + list(a.params)
-    cmd += list(extra)
+        args += ['--params'] + list(a.params)
+    args += list(extra)
     t0 = time.monotonic()
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    code, s, err = report.run_walk(args, out_dir, name)
     wall = time.monotonic() - t0
-    summ_path = os.path.join(out_dir, name, 'summary.json')
-    s = {}
-    if os.path.isfile(summ_path):
-        with open(summ_path) as f:
-            s = json.load(f)
-    ok_run = p.returncode == 0
+    ok_run = code == 0
     dist = s.get('distance_m') or 0.0
     mean_v = s.get('mean_speed_mps') or 0.0
     steady_v = s.get('steady_speed_mps') or 0.0
@@ -73,20 +60,19 @@ def run_trial(controller, mode, speed, a, out_dir, name, extra=(), seed=None) ->
             'mean_speed_mps': mean_v, 'steady_speed_mps': steady_v, 'rms_dcm_m': s.get('rms_dcm_m'), 'rms_com_m': s.get('rms_com_m'),
             'rms_zmp_m': s.get('rms_zmp_m'), 'max_foot_position_error_m': s.get('max_foot_position_error_m'),
             'steps_taken': s.get('steps_taken'), 'seed': seed, 'mpc': s.get('mpc'),
-            'walk_exit_code': p.returncode, 'wall_time_s': wall,
-            'run_dir': os.path.join(out_dir, name), 'bag': s.get('bag'),
-            'error': None if ok_run else (p.stderr.strip().splitlines() or [''])[-1]}
+            'walk_exit_code': code, 'wall_time_s': wall,
+            'run_dir': os.path.join(out_dir, name), 'bag': s.get('bag'), 'error': err}
 
 
 def table1(a) -> int:
     out = os.path.abspath(a.out)
     os.makedirs(out, exist_ok=True)
     combos = [c for c in COMBOS if not a.only or '%s/%s' % c[:2] in a.only]
-    results = {'date': datetime.date.today().isoformat(), 'commit': _commit(),
+    results = {'date': datetime.date.today().isoformat(), 'commit': report.commit(),
                'sensors': a.sensors or 'params (realistic)', 'distance_m': a.distance,
                'grid': a.grid, 'resolution': a.resolution, 'seeds': a.seeds, 'rows': [],
                'trials': []}
-    progress = _progress()
+    progress = report.log
     for controller, mode, paper in combos:
         tag = '%s_%s' % (controller, mode)
         trials = []
@@ -108,7 +94,7 @@ def table1(a) -> int:
                             ', MPC infeasible %s fallback %s slack %s' % (
                                 mpc.get('infeasible'), mpc.get('fallback'), mpc.get('slack'))
                             if mpc else ''))
-                _save(out, results)
+                report.save_json(out, 'table1.json', results)
                 if not r['success']:
                     return False
             return True
@@ -141,24 +127,8 @@ def table1(a) -> int:
                                 'mpc_infeasible_ticks': sum(m.get('infeasible', 0) for m in mpc) if mpc else None,
                                 'mpc_fallback_ticks': sum(m.get('fallback', 0) for m in mpc) if mpc else None,
                                 'mpc_slack_ticks': sum(m.get('slack', 0) for m in mpc) if mpc else None})
-        _save(out, results)
-    md = markdown(results)
-    with open(os.path.join(out, 'table1.md'), 'w') as f:
-        f.write(md)
-    print(md)
-    print(os.path.join(out, 'table1.json'))
-    return 0
-
-
-def _save(out, results):
-    with open(os.path.join(out, 'table1.json'), 'w') as f:
-        json.dump(results, f, indent=1)
-
-
-def _progress():
-    def p(msg):
-        print('[%s] %s' % (time.strftime('%H:%M:%S'), msg), flush=True)
-    return p
+        report.save_json(out, 'table1.json', results)
+    return report.finish(out, 'table1', markdown(results))
 
 
 def markdown(results) -> str:
@@ -191,20 +161,14 @@ def timing(a) -> int:
             name = '%s_%s_%s' % (controller, mode, 'realtime' if rt else 'lockstep')
             if os.path.exists(os.path.join(out, name)):
                 name += '_%d' % int(time.time())
-            cmd = [sys.executable, os.path.join(REPO, 'scripts', 'walk.py'), '--controller', controller,
-                   '--mode', mode, '--speed', str(a.speed), '--duration', str(a.duration),
-                   '--out', out, '--name', name, '--quiet'] + (['--realtime'] if rt else []) + \
-                  (['--params'] + list(a.params) if a.params else []) + \
-                  (['--sensors', a.sensors] if a.sensors else []) + \
-                  (['--composed'] if a.composed else []) + \
-                  (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else [])
-            p = subprocess.run(cmd, capture_output=True, text=True)
-            try:
-                with open(os.path.join(out, name, 'summary.json')) as f:
-                    s = json.load(f)
-            except OSError:
-                s = {}
-            rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'exit': p.returncode,
+            args = ['--controller', controller, '--mode', mode, '--speed', str(a.speed),
+                    '--duration', str(a.duration)] + (['--realtime'] if rt else []) + \
+                   (['--params'] + list(a.params) if a.params else []) + \
+                   (['--sensors', a.sensors] if a.sensors else []) + \
+                   (['--composed'] if a.composed else []) + \
+                   (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else [])
+            code, s, _ = report.run_walk(args, out, name)
+            rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'exit': code,
                          'rtf': s.get('rtf'), 'fell': s.get('fell'), 'sim_time_s': s.get('sim_time_s'),
                          'missed_ticks': s.get('missed_ticks'), 'deadline_misses': s.get('deadline_misses'),
                          'stale_commands': s.get('stale_commands'), 'distance_m': s.get('distance_m'),
@@ -212,7 +176,7 @@ def timing(a) -> int:
             print('%s/%s %s: rtf %s, fell %s' % (controller, mode, 'real-time' if rt else 'lockstep',
                                                  s.get('rtf'), s.get('fell')), flush=True)
     with open(os.path.join(out, 'timing.json'), 'w') as f:
-        json.dump({'date': datetime.date.today().isoformat(), 'commit': _commit(), 'speed': a.speed,
+        json.dump({'date': datetime.date.today().isoformat(), 'commit': report.commit(), 'speed': a.speed,
                    'duration_s': a.duration, 'composed': a.composed, 'realtime_factor': a.realtime_factor,
                    'machine': _machine(), 'rows': rows}, f, indent=1)
     md = timing_markdown(rows, a)
@@ -227,7 +191,7 @@ def timing_markdown(rows, a) -> str:
     out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs%s; budget = share of the %.0f ms control period '
            '(date %s, commit %s, %s)'
            % (a.speed, a.duration, ', composed' if a.composed else '', period_ms,
-              datetime.date.today().isoformat(), _commit(), _machine()), '',
+              datetime.date.today().isoformat(), report.commit(), _machine()), '',
            '| architecture | node/stage | median | p99 | max | budget (median) |', '|---|---|---|---|---|---|']
     for r in rows:
         if r['realtime']:
