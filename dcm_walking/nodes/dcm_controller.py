@@ -30,7 +30,7 @@ from dcm_walking.nodes.conversions import JointStateReader
 from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_rows,
                                                  dcm_reference, diag_pairs, measured_rows,
                                                  read_config)
-from dcm_walking.nodes.refs import PointEncoder, TickGate, read_reference
+from dcm_walking.nodes.refs import PointEncoder, TickGate, take_reference
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
 from dcm_walking.timing import StageTimers
@@ -133,14 +133,8 @@ class DcmControllerNode:
 
     def _on_ref(self, data):
         with self.timers.stage('reference'):    # decode + checks + hand-over (a replan's cost)
-            ref, reason = read_reference(data, ('dcm', 'com', 'zmp', 'l_sole', 'r_sole', 'contact'))
-            if ref is not None and not ref.is_keep:
-                reason = self.pipe.set_reference(dcm_reference(ref))
-                reason = reason and '/walking/reference: ' + reason
-            if reason:
-                self.throttle.warn(reason + '; reference dropped')
-            else:
-                self.gate.put_reference(ref)
+            take_reference(data, ('dcm', 'com', 'zmp', 'l_sole', 'r_sole', 'contact'), self.gate,
+                           self.throttle.warn, lambda ref: self.pipe.set_reference(dcm_reference(ref)))
         self._run()
 
     # -- tick ---------------------------------------------------------------------------------

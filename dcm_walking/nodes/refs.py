@@ -274,6 +274,20 @@ def read_reference(data, required) -> tuple:
     return ref, None
 
 
+def take_reference(data, required, gate, warn, accept=None) -> None:
+    """A consumer's /walking/reference callback: decode and check it (read_reference), let
+    `accept(ref)` take a full one (returns a refusal reason or None), and hand it to the tick
+    gate; a refused one is dropped with warn(reason), the last good one stays in force."""
+    ref, reason = read_reference(data, required)
+    if ref is not None and not ref.is_keep and accept is not None:
+        reason = accept(ref)
+        reason = reason and '/walking/reference: ' + reason
+    if reason:
+        warn(reason + '; reference dropped')
+    else:
+        gate.put_reference(ref)
+
+
 def reference_is_finite(ref: Reference) -> bool:
     if ref.finite is not None:
         return ref.finite

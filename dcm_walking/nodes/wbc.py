@@ -19,7 +19,7 @@ from dcm_walking import validation
 from dcm_walking.nodes.common import (load_config, read_posture, NS, Params, Throttled, diag_cdr, pub,
                                       wait_matched, run_main, stamp_to_ns, sub)
 from dcm_walking.nodes.conversions import JointStateReader
-from dcm_walking.nodes.refs import TickGate, read_reference
+from dcm_walking.nodes.refs import TickGate, take_reference
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
 from diagnostic_msgs.msg import DiagnosticArray
@@ -123,11 +123,7 @@ class WbcNode:
 
     def _on_ref(self, data):
         with self.timers.stage('reference'):    # decode + checks + hand-over (a replan's cost)
-            ref, reason = read_reference(data, ('l_sole', 'r_sole', 'torso'))
-            if reason:
-                self.throttle.warn(reason + '; reference dropped')
-            else:
-                self.gate.put_reference(ref)
+            take_reference(data, ('l_sole', 'r_sole', 'torso'), self.gate, self.throttle.warn)
         self._run()
 
     def _run(self):
