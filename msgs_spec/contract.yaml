@@ -24,7 +24,7 @@ topics:
     type: rosgraph_msgs/msg/Clock
     qos: clock
     publishers: [sim_bridge, replay]
-    subscribers: [planner, dcm_controller, wbc, recorder]
+    subscribers: [recorder]   # the nodes run on message stamps (use_sim_time false); sim-time tools read it
     rate_hz: 100
     units: s
     fields:

@@ -9,6 +9,9 @@
   ros__parameters:
     # Shared by every node that declares them: set once here (walk.py refuses a node section, in any
     # params file, that sets one of these again).
+    use_sim_time: false             # no node reads its ROS clock (every time is a message stamp; the bridge
+                                    # is the clock): true would only add a /clock reader per node (~0.5 ms
+                                    # of CPU per node and tick)
     robot_name: iCubGazeboV2_7      # icub-models robot (bridge model, IK model, IMU mounting, /tf links)
     control_period: 0.01            # [s] 100 Hz, as the paper
     lockstep: true                  # true: the bridge waits for /joint_command stamped t_k before stepping, and the
@@ -35,7 +38,6 @@
 
 sim_bridge:
   ros__parameters:
-    use_sim_time: false             # the bridge is the clock
     lockstep_timeout_s: 10.0        # [s wall] then hold the last command, count a missed tick
     startup_wait_subscribers: 4     # /joint_states readers to wait for (planner, dcm_controller, wbc, recorder;
                                     # walk.py sets it from the contract, + 1 for its monitor)
@@ -89,7 +91,6 @@ sim_bridge:
 
 recorder:
   ros__parameters:
-    use_sim_time: true
     bag_path: bag                   # set by walk.py to <run>/bag
     topics: ['*']                   # '*' = every topic of msgs_spec/contract.yaml
     flush_period_s: 1.0             # [s] at most this much is lost on a SIGKILL
@@ -105,7 +106,6 @@ recorder:
 
 planner:
   ros__parameters:
-    use_sim_time: true
     replan_period: 0.5              # [s] sim time between replans (goals applied, plan extended, heading hold)
     reference_duration: 2.6         # [s] covered by each reference: MPC horizon 2 s + replan period + margin
     diagnostics_every_ticks: 50
@@ -188,7 +188,6 @@ planner:
 
 wbc:
   ros__parameters:
-    use_sim_time: true
     reference_wait_timeout_s: 5.0   # [s wall] lockstep: proceed without the scheduled reference after this
     diagnostics_every_ticks: 50
     startup_wait_subscribers: 2     # /joint_command readers before the first command (sim_bridge, recorder)
@@ -226,7 +225,6 @@ wbc:
 
 dcm_controller:
   ros__parameters:
-    use_sim_time: true
     reference_wait_timeout_s: 5.0   # [s wall]
     diagnostics_every_ticks: 50
     startup_wait_subscribers: 2     # /walking/com_command readers before the first output (wbc, recorder)
