@@ -136,7 +136,7 @@ class PlannerTick:
             return
         e = np.asarray(xi_xy[:2], float) - self.planner.dcm_trajectory.state(t_ns / NS)[0]
         tc = self.sa.filter_time_constant if self.sa is not None else 0.0
-        if self.error is None or self.meas_ns < 0 or tc <= 0.0:
+        if self.error is None or tc <= 0.0:
             self.error = e
         else:
             dt = (t_ns - self.meas_ns) / NS
@@ -246,7 +246,6 @@ class PlannerTick:
             return False
         self.error = np.zeros(2)     # the new plan passes through the measured DCM
         self.adjustments += 1
-        self.last_adjustment = (t_ns, d)
         return True
 
     def _replan(self, t_ns: int) -> None:

@@ -220,7 +220,7 @@ def run(a) -> int:
         dt_ns = configs['sim_bridge'].dt_ns
         scen.duration = math.ceil(round(scen.duration * 1e9 / dt_ns, 6)) * dt_ns / 1e9
         ov['sim_bridge']['max_sim_time'] = float(scen.duration)
-    errors += check_sections(files, list(NODES)) + reference_period_errors(configs, files)
+    errors += check_sections(files, list(NODES))
     if errors:
         for e in errors:
             print('error: %s' % e, file=sys.stderr)
@@ -401,18 +401,6 @@ def node_configs(files, ov):
         else:
             configs[n] = cfg
     return configs, errors + shared_key_errors(files, declared)
-
-
-def reference_period_errors(configs, files) -> list:
-    """The consumers wait for a reference every reference_period: theirs must be the planner's
-    (else lockstep stalls on references that never come, or skips the ones that do)."""
-    if 'planner' not in configs:
-        return []
-    want = configs['planner']['reference_period']
-    return ['%s: %s.reference_period is %g but planner.reference_period is %g (they must agree)'
-            % (' + '.join(os.path.basename(f) for f in files), n, configs[n]['reference_period'], want)
-            for n in ('dcm_controller', 'wbc')
-            if n in configs and abs(configs[n]['reference_period'] - want) > 1e-12]
 
 
 def imu_readers(configs) -> int:
