@@ -103,6 +103,11 @@ recorder:
       history_s: 5.0                # [s] length of the DCM / ZMP / CoM paths drawn
       sample_period_s: 0.02         # [s] path points this far apart
       line_width: 0.005             # [m]
+    startup_wait:                   # before it subscribes /joint_states (which the bridge's start barrier counts),
+                                    # the recorder's readers match the contract's writers of these nodes:
+                                    # nothing they publish from tick 0 on is lost
+      nodes: [sim_bridge, planner, dcm_controller, wbc]
+      timeout_s: 60.0               # [s] then it records anyway, with a warning naming the unmatched topics; 0: no wait
 
 planner:
   ros__parameters:

@@ -125,7 +125,9 @@ def _construct(names, argv, tmp_path):
     with ros_domain(ros.pick_domain_id(), 'contract_test') as r:
         r.shutdown()
         r.init(['contract_test', '--ros-args', '--params-file', PARAMS] + argv +
-               ['-p', 'recorder:bag_path:=%s' % (tmp_path / ('bag_%d' % len(os.listdir(tmp_path))))])
+               ['-p', 'recorder:bag_path:=%s' % (tmp_path / ('bag_%d' % len(os.listdir(tmp_path)))),
+                # no graph here to wait for: the recorder subscribes /joint_states at once
+                '-p', 'recorder:startup_wait.timeout_s:=0.0'])
         for name in names:
             obj = getattr(importlib.import_module(GRAPH_NODES[name]), NODE_CLASSES[name])()
             try:

@@ -178,7 +178,7 @@ def run_bridge(tmp_dir, robot, record=True) -> BridgeRun:
     rec = None
     if record:
         rec = NodeProc('recorder', GRAPH_NODES['recorder'], env, os.path.join(logs, 'recorder.log'),
-                       overrides={'bag_path': run.bag})
+                       overrides={'bag_path': run.bag, 'startup_wait.nodes': '[sim_bridge]'})
     bridge = NodeProc('sim_bridge', GRAPH_NODES['sim_bridge'], env, os.path.join(logs, 'sim_bridge.log'),
                       overrides={'lockstep': True, 'sensors': 'ideal',
                                  'startup_wait_subscribers': 2 if record else 1,

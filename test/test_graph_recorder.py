@@ -21,12 +21,58 @@ pytestmark = [pytest.mark.graph]
 TOPICS = ['/joint_states', '/walking/cmd_vel', '/diagnostics']
 
 
-def _recorder(tmp_path, env, topics, name='bag'):
+def _recorder(tmp_path, env, topics, name='bag', wait_nodes=None):
+    """A recorder of `topics`; without `wait_nodes` it records at once (no graph nodes here),
+    with them it waits for their writers before it subscribes /joint_states (startup_wait)."""
     bag = str(tmp_path / name)
+    ov = {'bag_path': bag, 'topics': '[%s]' % ','.join(topics), 'startup_wait.timeout_s': 0.0}
+    if wait_nodes is not None:
+        ov.update({'startup_wait.nodes': '[%s]' % ','.join(wait_nodes), 'startup_wait.timeout_s': 60.0})
     rec = NodeProc('recorder', GRAPH_NODES['recorder'], env, str(tmp_path / 'logs' / 'recorder.log'),
-                   overrides={'bag_path': bag, 'topics': '[%s]' % ','.join(topics)})
-    assert rec.wait_log('recording %d topics' % len(topics), 30), rec.log()
+                   overrides=ov)
+    if wait_nodes is None:
+        assert rec.wait_log('recording %d topics' % len(topics), 30), rec.log()
     return rec, bag
+
+
+def test_expected_writers_from_the_contract():
+    from dcm_walking import contract
+    from dcm_walking.nodes.recorder import expected_writers
+    spec = contract.load()
+    got = expected_writers(spec, ['/diagnostics', '/joint_states', '/tf', '/walking/cmd_vel',
+                                  '/walking/markers'], ['sim_bridge', 'planner', 'dcm_controller', 'wbc'])
+    # /tf and /walking/markers are made by the recorder; /walking/cmd_vel comes from users
+    assert got == {'/diagnostics': 4, '/joint_states': 1}, got
+    assert expected_writers(spec, ['/diagnostics'], ['sim_bridge']) == {'/diagnostics': 1}
+
+
+def test_recorder_subscribes_joint_states_only_after_the_other_writers_matched(tmp_path):
+    """The bridge's start barrier counts /joint_states readers: a recorder that subscribes it
+    before its /diagnostics reader matched a node's writer lost that node's tick-0 diagnostics."""
+    count = 50
+    topics = ['/joint_states', '/diagnostics']
+    env = graph_env(ros.pick_domain_id())
+    rec, bag = _recorder(tmp_path, env, topics, wait_nodes=['sim_bridge'])
+    peer = None
+    try:
+        assert rec.wait_log('startup: waiting for the writers of /diagnostics', 30), rec.log()
+        time.sleep(1.0)
+        assert 'recording' not in rec.log(), rec.log()     # no /diagnostics writer yet: it waits
+        # the peer publishes once both topics have a reader: /joint_states has one only after the
+        # recorder matched the peer's /diagnostics writer
+        peer = PubPeer(env, topics, count, 100.0)
+        peer.wait_started()
+        assert rec.wait_log('recording 2 topics', 30), rec.log()
+        assert peer.wait_done(60) == count
+        time.sleep(0.5)
+        rc = rec.interrupt(15)
+    finally:
+        if peer is not None:
+            peer.stop()
+        rec.close()
+    assert rc == 0, rec.log()
+    for t in topics:
+        assert _indices(bag, t) == list(range(count)), t
 
 
 def _indices(bag, topic):

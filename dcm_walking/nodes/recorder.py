@@ -14,6 +14,14 @@ Parameters (params/dcm_walking.yaml, section `recorder`):
   tf_period_s (float)     /tf written into the bag every this much sim time (from the states)
   robot_name (str)        URDF of the /tf links
   markers.*               /walking/markers: period_s, history_s, sample_period_s, line_width
+  startup_wait.nodes (str[])    graph nodes whose writers the recorder matches before it records
+  startup_wait.timeout_s (float) how long it waits for them (0: it does not wait)
+
+Start-up: a volatile reliable message published before the recorder's reader has matched its
+writer is lost. The bridge's start barrier counts the readers of /joint_states, so the recorder
+subscribes /joint_states last: after every other reader has matched the writers that the contract
+lists among startup_wait.nodes (a planner's /diagnostics of t = 0 was missing from one bag of
+two on a loaded machine, before this).
 
 /tf and /tf_static are not subscribed: tf2_msgs is not on the package index, so rclpy may have
 no TFMessage. The recorder writes them itself, from the /joint_states and /ground_truth/odom of
@@ -24,6 +32,7 @@ published live.
 """
 from __future__ import annotations
 
+import math
 import os
 import time
 
@@ -44,6 +53,7 @@ NODE_NAME = 'recorder'
 TF_TOPICS = ('/tf', '/tf_static')
 TF_SOURCES = {'/joint_states': 'js', '/ground_truth/odom': 'odom'}   # /tf is made from these
 MADE_HERE = TF_TOPICS + (markers.TOPIC,)                                # not subscribed
+GATE_TOPIC = '/joint_states'       # the bridge's start barrier counts its readers: subscribed last
 
 
 def _needs(made: str, topics, sources) -> None:
@@ -64,6 +74,8 @@ def read_config(P: Params):
     mk = MarkersConfig(period_s=P.float('markers.period_s'), history_s=P.float('markers.history_s'),
                        sample_period_s=P.float('markers.sample_period_s'),
                        line_width=P.float('markers.line_width'))
+    wait_nodes = P.strs('startup_wait.nodes')
+    wait_timeout = P.float('startup_wait.timeout_s')
     P.done()
     spec = contract.load()
     if topics == ['*']:
@@ -79,40 +91,93 @@ def read_config(P: Params):
         raise ValueError('history_depth must be >= 1, got %d' % depth)
     if not tf_period > 0:
         raise ValueError('tf_period_s must be > 0, got %r' % tf_period)
+    if not (wait_timeout >= 0 and math.isfinite(wait_timeout)):
+        raise ValueError('startup_wait.timeout_s must be finite and >= 0, got %r' % wait_timeout)
     _needs('/tf', topics, TF_SOURCES)
     _needs(markers.TOPIC, topics, markers.SOURCES)
-    return bag_path, topics, flush, compression, depth, tf_period, robot_name, mk
+    return bag_path, topics, flush, compression, depth, tf_period, robot_name, mk, (wait_nodes, wait_timeout)
+
+
+def expected_writers(spec, topics, nodes) -> dict:
+    """{topic: number of writers to match before recording}: the contract's publishers of each
+    recorded topic among `nodes` (topics made here and without such a publisher left out)."""
+    out = {}
+    for t in topics:
+        n = sum(1 for p in spec[t].publishers if p in nodes)
+        if t not in MADE_HERE and n:
+            out[t] = n
+    return out
 
 
 class Recorder:
     def __init__(self):
         self.node = Node('recorder')
-        bag_path, topics, flush, compression, depth, tf_period, robot_name, mk = load_config(
+        bag_path, topics, flush, compression, depth, tf_period, robot_name, mk, wait = load_config(
             read_config, self.node)
         spec = contract.load()
         if os.path.exists(bag_path):
             raise ValueError('recorder: bag_path %s exists already; refusing to overwrite' % bag_path)
         self.writer = BagWriter(bag_path, flush_period_s=flush, compression=compression)
         self.counts = {}
-        self._subs = []
         self.tf = self.markers = self.p_markers = None
         if '/tf' in topics:
             self.tf = TfFromStates(IcubModel(robot_name), int(round(tf_period * NS)))
         if markers.TOPIC in topics:
             self.markers = markers.MarkersFromTopics(mk)
             self.p_markers = pub(self.node, MarkerArray, markers.TOPIC)
+        self._spec, self._depth, self._topics = spec, depth, topics
+        self._subs = {}
         for t in topics:
             self.writer.add_topic(t, spec[t].type, spec[t].qos)
-            if t in MADE_HERE:
-                continue
-            # the contract's reliability / durability (so the recorder matches every writer), but a
-            # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
-            # falls behind for a few ticks on a loaded machine loses reliable samples
-            self._subs.append(self.node.create_subscription(
-                get_message(spec[t].type), t, self._make_cb(t, spec[t].type), deep_qos(t, depth), raw=True))
+            if t not in MADE_HERE and t != GATE_TOPIC:
+                self._subscribe(t)
         if '/tf_static' in topics:
             self.writer.write('/tf_static', tf_message_cdr(0, []), time.time_ns())
-        self.node.get_logger().info('recording %d topics to %s' % (len(topics), bag_path))
+        self._expected = expected_writers(spec, topics, wait[0])
+        self._wait_end = time.monotonic() + wait[1]
+        self._gate_timer = None
+        if GATE_TOPIC in topics and wait[1] > 0 and self._expected:
+            self._gate_timer = self.node.create_timer(0.01, self._open_gate)
+            self.node.get_logger().info('startup: waiting for the writers of %s (%s) before %s'
+                                        % (', '.join(sorted(self._expected)), ', '.join(wait[0]), GATE_TOPIC))
+        else:
+            self._open_gate()
+
+    def _subscribe(self, t):
+        # the contract's reliability / durability (so the recorder matches every writer), but a
+        # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
+        # falls behind for a few ticks on a loaded machine loses reliable samples
+        spec = self._spec[t]
+        self._subs[t] = self.node.create_subscription(
+            get_message(spec.type), t, self._make_cb(t, spec.type), deep_qos(t, self._depth), raw=True)
+
+    def _unmatched(self) -> dict:
+        """{topic: (matched, expected)} of the readers that have not matched their writers yet."""
+        out = {}
+        for t, n in self._expected.items():
+            got = self._subs[t].get_publisher_count() if t in self._subs else n
+            if got < n:
+                out[t] = (got, n)
+        return out
+
+    def _open_gate(self):
+        """Subscribe the gate topic once every other reader has matched its writers (or on timeout),
+        so that the bridge's start barrier also means: the recorder loses nothing of tick 0."""
+        if self._gate_timer is not None:
+            missing = self._unmatched()
+            if missing and time.monotonic() < self._wait_end:
+                return
+            self._gate_timer.cancel()
+            self.node.destroy_timer(self._gate_timer)
+            self._gate_timer = None
+            if missing:
+                self.node.get_logger().warn(
+                    'startup: writers still unmatched after startup_wait.timeout_s (messages they '
+                    'published before matching are not in the bag): %s'
+                    % ', '.join('%s %d of %d' % (t, g, n) for t, (g, n) in sorted(missing.items())))
+        if GATE_TOPIC in self._topics:
+            self._subscribe(GATE_TOPIC)
+        self.node.get_logger().info('recording %d topics to %s' % (len(self._topics), self.writer.path))
 
     def _tf_input(self, key, raw: bytes):
         data = self.tf.put(key, raw)

@@ -276,7 +276,7 @@ def run(a) -> int:
             died = sup.dead()
             if monitor.sim_time >= scen.duration:
                 # the controllers' outputs of the last tick in the bag before the stop
-                monitor.finish_tick(monitor.sim_time, ('dcm_controller', 'wbc'), timeout_s=10.0)
+                monitor.finish_tick(monitor.sim_time, last_tick_nodes(configs, scen.duration), timeout_s=10.0)
                 break
             if monitor.fall_time is not None and monitor.sim_time >= monitor.fall_time + a.stop_on_fall:
                 break
@@ -401,6 +401,19 @@ def node_configs(files, ov):
         else:
             configs[n] = cfg
     return configs, errors + shared_key_errors(files, declared)
+
+
+def last_tick_nodes(configs, t_end: float) -> tuple:
+    """The nodes whose /diagnostics of the last tick (t_end) the run waits for before it stops
+    the graph: dcm_controller and wbc publish one every tick, the planner every
+    diagnostics_every_ticks (its last one would otherwise race the stop)."""
+    nodes = ('dcm_controller', 'wbc')
+    pc = configs.get('planner')
+    if pc is not None:
+        k = int(round(t_end * 1e9 / pc['dt_ns']))
+        if k % pc['diag_every'] == 0:
+            nodes += ('planner',)
+    return nodes
 
 
 def imu_readers(configs) -> int:
