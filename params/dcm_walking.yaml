@@ -117,10 +117,10 @@ planner:
     fall_tilt: 0.6                  # [rad] /walking/state turns 'fallen' (latched) when the pelvis tilts more (IMU)
     state_every_ticks: 10           # check the walking state every N ticks (and at every replan); published on change
     goal_ramp:
-      # Velocity goals as steps (false: the paper's behaviour, what Table I measured) or ramped at
-      # bounded rates, checked at each replan (planning/planner_tick.py). Random goal timelines fell
-      # 1-2 s after steps to and from 0.6 m/s (docs/limitations.md); not yet re-measured on Table I
-      enabled: false
+      # Velocity goals ramped at bounded rates, checked at each replan (planning/planner_tick.py), or
+      # applied as steps (false: the paper's behaviour). Without it random goal timelines fell 1-2 s
+      # after steps to and from 0.6 m/s; with it they walk (docs/results.md#goal-timelines)
+      enabled: true
       max_acceleration: [0.4, 0.1, 0.5]   # [m/s^2, m/s^2, rad/s^2] forward, lateral, yaw rate
     step_adjustment:
       # DCM step adjustment (planning/step_adjustment.py; beyond the paper): at each reference tick in a
@@ -173,7 +173,8 @@ planner:
         max_yaw_change: 0.31        # [rad]
         first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
         max_forward_speed: 0.60     # [m/s] goals beyond are saturated (warning); <= max_step_length / min_step_duration
-                                    # (0.608), the fastest the step bounds above can walk
+                                    # (0.608), the fastest the step bounds above can walk. The position
+                                    # variants lower it to what they walk (params/variants/)
         max_backward_speed: 0.10
         max_lateral_speed: 0.05
         max_yaw_rate: 0.35          # [rad/s]

@@ -2,7 +2,9 @@
 params, reproducible per seed, every kind of change drawn over 20 seeds, valid scenarios."""
 import os
 
-from dcm_walking.tools.goal_timeline import KINDS, GoalLimits, timeline
+import pytest
+
+from dcm_walking.tools.goal_timeline import KINDS, GoalLimits, architecture_files, timeline
 from dcm_walking.tools.scenario import parse
 from helpers_graph import ROOT
 
@@ -28,3 +30,26 @@ def test_timelines_stay_within_the_planner_limits_and_are_reproducible():
         parse(d, 'timeline %d' % seed)           # a valid scenario for walk.py --scenario
     assert kinds == set(KINDS)
     assert timeline(0, LIMITS) != timeline(1, LIMITS)
+
+
+def test_architecture_limits_layer_the_variant_over_the_base_file():
+    """walk.py layers params/variants/<c>_<m>.yaml over params/dcm_walking.yaml; the position
+    variants lower the forward speed to what they walk, and a timeline follows them."""
+    for c, m in (('instantaneous', 'velocity'), ('predictive', 'velocity')):
+        assert GoalLimits.for_architecture(c, m) == LIMITS
+    for c, m in (('instantaneous', 'position'), ('predictive', 'position')):
+        lim = GoalLimits.for_architecture(c, m)
+        assert lim.max_forward_speed < LIMITS.max_forward_speed
+        assert (lim.max_backward_speed, lim.max_lateral_speed, lim.max_yaw_rate) == (
+            LIMITS.max_backward_speed, LIMITS.max_lateral_speed, LIMITS.max_yaw_rate)
+        for seed in range(20):
+            assert max(e['cmd_vel']['vx'] for e in timeline(seed, lim)['events']) <= lim.max_forward_speed + 1e-9
+    with pytest.raises(ValueError, match='no architecture'):
+        GoalLimits.for_architecture('instantaneous', 'torque')
+
+
+def test_table1_overlay_lifts_the_forward_limit_to_the_gait_reach():
+    """benchmark.py table1 adds params/table1.yaml: every row measured up to the base file's limit."""
+    lim = GoalLimits.from_params(*architecture_files('predictive', 'position'),
+                                 os.path.join(ROOT, 'params', 'table1.yaml'))
+    assert lim == LIMITS

@@ -11,7 +11,8 @@ when the robot did not fall, walked at least --distance forward, and its steady 
 speed over the walking phase without its first 2 s, the start from standing) reached
 --speed-tolerance of the commanded one (so a goal the planner saturates does not count as
 reached). A trial walks for --distance / (--speed-tolerance x speed) seconds: long enough for the
-distance at the slowest accepted speed. Every trial is a `walk.py` run whose bag stays in the output folder;
+distance at the slowest accepted speed. Every trial adds params/table1.yaml (the position variants'
+forward-speed limit, what they are known to walk, lifted to the gait's reach). Every trial is a `walk.py` run whose bag stays in the output folder;
 table1.json lists them all, with the MPC's infeasible / fallback / slack tick counts per trial and
 per row.
 """
@@ -28,6 +29,7 @@ from dcm_walking.tools import report
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.normpath(os.path.join(HERE, '..', '..'))
+TABLE1_PARAMS = os.path.join(REPO, 'params', 'table1.yaml')
 COMBOS = [('predictive', 'velocity', 0.19), ('predictive', 'position', 0.20),
           ('instantaneous', 'velocity', 0.22), ('instantaneous', 'position', 0.41)]
 
@@ -43,8 +45,9 @@ def run_trial(controller, mode, speed, a, out_dir, name, extra=(), seed=None) ->
         args += ['--sensors', a.sensors]
     if seed is not None:
         args += ['--seed', str(seed)]
-    if a.params:
-        args += ['--params'] + list(a.params)
+    # Table I measures every architecture up to the gait's reach (the position variants' own
+    # forward-speed limit lifted, params/table1.yaml), then the user's files
+    args += ['--params', TABLE1_PARAMS] + list(a.params)
     args += list(extra)
     t0 = time.monotonic()
     code, s, err = report.run_walk(args, out_dir, name)
@@ -70,7 +73,8 @@ def table1(a) -> int:
     combos = [c for c in COMBOS if not a.only or '%s/%s' % c[:2] in a.only]
     results = {'date': datetime.date.today().isoformat(), 'commit': report.commit(),
                'sensors': a.sensors or 'params (realistic)', 'distance_m': a.distance,
-               'grid': a.grid, 'resolution': a.resolution, 'seeds': a.seeds, 'rows': [],
+               'grid': a.grid, 'resolution': a.resolution, 'seeds': a.seeds,
+               'params': [os.path.relpath(TABLE1_PARAMS, REPO)] + list(a.params), 'rows': [],
                'trials': []}
     progress = report.log
     for controller, mode, paper in combos:

@@ -4,11 +4,15 @@ timeline(seed, limits) -> a scenario document (dcm_walking/tools/scenario.py for
 switch at random times (every 1.5-3.5 s) between forward, backward, sideways, turning, a stop
 from top speed and a reversal, then a final stop. Fixed seed, fixed timeline.
 
-    python -m dcm_walking.tools.goal_timeline SEED [--out FILE]   # print / write one
+    python -m dcm_walking.tools.goal_timeline SEED [--controller C --mode M] [--out FILE]
+
+The goals stay within the limits that walk.py's run of that architecture has (the position
+variants walk slower: params/variants/).
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from dataclasses import dataclass
 
@@ -26,12 +30,35 @@ class GoalLimits:
     max_yaw_rate: float        #: [rad/s]
 
     @classmethod
-    def from_params(cls, path: str) -> 'GoalLimits':
-        """The planner's limits (plan.footsteps.*) of a params file."""
-        with open(path) as f:
-            d = yaml.safe_load(f)['planner']['ros__parameters']['plan']['footsteps']
-        return cls(d['max_forward_speed'], d['max_backward_speed'], d['max_lateral_speed'],
-                   d['max_yaw_rate'])
+    def from_params(cls, *paths: str) -> 'GoalLimits':
+        """The planner's limits (plan.footsteps.*) of parameter files applied in order (a later
+        file's key wins), e.g. params/dcm_walking.yaml and an architecture's variant."""
+        keys = ('max_forward_speed', 'max_backward_speed', 'max_lateral_speed', 'max_yaw_rate')
+        got = {}
+        for path in paths:
+            with open(path) as f:
+                d = yaml.safe_load(f) or {}
+            fs = (((d.get('planner') or {}).get('ros__parameters') or {}).get('plan') or {}).get('footsteps') or {}
+            got.update({k: float(fs[k]) for k in keys if k in fs})
+        missing = [k for k in keys if k not in got]
+        if missing:
+            raise ValueError('planner.plan.footsteps.%s not in %s' % (', '.join(missing), ', '.join(paths)))
+        return cls(*(got[k] for k in keys))
+
+    @classmethod
+    def for_architecture(cls, controller: str, mode: str, *extra: str) -> 'GoalLimits':
+        """The limits a walk.py run of this architecture has: params/dcm_walking.yaml, the
+        architecture's variant (the position variants lower the forward speed), then `extra`."""
+        return cls.from_params(*architecture_files(controller, mode), *extra)
+
+
+def architecture_files(controller: str, mode: str) -> list:
+    """params/dcm_walking.yaml and params/variants/<controller>_<mode>.yaml, as walk.py layers them."""
+    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'params')
+    variant = os.path.join(root, 'variants', '%s_%s.yaml' % (controller, mode))
+    if not os.path.isfile(variant):
+        raise ValueError('no architecture %s/%s (no %s)' % (controller, mode, variant))
+    return [os.path.normpath(os.path.join(root, 'dcm_walking.yaml')), os.path.normpath(variant)]
 
 
 def timeline(seed: int, limits: GoalLimits, segments: int = 5, t0: float = 1.0,
@@ -74,19 +101,26 @@ def timeline(seed: int, limits: GoalLimits, segments: int = 5, t0: float = 1.0,
 
 
 def main(argv=None) -> int:
-    import os
     ap = argparse.ArgumentParser(prog='python -m dcm_walking.tools.goal_timeline',
                                  description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('seed', type=int, help='timeline seed (>= 0)')
     ap.add_argument('--out', help='write the scenario YAML here (default: print it)')
     ap.add_argument('--segments', type=int, default=5, help='random goals before the final stop (default 5)')
-    ap.add_argument('--params', default=os.path.join(os.path.dirname(__file__), '..', '..', 'params',
-                                                     'dcm_walking.yaml'),
-                    help="params file whose planner limits bound the goals")
+    ap.add_argument('--controller', choices=('instantaneous', 'predictive'), default='instantaneous',
+                    help='architecture whose planner limits bound the goals (default: %(default)s)')
+    ap.add_argument('--mode', choices=('position', 'velocity'), default='position',
+                    help='(with --controller) default: %(default)s')
+    ap.add_argument('--params', nargs='+', default=[], metavar='FILE',
+                    help='extra parameter files after the architecture\'s, as walk.py --params')
     a = ap.parse_args(argv)
     if a.seed < 0 or a.segments < 1:
         ap.error('seed must be >= 0 and --segments >= 1')
-    doc = timeline(a.seed, GoalLimits.from_params(a.params), a.segments)
+    try:
+        limits = GoalLimits.for_architecture(a.controller, a.mode, *a.params)
+    except (OSError, ValueError, yaml.YAMLError) as e:
+        print('error: %s' % e, file=sys.stderr)
+        return 2
+    doc = timeline(a.seed, limits, a.segments)
     doc.pop('kinds')
     text = yaml.safe_dump(doc, sort_keys=False)
     if a.out:

@@ -6,3 +6,10 @@
 dcm_controller:
   ros__parameters:
     controller: predictive
+planner:
+  ros__parameters:
+    plan:
+      footsteps:
+        # the speed this architecture walks (Table I, 2026-12-16: 0.30 m/s over seeds 0 1 2, 0.35 fell on seed 0); faster goals
+        # are saturated with a warning. benchmark.py table1 lifts it (params/table1.yaml)
+        max_forward_speed: 0.30
