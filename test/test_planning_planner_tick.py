@@ -116,7 +116,8 @@ def test_tilted_imu_latches_fallen():
 
 def test_goal_ramp_bounds_the_change_of_the_goal_per_replan():
     """goal_ramp: 0 -> 0.6 m/s forward at 0.4 m/s^2 reaches 0.2, 0.4, 0.6 at the next replans;
-    a stop from there comes down as fast; yaw rate at its own limit. Off: the goal is a step."""
+    a stop from there comes down as fast (or at the deceleration bound); yaw rate at its own
+    limit. Off: the goal is a step."""
     tick, sink, _ = make(heading=False, goal_ramp=True, goal_max_acceleration=(0.4, 0.1, 0.5))
     tick.queue_velocity(0, 0.6, 0.0, 0.3)
     sent = []
@@ -130,6 +131,21 @@ def test_goal_ramp_bounds_the_change_of_the_goal_per_replan():
     for k in range(201, 351):
         tick.tick(10 * MS * k)
     assert round(tick.ramped[0], 9) == 0.0 and tick.goal == (0.0, 0.0, 0.0)
+    # a slower deceleration bound: 0.6 -> 0 at 0.2 m/s^2 is 0.1 per replan; a reversal from
+    # 0.2 to -0.1 stops at zero for one replan, then accelerates
+    slow, _, _ = make(heading=False, goal_ramp=True, goal_max_acceleration=(0.4, 0.1, 0.5),
+                      goal_max_deceleration=(0.2, 0.1, 0.5))
+    slow.queue_velocity(0, 0.6, 0.0, 0.0)
+    for k in range(0, 151):
+        slow.tick(10 * MS * k)
+    assert round(slow.ramped[0], 9) == 0.6
+    slow.queue_velocity(1510 * MS, -0.1, 0.0, 0.0)
+    seen = []
+    for k in range(151, 601):
+        slow.tick(10 * MS * k)
+        if k % 50 == 0:
+            seen.append(round(slow.sender.sent[0], 9))
+    assert seen == [0.5, 0.4, 0.3, 0.2, 0.1, 0.0, -0.1, -0.1, -0.1], seen
     step, _, _ = make(heading=False)
     step.queue_velocity(0, 0.6, 0.0, 0.0)
     step.tick(0)

@@ -2,6 +2,8 @@
 conversions (/walking/reference, /walking/footsteps); ROS-side, no rclpy node."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from nav_msgs.msg import Path
 from geometry_msgs.msg import PoseStamped
@@ -54,6 +56,7 @@ def read_config(P: Params) -> dict:
         goal_pose_max_distance=P.float('goal_pose.max_distance'),
         goal_ramp=P.bool('goal_ramp.enabled'),
         goal_max_acceleration=P.floats('goal_ramp.max_acceleration'),
+        goal_max_deceleration=P.floats('goal_ramp.max_deceleration'),
         planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')),
         step_adjustment=StepAdjustmentConfig(
             enabled=P.bool('step_adjustment.enabled'), deadband=P.float('step_adjustment.deadband'),
@@ -88,16 +91,18 @@ def read_config(P: Params) -> dict:
     if not 0.0 < c['fall_tilt'] < 3.1416 or c['goal_pose_max_distance'] <= 0.0:
         raise ValueError('fall_tilt must be in (0, pi) and goal_pose.max_distance > 0')
     c['dt_ns'], c['replan_ns'] = dt_ns, rp_ns
-    acc = c['goal_max_acceleration']
-    if len(acc) != 3 or not all(a > 0 for a in acc):
-        raise ValueError('goal_ramp.max_acceleration must be 3 values > 0 (forward, lateral, yaw '
-                         'rate), got %s' % (acc,))
+    acc, dec = c['goal_max_acceleration'], c['goal_max_deceleration']
+    for key, v in (('max_acceleration', acc), ('max_deceleration', dec)):
+        if len(v) != 3 or not all(math.isfinite(a) and a > 0 for a in v):
+            raise ValueError('goal_ramp.%s must be 3 finite values > 0 (forward, lateral, yaw '
+                             'rate), got %s' % (key, v))
     c['tick'] = PlannerTickConfig(
         dt_ns=dt_ns, replan_ns=rp_ns, lockstep=c['lockstep'],
         n_ref=int(round(c['reference_duration'] * NS / dt_ns)) + 1,
         heading_enabled=c['heading'].enabled, fall_tilt=c['fall_tilt'],
         prepare_duration=c['prepare_duration'], goal_pose_max_distance=c['goal_pose_max_distance'],
-        goal_ramp=c['goal_ramp'], goal_max_acceleration=tuple(acc), reference_ns=ref_ns,
+        goal_ramp=c['goal_ramp'], goal_max_acceleration=tuple(acc), goal_max_deceleration=tuple(dec),
+        reference_ns=ref_ns,
         step_adjustment=c['step_adjustment'])
     return c
 

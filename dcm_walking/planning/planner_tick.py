@@ -49,6 +49,8 @@ class PlannerTickConfig:
     goal_ramp: bool = False     #: move the velocity goal towards the user's at bounded rates
     goal_max_acceleration: Tuple[float, float, float] = (0.4, 0.1, 0.5)
     #: [m/s^2, m/s^2, rad/s^2] per axis (forward, lateral, yaw rate), with goal_ramp
+    goal_max_deceleration: Tuple[float, float, float] = (0.4, 0.1, 0.5)
+    #: the same, while the goal's magnitude on that axis decreases (towards a stop)
     history_s: float = 5.0      #: the plan is forgotten this far behind each replan [s]
     reference_ns: Optional[int] = None   #: reference ticks [ns] (None: = replan_ns), divides replan_ns
     step_adjustment: Optional[StepAdjustmentConfig] = None   #: None or disabled: off
@@ -269,10 +271,20 @@ class PlannerTick:
 
     def _ramp(self) -> Tuple[float, float, float]:
         """The goal moved from the last one handed on towards the user's, each axis by at most
-        its max acceleration x replan_period (the plan changes only at replan ticks)."""
+        its max acceleration x replan_period, or max deceleration x replan_period while its
+        magnitude decreases (the plan changes only at replan ticks); a reversal passes through
+        zero at a replan."""
         dt = self.c.replan_ns / NS
-        self.ramped = tuple(r + float(np.clip(g - r, -a * dt, a * dt))
-                            for r, g, a in zip(self.ramped, self.goal, self.c.goal_max_acceleration))
+        out = []
+        for r, g, acc, dec in zip(self.ramped, self.goal, self.c.goal_max_acceleration,
+                                  self.c.goal_max_deceleration):
+            lim = dec if (g - r) * r < 0 else acc     # slowing down on this axis: the deceleration bound
+            step = float(np.clip(g - r, -lim * dt, lim * dt))
+            v = r + step
+            if (r != 0 and v * r < 0) or abs(v) < 1e-12:
+                v = 0.0                               # a reversal stops at zero for this replan
+            out.append(v)
+        self.ramped = tuple(out)
         return self.ramped
 
     # -- walking state ----------------------------------------------------------------------

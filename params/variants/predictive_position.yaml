@@ -10,6 +10,6 @@ planner:
   ros__parameters:
     plan:
       footsteps:
-        # the speed this architecture walks (Table I, 2026-12-16: 0.30 m/s over seeds 0 1 2, 0.35 fell on seed 0); faster goals
+        # the speed this architecture walks (Table I with the goal ramp, 2026-12-18: 0.275 m/s over seeds 0 1 2, 0.30 fell on seed 2); faster goals
         # are saturated with a warning. benchmark.py table1 lifts it (params/table1.yaml)
-        max_forward_speed: 0.30
+        max_forward_speed: 0.275
