@@ -122,8 +122,9 @@ planner:
       # after steps to and from 0.6 m/s; with it they walk (docs/results.md#goal-timelines)
       enabled: true
       max_acceleration: [0.4, 0.1, 0.5]   # [m/s^2, m/s^2, rad/s^2] forward, lateral, yaw rate
-      max_deceleration: [0.25, 0.1, 0.5]  # the same while a goal's magnitude decreases: stops from 0.6 m/s at 0.4
-                                          # fell in 2 of 40 velocity-row timelines (1-1.4 s into the stop)
+      max_deceleration: [0.4, 0.1, 0.5]   # the same while a goal's magnitude decreases. 0.25 forward was tried
+                                          # against falls in stops from 0.6 m/s: 5 of 40 velocity-row timelines
+                                          # fell instead of 2 (docs/results.md#goal-timelines)
     step_adjustment:
       # DCM step adjustment (planning/step_adjustment.py; beyond the paper): at each reference tick in a
       # swing, the landing (and every later footstep) moves by the DCM error predicted at the end of the
