@@ -43,7 +43,8 @@ def test_architecture_limits_layer_the_variant_over_the_base_file():
             LIMITS.max_backward_speed, LIMITS.max_lateral_speed, LIMITS.max_yaw_rate)
         for seed in range(20):
             assert max(e['cmd_vel']['vx'] for e in timeline(seed, lim)['events']) <= lim.max_forward_speed + 1e-9
-    with pytest.raises(ValueError, match='no architecture'):
+    from dcm_walking.errors import ConfigError
+    with pytest.raises(ConfigError, match="'instantaneous_torque' is not one of"):
         GoalLimits.for_architecture('instantaneous', 'torque')
 
 

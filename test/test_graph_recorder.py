@@ -35,6 +35,12 @@ def _recorder(tmp_path, env, topics, name='bag', wait_nodes=None):
     return rec, bag
 
 
+def _teardown(rec, peer):
+    if peer is not None:
+        peer.stop()
+    rec.close()
+
+
 def test_expected_writers_from_the_contract():
     from dcm_walking import contract
     from dcm_walking.nodes.recorder import expected_writers
@@ -67,9 +73,7 @@ def test_recorder_subscribes_joint_states_only_after_the_other_writers_matched(t
         time.sleep(0.5)
         rc = rec.interrupt(15)
     finally:
-        if peer is not None:
-            peer.stop()
-        rec.close()
+        _teardown(rec, peer)
     assert rc == 0, rec.log()
     for t in topics:
         assert _indices(bag, t) == list(range(count)), t
@@ -93,9 +97,7 @@ def test_recorder_records_every_message_and_finalizes_on_sigint(tmp_path):
         assert rec.alive(), rec.log()
         rc = rec.interrupt(15)
     finally:
-        if peer is not None:
-            peer.stop()
-        rec.close()
+        _teardown(rec, peer)
     assert rc == 0, rec.log()
     assert 'bag closed: %d messages' % (count * len(TOPICS)) in rec.log(), rec.log()
     # finalized: footer + summary + metadata.yaml, every chunk CRC checked

@@ -133,7 +133,8 @@ class Recorder:
                 self._subscribe(t)
         if '/tf_static' in topics:
             self.writer.write('/tf_static', tf_message_cdr(0, []), time.time_ns())
-        self._expected = expected_writers(spec, topics, wait[0])
+        # the gate topic itself is subscribed after the wait
+        self._expected = {t: n for t, n in expected_writers(spec, topics, wait[0]).items() if t != GATE_TOPIC}
         self._wait_end = time.monotonic() + wait[1]
         self._gate_timer = None
         if GATE_TOPIC in topics and wait[1] > 0 and self._expected:
@@ -155,7 +156,7 @@ class Recorder:
         """{topic: (matched, expected)} of the readers that have not matched their writers yet."""
         out = {}
         for t, n in self._expected.items():
-            got = self._subs[t].get_publisher_count() if t in self._subs else n
+            got = self._subs[t].get_publisher_count()
             if got < n:
                 out[t] = (got, n)
         return out

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
+from dcm_walking.errors import ConfigError
+
 KINDS = ('forward', 'backward', 'sideways', 'turning', 'stop_from_top', 'reverse', 'stop')
 
 
@@ -53,12 +55,10 @@ class GoalLimits:
 
 
 def architecture_files(controller: str, mode: str) -> list:
-    """params/dcm_walking.yaml and params/variants/<controller>_<mode>.yaml, as walk.py layers them."""
-    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'params')
-    variant = os.path.join(root, 'variants', '%s_%s.yaml' % (controller, mode))
-    if not os.path.isfile(variant):
-        raise ValueError('no architecture %s/%s (no %s)' % (controller, mode, variant))
-    return [os.path.normpath(os.path.join(root, 'dcm_walking.yaml')), os.path.normpath(variant)]
+    """params/dcm_walking.yaml and the architecture's variant, as walk.py layers them
+    (control.presets.params_files; ConfigError for an unknown architecture)."""
+    from dcm_walking.control.presets import params_files
+    return params_files('%s_%s' % (controller, mode))
 
 
 def timeline(seed: int, limits: GoalLimits, segments: int = 5, t0: float = 1.0,
@@ -117,7 +117,7 @@ def main(argv=None) -> int:
         ap.error('seed must be >= 0 and --segments >= 1')
     try:
         limits = GoalLimits.for_architecture(a.controller, a.mode, *a.params)
-    except (OSError, ValueError, yaml.YAMLError) as e:
+    except (OSError, ValueError, ConfigError, yaml.YAMLError) as e:
         print('error: %s' % e, file=sys.stderr)
         return 2
     doc = timeline(a.seed, limits, a.segments)
