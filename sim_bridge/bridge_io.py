@@ -9,7 +9,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
-from dcm_walking.nodes.common import NS, Params, read_posture, set_quat_xyzw, set_stamp, set_vec
+from dcm_walking.messages.common import NS, Params, read_posture, set_quat_xyzw, set_stamp, set_vec
 from dcm_walking.robot import icub
 
 from .model import CONES, GroupGains, ModelConfig

@@ -24,8 +24,8 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from dcm_walking import validation
-from dcm_walking.nodes import tf
-from dcm_walking.nodes.common import NS, Throttled, diag_cdr, load_config, pub, run_main, stamp_to_ns, sub
+from dcm_walking.messages import tf
+from dcm_walking.messages.common import NS, Throttled, diag_cdr, load_config, pub, run_main, stamp_to_ns, sub
 from dcm_walking.robot import icub
 from dcm_walking.ros import Node, ok, spin_once
 from dcm_walking.timing import StageTimers

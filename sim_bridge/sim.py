@@ -452,7 +452,7 @@ class IcubSim:
     # ------------------------------------------------------------------------------------
     def state(self, links: bool = False, contacts: bool = True) -> SimState:
         """Measurements (delayed by cfg.sensors.delay_ticks) and ground truth at self.time."""
-        m, d = self.model, self.data
+        d = self.data
         meas = self._meas_prev if self.cfg.sensors.delay_ticks == 1 else self._meas
         f = self.map.free_qpos
         fd = self.map.free_dof

@@ -361,7 +361,7 @@ def _counted_message(topic: str, k: int):
         m.header.frame_id = 'base_unicycle'
         m.twist.linear.x = float(k)
     elif t == 'diagnostic_msgs/msg/DiagnosticArray':
-        from dcm_walking.nodes.common import diag_msg
+        from dcm_walking.messages.common import diag_msg
         m = diag_msg('peer', k * 10_000_000, 'running', 0, [('k', k)])
     else:
         raise ValueError('no counted message for %s' % t)

@@ -25,7 +25,7 @@ from helpers_graph import GRAPH_NODES, PARAMS, PY, ROOT, VARIANTS_DIR, WALK, gra
 
 from dcm_walking import contract
 from dcm_walking import ros
-from dcm_walking.nodes.tf import tf2_msgs_available
+from dcm_walking.messages.tf import tf2_msgs_available
 from dcm_walking.nodes.preflight import check_node
 from dcm_walking.ros._params import _flatten, type_of_value
 

@@ -63,7 +63,7 @@ class Commander:
     """Answers /joint_states(t_k) with /joint_command(t_k) per the scripted timeline."""
 
     def __init__(self, r, robot, run: BridgeRun):
-        from dcm_walking.nodes.common import pub, sub
+        from dcm_walking.messages.common import pub, sub
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import WrenchStamped
         from nav_msgs.msg import Odometry

@@ -43,7 +43,7 @@ def _teardown(rec, peer):
 
 def test_expected_writers_from_the_contract():
     from dcm_walking import contract
-    from dcm_walking.nodes.recorder import expected_writers
+    from dcm_walking.nodes.recorder_io import expected_writers
     spec = contract.load()
     got = expected_writers(spec, ['/diagnostics', '/joint_states', '/tf', '/walking/cmd_vel',
                                   '/walking/markers'], ['sim_bridge', 'planner', 'dcm_controller', 'wbc'])

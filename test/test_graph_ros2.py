@@ -13,7 +13,7 @@ import pytest
 from helpers_graph import PY, WALK, graph_env
 
 from dcm_walking import contract
-from dcm_walking.nodes.tf import tf2_msgs_available
+from dcm_walking.messages.tf import tf2_msgs_available
 from dcm_walking.robot.icub import IcubModel
 
 pytestmark = [pytest.mark.graph]

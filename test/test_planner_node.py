@@ -11,7 +11,7 @@ from helpers_graph import PARAMS, ros_domain
 
 from dcm_walking import ros
 from dcm_walking.nodes import planner as planner_mod
-from dcm_walking.nodes.refs import decode_reference_cdr
+from dcm_walking.messages.reference import decode_reference_cdr
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import Imu, JointState
 

@@ -1,4 +1,4 @@
-"""The numpy codec of /walking/reference (nodes/refs.py) against rclpy's own serializer and
+"""The numpy codec of /walking/reference (messages/reference.py) against rclpy's own serializer and
 rosbags': the same layout both ways, every value back exactly, malformed bytes refused."""
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from rosbags.typesys import Stores, get_typestore
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from dcm_walking.ros import deserialize_message, serialize as serialize_message
-from dcm_walking.nodes.refs import (CdrError, Reference, decode_reference_cdr, encode_reference_cdr,
+from dcm_walking.messages.reference import (CdrError, Reference, decode_reference_cdr, encode_reference_cdr,
                                     read_reference)
 
 NS = 1_000_000_000
@@ -99,7 +99,7 @@ def test_read_reference_checks_names_and_values():
 @pytest.mark.parametrize('names', [['com', 'zmp', 'base'], ['dcm'] + ['n%d' % i for i in range(11)], ['x' * 7]])
 def test_point_encoder_matches_rclpy(names):
     from geometry_msgs.msg import Transform, Twist
-    from dcm_walking.nodes.refs import PointEncoder
+    from dcm_walking.messages.reference import PointEncoder
     m = len(names)
     rng = np.random.default_rng(m)
     T, V, A = rng.normal(size=(m, 7)), rng.normal(size=(m, 6)), rng.normal(size=(m, 6))
@@ -125,7 +125,7 @@ def test_point_encoder_matches_rclpy(names):
 @pytest.mark.parametrize('level', [0, 1, 2])
 def test_diag_cdr_matches_rclpy(pairs, level):
     from diagnostic_msgs.msg import DiagnosticArray
-    from dcm_walking.nodes.common import diag_cdr, diag_msg
+    from dcm_walking.messages.common import diag_cdr, diag_msg
     data = diag_cdr('sim_bridge', 12_345_000_000, 'running', level, pairs)
     ref = diag_msg('sim_bridge', 12_345_000_000, 'running', level, pairs)
     assert deserialize_message(data, DiagnosticArray) == ref

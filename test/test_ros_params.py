@@ -173,7 +173,7 @@ def test_main_exits_2_with_one_line(tmp_path):
     code = textwrap.dedent("""
         import sys
         from dcm_walking import ros
-        from dcm_walking.nodes.common import run_main
+        from dcm_walking.messages.common import run_main
         class C:
             def __init__(self):
                 self.node = ros.Node('dcm_controller')
@@ -193,7 +193,7 @@ def test_config_errors_are_separate_from_value_errors(monkeypatch, capfd):
     (exit 2, one line); a ValueError anywhere else is a bug and keeps its traceback."""
     from dcm_walking import ros
     from dcm_walking.errors import ConfigError
-    from dcm_walking.nodes.common import load_config, run_main
+    from dcm_walking.messages.common import load_config, run_main
 
     class FakeNode:
         def get_name(self):

@@ -87,7 +87,7 @@ def test_signals_during_callbacks_do_not_crash():
 NODE = r'''
 import sys, time
 from dcm_walking import ros
-from dcm_walking.nodes.common import run_main
+from dcm_walking.messages.common import run_main
 class Slow:
     def __init__(self):
         print('making', flush=True)

@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dcm_walking.nodes.tf import TfEncoder, _typestore, tf_message_cdr
+from dcm_walking.messages.tf import TfEncoder, _typestore, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
 
 

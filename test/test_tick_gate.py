@@ -1,4 +1,4 @@
-"""TickGate (dcm_walking/nodes/refs.py): how lockstep stays deterministic. A tick is computed
+"""TickGate (dcm_walking/messages/reference.py): how lockstep stays deterministic. A tick is computed
 only with all its inputs and, in lockstep, the reference scheduled for it (stamped with the last
 replan tick <= t); a reference that does not come is waited for wait_timeout_s, then the newest
 one is used and the timeout counted. Real time takes the newest complete tick at once."""
@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from dcm_walking.nodes.refs import Reference, TickGate
+from dcm_walking.messages.reference import Reference, TickGate
 
 MS = 1_000_000
 REPLAN = 500 * MS

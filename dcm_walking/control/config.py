@@ -4,7 +4,7 @@ dcm_controller node (its ROS parameters) and by control/presets.py (the YAML fil
 
 `P` is any reader of one node's parameters with typed getters, `float`, `floats`, `int`, `bool`
 and `choice(name, options)`, that raise when a parameter is missing or of the wrong type (no
-defaults): nodes/common.Params (ROS parameters) or presets.YamlSection. ROS-free.
+defaults): messages/common.Params (ROS parameters) or presets.YamlSection. ROS-free.
 """
 from __future__ import annotations
 

@@ -24,13 +24,13 @@ from dcm_walking import validation
 from dcm_walking.control.config import pair_value
 from dcm_walking.control.pipeline import DcmControllerPipeline
 from dcm_walking.estimation.state_estimator import EstimatorInput
-from dcm_walking.nodes.common import (NS, Throttled, diag_cdr, load_config, pub, quat_xyzw, run_main,
-                                      stamp_to_ns, sub, wait_matched)
-from dcm_walking.nodes.conversions import JointStateReader
+from dcm_walking.messages.common import (NS, Throttled, diag_cdr, load_config, pub, quat_xyzw, run_main,
+                                         stamp_to_ns, sub, wait_matched)
+from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_rows,
                                                  dcm_reference, diag_pairs, measured_rows,
                                                  read_config)
-from dcm_walking.nodes.refs import PointEncoder, TickGate, take_reference
+from dcm_walking.messages.reference import PointEncoder, TickGate, take_reference
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
 from dcm_walking.timing import StageTimers

@@ -10,7 +10,7 @@ from dcm_walking import contract
 from dcm_walking.control.config import pipeline_config
 from dcm_walking.control.pipeline import DcmReference
 from dcm_walking.estimation.zmp import ZmpValidity
-from dcm_walking.nodes.common import NS, Params
+from dcm_walking.messages.common import NS, Params
 from dcm_walking.planning.geometry import quat_xyzw_to_yaw
 
 CMD_NAMES = contract.reference_joint_names('/walking/com_command')

@@ -25,10 +25,9 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dcm_walking.estimation.imu_heading import ImuHeading
-from dcm_walking.nodes.common import (NS, Throttled, diag_cdr, load_config, pub, quat_xyzw,
-                                      run_main, stamp_to_ns, sub)
+from dcm_walking.messages.common import NS, Throttled, diag_cdr, load_config, pub, quat_xyzw, run_main, stamp_to_ns, sub
+from dcm_walking.messages.reference import CdrError, decode_reference_cdr, encode_reference_cdr, keep_reference_cdr
 from dcm_walking.nodes.planner_io import footsteps_message, read_config, reference_arrays
-from dcm_walking.nodes.refs import CdrError, decode_reference_cdr, encode_reference_cdr, keep_reference_cdr
 from dcm_walking.planning import WalkingPlanner
 from dcm_walking.planning.heading import HeadingFeedback
 from dcm_walking.planning.planner_tick import PlannerTick

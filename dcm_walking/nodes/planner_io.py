@@ -9,8 +9,8 @@ from nav_msgs.msg import Path
 from geometry_msgs.msg import PoseStamped
 
 from dcm_walking import contract
-from dcm_walking.nodes.common import NS, Params, set_quat_xyzw, set_stamp
-from dcm_walking.nodes.refs import Reference
+from dcm_walking.messages.common import NS, Params, set_quat_xyzw, set_stamp
+from dcm_walking.messages.reference import Reference
 from dcm_walking.planning import PAPER_PRESET, PlannerConfig
 from dcm_walking.planning.geometry import yaw_to_quat_xyzw
 from dcm_walking.planning.heading import HeadingConfig
@@ -102,22 +102,18 @@ def read_config(P: Params) -> dict:
         heading_enabled=c['heading'].enabled, fall_tilt=c['fall_tilt'],
         prepare_duration=c['prepare_duration'], goal_pose_max_distance=c['goal_pose_max_distance'],
         goal_ramp=c['goal_ramp'], goal_max_acceleration=tuple(acc), goal_max_deceleration=tuple(dec),
-        reference_ns=ref_ns,
-        step_adjustment=c['step_adjustment'])
+        reference_ns=ref_ns, step_adjustment=c['step_adjustment'])
     return c
 
 
 def reference_arrays(sample, t0_ns: int, dt_ns: int) -> Reference:
-    """/walking/reference from a PlanSample (layout fixed in msgs_spec/contract.yaml), as arrays
-    for refs.encode_reference_cdr."""
+    """/walking/reference from a PlanSample (layout: msgs_spec/contract.yaml), for encode_reference_cdr."""
     s = sample
     n = len(s.t)
     z3, z4 = np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
 
     def yaw_rate(w):
-        out = np.zeros((n, 3))
-        out[:, 2] = w
-        return out
+        return np.column_stack((np.zeros((n, 2)), np.broadcast_to(np.asarray(w, float), (n,))))
     contact = np.zeros((n, 3))
     contact[:, 0], contact[:, 1] = np.asarray(s.contact_left, float), np.asarray(s.contact_right, float)
     rows = {  # name: (position, quaternion, linear velocity, angular velocity, linear acceleration)

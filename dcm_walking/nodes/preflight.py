@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib
 
 from dcm_walking.errors import ConfigError
-from dcm_walking.nodes.common import load_config
+from dcm_walking.messages.common import load_config
 from dcm_walking.ros._params import ParameterError, ParameterStore, parse_ros_args
 
 

@@ -5,17 +5,7 @@ finalized on SIGINT / SIGTERM / graph shutdown; a SIGKILL loses at most about fl
 messages (dcm_walking.bag writes a CRC'd chunk + fsync at least that often; `python -m
 dcm_walking.bag recover BAG` rewrites a complete copy of a bag cut short).
 
-Parameters (params/dcm_walking.yaml, section `recorder`):
-  bag_path (str)          output bag folder; must not exist yet
-  topics (str[])          topics to record; ['*'] = every topic of msgs_spec/contract.yaml
-  flush_period_s (float)  longest time a message waits in memory before it is on disk
-  compression (str)       zstd | none (per chunk, readable by Foxglove)
-  history_depth (int)     reader history per topic
-  tf_period_s (float)     /tf written into the bag every this much sim time (from the states)
-  robot_name (str)        URDF of the /tf links
-  markers.*               /walking/markers: period_s, history_s, sample_period_s, line_width
-  startup_wait.nodes (str[])    graph nodes whose writers the recorder matches before it records
-  startup_wait.timeout_s (float) how long it waits for them (0: it does not wait)
+Parameters: nodes/recorder_io.py (params/dcm_walking.yaml, section `recorder`).
 
 Start-up: a volatile reliable message published before the recorder's reader has matched its
 writer is lost. The bridge's start barrier counts the readers of /joint_states, so the recorder
@@ -25,14 +15,13 @@ two on a loaded machine, before this).
 
 /tf and /tf_static are not subscribed: tf2_msgs is not on the package index, so rclpy may have
 no TFMessage. The recorder writes them itself, from the /joint_states and /ground_truth/odom of
-the same stamp (dcm_walking/nodes/tf.py), so every bag shows the robot walking in Foxglove
+the same stamp (dcm_walking/messages/tf.py), so every bag shows the robot walking in Foxglove
 whether or not the live /tf exists. /walking/markers is made here too, from the recorded
-/walking/measured and /walking/footsteps (dcm_walking/nodes/markers.py): written into the bag and
+/walking/measured and /walking/footsteps (dcm_walking/messages/markers.py): written into the bag and
 published live.
 """
 from __future__ import annotations
 
-import math
 import os
 import time
 
@@ -41,72 +30,13 @@ from dcm_walking.bag import BagWriter
 from dcm_walking.bag.cdr import make_cdr_normalizer
 from visualization_msgs.msg import MarkerArray
 
-from dcm_walking.nodes import markers
-from dcm_walking.nodes.common import load_config, NS, Params, deep_qos, pub, run_main
-from dcm_walking.nodes.tf import TfFromStates, tf_message_cdr
+from dcm_walking.messages import markers
+from dcm_walking.messages.common import load_config, NS, deep_qos, pub, run_main
+from dcm_walking.nodes.recorder_io import (GATE_TOPIC, MADE_HERE, NODE_NAME, TF_SOURCES,  # noqa: F401
+                                          expected_writers, read_config)
+from dcm_walking.messages.tf import TfFromStates, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, get_message, spin, spin_once
-from dcm_walking.viz.markers import MarkersConfig
-
-
-NODE_NAME = 'recorder'
-TF_TOPICS = ('/tf', '/tf_static')
-TF_SOURCES = {'/joint_states': 'js', '/ground_truth/odom': 'odom'}   # /tf is made from these
-MADE_HERE = TF_TOPICS + (markers.TOPIC,)                                # not subscribed
-GATE_TOPIC = '/joint_states'       # the bridge's start barrier counts its readers: subscribed last
-
-
-def _needs(made: str, topics, sources) -> None:
-    missing = [t for t in sources if t not in topics]
-    if made in topics and missing:
-        raise ValueError('recording %s needs %s recorded too (the recorder makes %s from them)'
-                         % (made, ', '.join(missing), made))
-
-
-def read_config(P: Params):
-    bag_path = P.str('bag_path')
-    topics = P.strs('topics')
-    flush = P.float('flush_period_s')
-    compression = P.choice('compression', ('zstd', 'none'))
-    depth = P.int('history_depth')
-    tf_period = P.float('tf_period_s')
-    robot_name = P.str('robot_name')
-    mk = MarkersConfig(period_s=P.float('markers.period_s'), history_s=P.float('markers.history_s'),
-                       sample_period_s=P.float('markers.sample_period_s'),
-                       line_width=P.float('markers.line_width'))
-    wait_nodes = P.strs('startup_wait.nodes')
-    wait_timeout = P.float('startup_wait.timeout_s')
-    P.done()
-    spec = contract.load()
-    if topics == ['*']:
-        topics = sorted(spec)
-    unknown = [t for t in topics if t not in spec]
-    if unknown:
-        raise ValueError('topics not in msgs_spec/contract.yaml: %s' % ', '.join(unknown))
-    if not bag_path:
-        raise ValueError('parameter bag_path is empty')
-    if not flush > 0:
-        raise ValueError('flush_period_s must be > 0')
-    if depth < 1:
-        raise ValueError('history_depth must be >= 1, got %d' % depth)
-    if not tf_period > 0:
-        raise ValueError('tf_period_s must be > 0, got %r' % tf_period)
-    if not (wait_timeout >= 0 and math.isfinite(wait_timeout)):
-        raise ValueError('startup_wait.timeout_s must be finite and >= 0, got %r' % wait_timeout)
-    _needs('/tf', topics, TF_SOURCES)
-    _needs(markers.TOPIC, topics, markers.SOURCES)
-    return bag_path, topics, flush, compression, depth, tf_period, robot_name, mk, (wait_nodes, wait_timeout)
-
-
-def expected_writers(spec, topics, nodes) -> dict:
-    """{topic: number of writers to match before recording}: the contract's publishers of each
-    recorded topic among `nodes` (topics made here and without such a publisher left out)."""
-    out = {}
-    for t in topics:
-        n = sum(1 for p in spec[t].publishers if p in nodes)
-        if t not in MADE_HERE and n:
-            out[t] = n
-    return out
 
 
 class Recorder:

@@ -16,10 +16,10 @@ import sys
 import numpy as np
 
 from dcm_walking import validation
-from dcm_walking.nodes.common import (load_config, read_posture, NS, Params, Throttled, diag_cdr, pub,
-                                      wait_matched, run_main, stamp_to_ns, sub)
-from dcm_walking.nodes.conversions import JointStateReader
-from dcm_walking.nodes.refs import TickGate, take_reference
+from dcm_walking.messages.common import (load_config, read_posture, NS, Params, Throttled, diag_cdr, pub,
+                                         wait_matched, run_main, stamp_to_ns, sub)
+from dcm_walking.messages.joint_states import JointStateReader
+from dcm_walking.messages.reference import TickGate, take_reference
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
 from diagnostic_msgs.msg import DiagnosticArray

@@ -115,7 +115,7 @@ def _walk(arch, a, out, name, scenario_events, duration, extra_params) -> dict:
 
 def _baseline_phases(run_dir: str, after: float):
     from dcm_walking.bag.reader import read_messages
-    from dcm_walking.nodes.refs import decode_reference_cdr
+    from dcm_walking.messages.reference import decode_reference_cdr
     t, zl, zr = [], [], []
     for _topic, _typ, _tl, data in read_messages(os.path.join(run_dir, 'bag'), ['/walking/measured']):
         m = decode_reference_cdr(data)

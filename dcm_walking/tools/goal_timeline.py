@@ -12,7 +12,6 @@ variants walk slower: params/variants/).
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from dataclasses import dataclass
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import time
 
-from dcm_walking.nodes.common import NS, pub, set_stamp, stamp_to_ns, sub
+from dcm_walking.messages.common import NS, pub, set_stamp, stamp_to_ns, sub
 from dcm_walking.ros import Node, ok, spin_once, wait_acked
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped

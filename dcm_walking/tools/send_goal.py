@@ -74,7 +74,7 @@ class StateFollower:
     """/walking/state records and the robot's last mid-feet pose by its odometry."""
 
     def __init__(self, node):
-        from dcm_walking.nodes.common import sub
+        from dcm_walking.messages.common import sub
         from std_msgs.msg import String
         from trajectory_msgs.msg import MultiDOFJointTrajectory
         self.records = []
@@ -123,7 +123,7 @@ def main(argv=None) -> int:
         kind, values, topic = 'velocity', tuple(v or 0.0 for v in (a.vx, a.vy, a.wz)), '/walking/cmd_vel'
     from dcm_walking import ros
     ros.local_discovery_default(os.environ)   # as walk.py: the graph on this host
-    from dcm_walking.nodes.common import pub
+    from dcm_walking.messages.common import pub
     from dcm_walking.tools.monitor import goal_message, goal_pose_message
     from geometry_msgs.msg import PoseStamped, TwistStamped
     ros.init(args=['send_goal'])

@@ -10,7 +10,7 @@ from nav_msgs.msg import Path
 from scipy.spatial.transform import Rotation
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from dcm_walking.nodes.common import cdr_header_stamp_ns
+from dcm_walking.messages.common import cdr_header_stamp_ns
 from dcm_walking.ros import deserialize_message
 from dcm_walking.viz.markers import (MEASURED_NAMES, MarkersConfig, PlannedStep, WalkingMarkers,
                                      marker_array_cdr)

@@ -13,7 +13,7 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-from dcm_walking.nodes.common import NS, cdr_header_stamp_ns
+from dcm_walking.messages.common import NS, cdr_header_stamp_ns
 from dcm_walking.ros import deserialize_message
 
 

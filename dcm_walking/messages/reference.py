@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dcm_walking.nodes.common import NS
+from dcm_walking.messages.common import NS
 
 
 @dataclass
