@@ -25,7 +25,7 @@ import rclpy.qos
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter as _RclpyParameter
 
-from ._common import (MAX_DOMAIN_ID, PROFILES, QoSProfile, as_qos, local_discovery_default,
+from ._common import (MAX_DOMAIN_ID, PROFILES, QoSProfile, as_qos, fast_acks_default, local_discovery_default,
                       pick_domain_id, qos_from_contract, qos_profile)
 from ._params import (ParameterError, ParameterNotDeclaredError, ParameterStore, ParameterType,
                       RosArgs, check_value, parse_ros_args)
@@ -35,7 +35,7 @@ __all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'N
            'to_rclpy_qos', 'from_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
            'install_stop_signals', 'full_name', 'wait_acked', 'deserialize_message',
-           'local_discovery_default']
+           'local_discovery_default', 'fast_acks_default']
 
 _state = {'args': RosArgs(), 'stop': False}
 

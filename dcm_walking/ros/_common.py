@@ -11,7 +11,13 @@ from dataclasses import dataclass
 from dcm_walking import contract
 
 __all__ = ['QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES', 'pick_domain_id',
-           'MAX_DOMAIN_ID', 'local_discovery_default']
+           'MAX_DOMAIN_ID', 'local_discovery_default', 'fast_acks_default', 'TOOLS_PROFILE',
+           'PROFILE_FILE_VARS']
+
+#: Fast DDS profile of the tools' writers (heartbeat period 20 ms; see the file)
+TOOLS_PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fastdds_tools.xml')
+#: the variables through which Fast DDS 2.x (Jazzy) and 3.x load an XML profile file
+PROFILE_FILE_VARS = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 
 
 def local_discovery_default(environ) -> None:
@@ -19,6 +25,15 @@ def local_discovery_default(environ) -> None:
     range: a run's graph stays on this host (walk.py, send_goal.py and replay.py agree on it).
     Export SUBNET to reach it from another machine."""
     environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+
+def fast_acks_default(environ) -> None:
+    """Load TOOLS_PROFILE in this process unless the user set a profile file: `wait_acked` then
+    returns ~20 ms after the readers have the message instead of at Fast DDS's next 3 s
+    heartbeat. For tools that publish and wait (walk.py's goals, send_goal.py); call it after the
+    graph's nodes got their environment (they do not need it) and before `init()`."""
+    if not any(environ.get(k) for k in PROFILE_FILE_VARS):
+        environ[PROFILE_FILE_VARS[0]] = TOOLS_PROFILE
 
 
 # ------------------------------------------------------------------------------ QoS

@@ -123,6 +123,7 @@ def main(argv=None) -> int:
         kind, values, topic = 'velocity', tuple(v or 0.0 for v in (a.vx, a.vy, a.wz)), '/walking/cmd_vel'
     from dcm_walking import ros
     ros.local_discovery_default(os.environ)   # as walk.py: the graph on this host
+    ros.fast_acks_default(os.environ)         # the acknowledgement in ~20 ms, not at a 3 s heartbeat
     from dcm_walking.messages.common import pub
     from dcm_walking.tools.monitor import goal_message, goal_pose_message
     from geometry_msgs.msg import PoseStamped, TwistStamped

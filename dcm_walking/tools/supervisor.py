@@ -71,8 +71,9 @@ class Supervisor:
 
     def stop(self, order=None, timeout_s: float = 1.5) -> dict:
         """SIGTERM every child, SIGKILL after timeout_s: first those not in `order` (together),
-        then those in `order` one after the other (each once the previous one has exited), so
-        that the recorder, last, records everything and has the CPU to finalize its bag.
+        then the entries of `order` one after the other (each once the previous one has exited;
+        an entry is a name or a tuple of names stopped together), so that the recorder, last,
+        records everything and has the CPU to finalize its bag.
 
         SIGTERM, not SIGINT: the nodes treat both as Ctrl-C, but OSQP (wbc, MPC) catches a SIGINT
         that arrives during a solve (the node goes on and is SIGKILLed), and a node started with
@@ -80,9 +81,11 @@ class Supervisor:
 
         Returns {name: returncode}.
         """
-        order = [n for n in (order or []) if n in self.children]
-        first = [n for n in self.children if n not in order]
-        for group in [first] + [[n] for n in order]:
+        groups = [[n for n in ((g,) if isinstance(g, str) else g) if n in self.children] for g in (order or [])]
+        groups = [g for g in groups if g]
+        ordered = {n for g in groups for n in g}
+        first = [n for n in self.children if n not in ordered]
+        for group in [first] + groups:
             for n in group:
                 ch = self.children[n]
                 ch.expected_exit = True

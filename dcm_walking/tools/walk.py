@@ -32,7 +32,9 @@ NODES = {'recorder': 'dcm_walking.nodes.recorder', 'planner': 'dcm_walking.nodes
          'dcm_controller': 'dcm_walking.nodes.dcm_controller', 'wbc': 'dcm_walking.nodes.wbc',
          'sim_bridge': 'sim_bridge.node'}
 #: stop order: the clock first, the recorder last (so it records everything and finalizes)
-STOP_ORDER = ['composed', 'sim_bridge', 'wbc', 'dcm_controller', 'planner', 'recorder']
+# the bridge first (no tick after it), the three controllers together (their last tick is done:
+# walk.py waited for its /diagnostics; one after the other took 0.3 s each), the recorder last
+STOP_ORDER = ['composed', 'sim_bridge', ('wbc', 'dcm_controller', 'planner'), 'recorder']
 COMPOSED = ('planner', 'dcm_controller', 'wbc', 'sim_bridge')   # --composed: one process
 
 
@@ -240,6 +242,7 @@ def run(a) -> int:
     # robot on another machine; see README "Two hosts")
     for e in (env, os.environ):
         ros.local_discovery_default(e)
+    ros.fast_acks_default(os.environ)   # walk.py's goal writers only (3 s -> 20 ms at the start)
     print('run %s: domain id %d (send goals with: scripts/send_goal.py --domain %d ...)'
           % (name, domain, domain), flush=True)
     sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'))

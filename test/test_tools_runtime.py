@@ -1,0 +1,129 @@
+"""What walk.py and send_goal.py do around the graph: the stop order, and the Fast DDS profile of
+their own writers.
+
+- Supervisor.stop: an entry of `order` that is a tuple is stopped together, the entries one after
+  the other (the recorder last, after the others have exited);
+- fast_acks_default: sets the tools' profile unless the user chose a profile file;
+- the profile loads without a Fast DDS XML error, and a reliable writer then learns that its
+  reader holds a message well before Fast DDS's default 3 s heartbeat (every walk's start
+  waited for that heartbeat: 3 s).
+"""
+import os
+import subprocess
+import sys
+import textwrap
+import xml.etree.ElementTree as ET
+
+from helpers_ros import subprocess_env
+
+from dcm_walking import ros
+from dcm_walking.ros._common import PROFILE_FILE_VARS, TOOLS_PROFILE
+from dcm_walking.tools.supervisor import Supervisor
+
+CHILD = textwrap.dedent('''
+    import signal, sys, time
+    def term(*_):
+        with open(sys.argv[1], 'a') as f:
+            f.write('%s term %.6f\\n' % (sys.argv[2], time.monotonic()))
+        time.sleep(0.3)
+        with open(sys.argv[1], 'a') as f:
+            f.write('%s exit %.6f\\n' % (sys.argv[2], time.monotonic()))
+        sys.exit(0)
+    signal.signal(signal.SIGTERM, term)
+    while True:
+        time.sleep(0.01)
+''')
+
+
+def test_supervisor_stops_a_group_together_and_the_entries_in_order(tmp_path):
+    log = str(tmp_path / 'events.txt')
+    sup = Supervisor(env=dict(os.environ), log_dir=str(tmp_path / 'logs'))
+    for n in ('bridge', 'a', 'b', 'c', 'recorder'):
+        sup.start(n, [sys.executable, '-c', CHILD, log, n])
+    import time
+    time.sleep(1.0)                                      # every child has its handler
+    codes = sup.stop(order=['bridge', ('a', 'b', 'c'), 'recorder'], timeout_s=3.0)
+    assert codes == {n: 0 for n in ('bridge', 'a', 'b', 'c', 'recorder')}, codes
+    ev = {}
+    with open(log) as f:
+        for line in f:
+            n, what, t = line.split()
+            ev[(n, what)] = float(t)
+    group_terms = [ev[(n, 'term')] for n in 'abc']
+    assert min(group_terms) >= ev[('bridge', 'exit')]            # after the bridge has exited
+    assert max(group_terms) - min(group_terms) < 0.25            # together, not one by one (0.3 s each)
+    assert ev[('recorder', 'term')] >= max(ev[(n, 'exit')] for n in 'abc')   # the recorder last
+
+
+def test_fast_acks_default_keeps_a_profile_file_the_user_chose():
+    env = {}
+    ros.fast_acks_default(env)
+    assert env == {PROFILE_FILE_VARS[0]: TOOLS_PROFILE}
+    for var in PROFILE_FILE_VARS:
+        env = {var: '/home/me/my_profile.xml'}
+        ros.fast_acks_default(env)
+        assert env == {var: '/home/me/my_profile.xml'}
+
+
+def test_tools_profile_is_a_default_writer_profile_with_a_short_heartbeat():
+    root = ET.parse(TOOLS_PROFILE).getroot()
+    ns = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    writers = root.findall('f:profiles/f:data_writer', ns)
+    assert len(writers) == 1 and writers[0].get('is_default_profile') == 'true'
+    hb = writers[0].find('f:times/f:heartbeatPeriod', ns)
+    period = int(hb.find('f:sec', ns).text) + int(hb.find('f:nanosec', ns).text) * 1e-9
+    assert 0 < period <= 0.05, period
+
+
+SUB = textwrap.dedent('''
+    import time
+    from dcm_walking import ros
+    from dcm_walking.messages.common import sub
+    from geometry_msgs.msg import TwistStamped
+    ros.init(args=[])
+    n = ros.Node('ack_reader')
+    sub(n, TwistStamped, '/walking/cmd_vel', lambda m: None)
+    t = time.monotonic()
+    while time.monotonic() - t < 30 and ros.ok():
+        ros.spin_once(n, timeout_sec=0.05)
+''')
+PUB = textwrap.dedent('''
+    import os, time
+    from dcm_walking import ros
+    from dcm_walking.messages.common import pub
+    from geometry_msgs.msg import TwistStamped
+    ros.fast_acks_default(os.environ)
+    ros.init(args=[])
+    n = ros.Node('ack_writer')
+    p = pub(n, TwistStamped, '/walking/cmd_vel')
+    t = time.monotonic()
+    while p.get_subscription_count() < 1 and time.monotonic() - t < 20:
+        ros.spin_once(n, timeout_sec=0.05)
+    time.sleep(0.3)
+    out = []
+    for _ in range(3):
+        t = time.monotonic()
+        p.publish(TwistStamped())
+        out.append((ros.wait_acked(p, 5.0), time.monotonic() - t))
+    print('ACKS', ' '.join('%s:%.3f' % o for o in out))
+''')
+
+
+def test_tools_profile_loads_and_acknowledgements_come_before_the_default_heartbeat():
+    domain = ros.pick_domain_id()
+    env = subprocess_env(domain)
+    for var in PROFILE_FILE_VARS:
+        env.pop(var, None)
+    reader = subprocess.Popen([sys.executable, '-c', SUB], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    try:
+        r = subprocess.run([sys.executable, '-c', PUB], env=env, capture_output=True, text=True, timeout=60)
+    finally:
+        reader.terminate()
+        reader.wait(10)
+    assert r.returncode == 0, r.stderr
+    assert 'XMLPARSER' not in r.stderr and 'Error' not in r.stderr, r.stderr
+    acks = [a.split(':') for a in r.stdout.split('ACKS')[1].split()]
+    assert all(ok == 'True' for ok, _ in acks), r.stdout
+    # Fast DDS's default heartbeat (3 s) gave 2.5-3.0 s here; the profile's 20 ms gives ~0.02 s
+    assert min(float(t) for _, t in acks) < 1.0, r.stdout
