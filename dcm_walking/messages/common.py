@@ -221,6 +221,71 @@ def diag_cdr(name: str, t_ns: int, state: str, level: int, pairs) -> bytes:
     return bytes(out)
 
 
+class CdrReader:
+    """Sequential reader of XCDR1 little-endian bytes (the 4-byte encapsulation skipped; alignment
+    relative to the data after it, as rmw_fastrtps writes). For the few fields a tool needs of a
+    hot message, without building its rosidl object."""
+
+    __slots__ = ('raw', 'pos')
+
+    def __init__(self, raw):
+        self.raw, self.pos = raw, 4
+
+    def _align(self, n: int) -> None:
+        self.pos += -(self.pos - 4) % n
+
+    def u8(self) -> int:
+        self.pos += 1
+        return self.raw[self.pos - 1]
+
+    def u32(self) -> int:
+        self._align(4)
+        self.pos += 4
+        return _U32.unpack_from(self.raw, self.pos - 4)[0]
+
+    def stamp_ns(self) -> int:
+        self._align(4)
+        sec, nsec = _STAMP.unpack_from(self.raw, self.pos)
+        self.pos += 8
+        return sec * NS + nsec
+
+    def string(self) -> str:
+        n = self.u32()
+        self.pos += n
+        return bytes(self.raw[self.pos - n:self.pos - 1]).decode('utf-8', 'replace')
+
+    def f64s(self, n: int) -> tuple:
+        self._align(8)
+        self.pos += 8 * n
+        return struct.unpack_from('<%dd' % n, self.raw, self.pos - 8 * n)
+
+
+def diag_statuses_cdr(raw) -> tuple:
+    """(header stamp [ns], [(name, message, {key: value}), ...]) of a DiagnosticArray's CDR bytes
+    (any publisher's, any number of statuses); level and hardware_id are skipped. Raises
+    struct.error / IndexError on truncated bytes."""
+    r = CdrReader(raw)
+    t_ns = r.stamp_ns()
+    r.string()                                  # header.frame_id
+    out = []
+    for _ in range(r.u32()):
+        r.u8()                                  # level
+        name, message = r.string(), r.string()
+        r.string()                              # hardware_id
+        out.append((name, message, {r.string(): r.string() for _ in range(r.u32())}))
+    return t_ns, out
+
+
+def odom_stamp_xy_cdr(raw) -> tuple:
+    """(header stamp [ns], pose.pose.position.x, .y) of a nav_msgs/Odometry's CDR bytes."""
+    r = CdrReader(raw)
+    t_ns = r.stamp_ns()
+    r.string()                                  # header.frame_id
+    r.string()                                  # child_frame_id
+    x, y, _z = r.f64s(3)
+    return t_ns, x, y
+
+
 def vec(msg_vec3) -> np.ndarray:
     return np.array([msg_vec3.x, msg_vec3.y, msg_vec3.z])
 

@@ -2,9 +2,10 @@
 from __future__ import annotations
 
 import math
+import struct
 import time
 
-from dcm_walking.messages.common import NS, pub, set_stamp, stamp_to_ns, sub
+from dcm_walking.messages.common import NS, diag_statuses_cdr, odom_stamp_xy_cdr, pub, set_stamp, sub
 from dcm_walking.ros import Node, ok, spin_once, wait_acked
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
@@ -50,8 +51,10 @@ class RunMonitor:
         self.p_goal = pub(self.node, TwistStamped, '/walking/cmd_vel')
         self.p_push = pub(self.node, WrenchStamped, '/sim/push')
         self.p_pose = pub(self.node, PoseStamped, '/walking/goal_pose')
-        sub(self.node, DiagnosticArray, '/diagnostics', self._on_diag)
-        sub(self.node, Odometry, '/ground_truth/odom', self._on_odom)
+        # raw CDR, reading only the fields used here: as rosidl objects (every tick: the odometry,
+        # a /diagnostics of each node) this process took as much CPU as a controller
+        sub(self.node, DiagnosticArray, '/diagnostics', self._on_diag, raw=True)
+        sub(self.node, Odometry, '/ground_truth/odom', self._on_odom, raw=True)
         self.sim_time = 0.0
         self.fall_time = None
         self.x0 = None
@@ -87,28 +90,34 @@ class RunMonitor:
         wait_acked(self.p_goal, 5.0)
         wait_acked(self.p_pose, 5.0)
         wait_acked(self.p_push, 5.0)
-        sub(self.node, JointState, '/joint_states', lambda m: None)
+        sub(self.node, JointState, '/joint_states', lambda m: None, raw=True)   # a start-barrier token
         self._wall0 = time.monotonic()
         self._start_progress()
         return True
 
     # -- following the run ------------------------------------------------------------------
-    def _on_diag(self, msg):
-        t = stamp_to_ns(msg.header.stamp) / NS
-        for st in msg.status:
-            self.diag_time[st.name] = max(self.diag_time.get(st.name, t), t)
-            kv = {k.key: k.value for k in st.values}
-            if st.name == 'sim_bridge' and kv.get('state') == 'fallen' and self.fall_time is None:
+    def _on_diag(self, raw):
+        try:
+            t_ns, statuses = diag_statuses_cdr(raw)
+        except (struct.error, IndexError, UnicodeDecodeError):
+            return                  # not ours to judge (another publisher's); the bag has it
+        t = t_ns / NS
+        for name, _message, kv in statuses:
+            self.diag_time[name] = max(self.diag_time.get(name, t), t)
+            if name == 'sim_bridge' and kv.get('state') == 'fallen' and self.fall_time is None:
                 self.fall_time = float(kv.get('fall_time_s', self.sim_time))
-            if st.name == 'dcm_controller' and 'base_source' in kv:
+            if name == 'dcm_controller' and 'base_source' in kv:
                 self.estimation_source = kv['base_source']
 
-    def _on_odom(self, msg):
-        self.sim_time = max(self.sim_time, stamp_to_ns(msg.header.stamp) / NS)
-        p = msg.pose.pose.position
+    def _on_odom(self, raw):
+        try:
+            t_ns, x, y = odom_stamp_xy_cdr(raw)
+        except (struct.error, IndexError, UnicodeDecodeError):
+            return
+        self.sim_time = max(self.sim_time, t_ns / NS)
         if self.x0 is None:
-            self.x0 = (p.x, p.y)
-        self.distance = math.hypot(p.x - self.x0[0], p.y - self.x0[1])
+            self.x0 = (x, y)
+        self.distance = math.hypot(x - self.x0[0], y - self.x0[1])
 
     def finish_tick(self, t: float, nodes, timeout_s: float, grace_s: float = 0.3) -> bool:
         """Wait until every node of `nodes` published its /diagnostics of tick t (the end of

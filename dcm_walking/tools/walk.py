@@ -31,8 +31,7 @@ REPO = os.path.normpath(os.path.join(HERE, '..', '..'))
 NODES = {'recorder': 'dcm_walking.nodes.recorder', 'planner': 'dcm_walking.nodes.planner',
          'dcm_controller': 'dcm_walking.nodes.dcm_controller', 'wbc': 'dcm_walking.nodes.wbc',
          'sim_bridge': 'sim_bridge.node'}
-#: stop order: the clock first, the recorder last (so it records everything and finalizes)
-# the bridge first (no tick after it), the three controllers together (their last tick is done:
+#: stop order: the bridge first (no tick after it), the three controllers together (their last tick is done:
 # walk.py waited for its /diagnostics; one after the other took 0.3 s each), the recorder last
 STOP_ORDER = ['composed', 'sim_bridge', ('wbc', 'dcm_controller', 'planner'), 'recorder']
 COMPOSED = ('planner', 'dcm_controller', 'wbc', 'sim_bridge')   # --composed: one process
