@@ -226,6 +226,11 @@ wbc:
     integral_limit: 0.02            # [m s]
     relaxed_hard_weight: 10000.0
     residual_tolerance: 0.001
+    # velocity mode, real time only (lockstep: 0, the bridge waits for each command): ticks from
+    # the measured state to the step that applies the command solved on it; the bridge steps with
+    # the last command it holds, so 1. The QP is evaluated on the measured state moved that far by
+    # the last command (without it both velocity rows fell within 2-3 s in real time)
+    realtime_command_delay_ticks: 1
     osqp:
       eps_abs: 1.0e-5
       eps_rel: 1.0e-5

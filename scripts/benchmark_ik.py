@@ -45,7 +45,8 @@ def make_cfg(mode: str, joints) -> WbcConfig:
                      base_regularization=1e-6, joint_velocity_limit=10.0,
                      joint_limit_margin=0.01, integral_limit=0.02, relaxed_hard_weight=1e4,
                      residual_tolerance=1e-3, osqp_eps_abs=1e-5, osqp_eps_rel=1e-5,
-                     osqp_max_iter=4000, osqp_polishing=False)
+                     osqp_max_iter=4000, osqp_polishing=False,
+                     command_delay_ticks=0)
 
 
 def stats(x):

@@ -29,7 +29,8 @@ def make_cfg(mode='position', **kw) -> WbcConfig:
              postural_gain=5.0, postural_weights=(1.0,) * len(CONTROLLED),
              base_regularization=1e-6, joint_velocity_limit=10.0, joint_limit_margin=0.01,
              integral_limit=0.02, relaxed_hard_weight=1e4, residual_tolerance=1e-3,
-             osqp_eps_abs=1e-5, osqp_eps_rel=1e-5, osqp_max_iter=4000, osqp_polishing=False)
+             osqp_eps_abs=1e-5, osqp_eps_rel=1e-5, osqp_max_iter=4000, osqp_polishing=False,
+             command_delay_ticks=0)
     d.update(kw)
     return WbcConfig(**d)
 
@@ -253,6 +254,37 @@ def test_velocity_mode_actuator_gain_error_bounded(robot, q_stand):
     assert limits_ok
 
 
+def _delayed_walk(robot, q_stand, plant_delay, compensated, T=4.0):
+    """Velocity mode on a robot that applies each command `plant_delay` ticks after the state
+    it was solved on (real time: the bridge steps with the last command it holds). Compensated:
+    command_delay_ticks = plant_delay and the references of the tick the command acts at (as
+    WbcTick gives them). Errors are against the references of the measured state's own tick."""
+    d = plant_delay if compensated else 0
+    ik = WholeBodyIK(robot, make_cfg('velocity', command_delay_ticks=d))
+    ik.reset(q_stand)
+    ref = walking_reference(ik, q_stand, n_steps=4)
+    q, in_flight, errs = q_stand.copy(), [np.zeros(ik.n)] * plant_delay, []
+    for k in range(int(round(T / DT))):
+        assert ik.set_input(ref.sample((k + d) * DT), q) is None
+        errs.append(errors(ik, q, ref.sample(k * DT)))
+        ik.advance()
+        in_flight.append(ik.output().nu.copy())
+        q = pin.integrate(robot.model, q, ik.kin.nu_to_v(q, in_flight.pop(0)) * DT)
+    return hard_max({key: np.array([x[key] for x in errs]) for key in errs[0]})
+
+
+def test_velocity_mode_command_delay_compensation_recovers_the_undelayed_loop(robot, q_stand):
+    """WbcConfig.command_delay_ticks: eq. (19) on the measured state moved by the commands in
+    flight, with the references of the tick the command acts at, gives the tracking of the loop
+    without delay (measured: 0.46 mm for 0, 1 and 2 ticks; uncompensated 1.9 and 4.2 mm)."""
+    base = _delayed_walk(robot, q_stand, 0, False)
+    for delay in (1, 2):
+        late = _delayed_walk(robot, q_stand, delay, False)
+        fixed = _delayed_walk(robot, q_stand, delay, True)
+        assert late > 2.5 * base, (delay, late, base)
+        assert abs(fixed - base) < 0.05 * base, (delay, fixed, base)
+
+
 def test_joint_limits_respected_when_posture_asks_beyond(robot, q_stand):
     ik = WholeBodyIK(robot, make_cfg('position'))
     ik.reset(q_stand)
@@ -356,6 +388,9 @@ def test_config_errors_name_the_culprit(robot):
         WholeBodyIK(robot, make_cfg(foot_kp=(50.0, -1.0, 50.0)))
     with pytest.raises(ValueError, match='dt'):
         WholeBodyIK(robot, make_cfg(dt=float('nan')))
+    for bad in (-1, 6, 1.0, True):
+        with pytest.raises(ValueError, match='command_delay_ticks'):
+            WholeBodyIK(robot, make_cfg(mode='velocity', command_delay_ticks=bad))
 
 
 # ------------------------------------------------------------------------------------------

@@ -25,6 +25,7 @@ The base twist of the measured state is not needed: eq. (19) is first order.
 """
 from __future__ import annotations
 
+import collections
 import math
 import time
 from dataclasses import dataclass, fields
@@ -76,6 +77,11 @@ class WbcConfig:
     osqp_eps_rel: float
     osqp_max_iter: int
     osqp_polishing: bool
+    #: velocity mode: ticks from the measured state to the step that applies the command computed
+    #: on it (0 in lockstep: the simulator waits for the command; 1 in real time: it steps with
+    #: the last command it holds). The QP is evaluated on the measured state moved that many
+    #: ticks by the last command (a Smith predictor of the loop delay). Position mode: unused.
+    command_delay_ticks: int
 
     def validate(self) -> None:
         """Raise ValueError naming the first offending field."""
@@ -97,6 +103,9 @@ class WbcConfig:
         if not isinstance(self.osqp_max_iter, int) or isinstance(self.osqp_max_iter, bool) \
                 or self.osqp_max_iter <= 0:
             fail('osqp_max_iter', 'must be a positive int, got %r' % (self.osqp_max_iter,))
+        if not isinstance(self.command_delay_ticks, int) or isinstance(self.command_delay_ticks, bool) \
+                or not 0 <= self.command_delay_ticks <= 5:
+            fail('command_delay_ticks', 'must be an int in [0, 5], got %r' % (self.command_delay_ticks,))
         if not isinstance(self.osqp_polishing, bool):
             fail('osqp_polishing', 'must be a bool, got %r' % (self.osqp_polishing,))
         for name in ('frame_l_sole', 'frame_r_sole', 'frame_torso'):
@@ -340,6 +349,7 @@ class WholeBodyIK:
                               failed_tasks=(), tracking_errors={}, fallback_count=0,
                               rejected_count=0, reason='')
         self._qp.warm_start(x=np.zeros(self.n), y=np.zeros(self._nh + self.nc))
+        self._sent = collections.deque(maxlen=self.cfg.command_delay_ticks)   # velocity mode
 
     def set_postural_reference(self, s_full: np.ndarray) -> Optional[str]:
         """Postural target s_d (all joints, pinocchio order) of eq. (15)."""
@@ -363,7 +373,14 @@ class WholeBodyIK:
         self._rejected_reason = ''
         self._refs = self._clean
         if q_measured is not None and self.cfg.mode == 'velocity':
-            self._q = self._clean_q
+            q = self._clean_q
+            if self._sent:
+                # the command solved now acts command_delay_ticks later; meanwhile the commands
+                # already sent move the robot: evaluate eq. (19) on the state where it will act
+                # (the caller gives the references of that tick too)
+                v = sum(self.kin.nu_to_v(q, nu) for nu in self._sent)
+                q = pin.integrate(self.model, q, v * self.cfg.dt)
+            self._q = q
         return None
 
     def _validate(self, refs, q_measured) -> str:
@@ -482,6 +499,8 @@ class WholeBodyIK:
             s_cmd = q_next[7:].copy()
         else:
             s_cmd = q_next[7:].copy()           # convenience: measured + dt * command
+            if self._sent.maxlen:
+                self._sent.append(x.copy())
         errors = {}
         for r in rows:
             errors.update(r.errors)

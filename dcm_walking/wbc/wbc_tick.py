@@ -57,6 +57,11 @@ class WbcTick:
         self.t_prepare0 = None
         self.last_command = None
         self.out = None                 # the IK's last output
+        # velocity mode with a command delay: the references of the tick the command acts at
+        # (the IK evaluates the state predicted for it, qp_ik.WbcConfig.command_delay_ticks)
+        d = wbc_config.command_delay_ticks if self.mode == 'velocity' else 0
+        self.lead_s = d * config.control_period
+        self.lead_ns = int(round(self.lead_s * 1e9))
 
     def _q_measured(self, s, base_p, base_q):
         return self.robot.make_q(base_p, se3(base_p, base_q).rotation, s)
@@ -84,9 +89,9 @@ class WbcTick:
         if ref is None:
             return self._out(self.last_command, None,
                              [('noref', 'wbc: no reference yet; last command held')])
-        k = ref.index(t_ns)
+        k = ref.index(t_ns + self.lead_ns)
         refs = WbcReferences(
-            p_world_com=com_p, v_world_com=com_v,
+            p_world_com=np.asarray(com_p, float) + self.lead_s * np.asarray(com_v, float), v_world_com=com_v,
             T_world_lsole=se3(ref.pos['l_sole'][k], ref.quat['l_sole'][k]),
             v_world_lsole=np.concatenate([ref.lin['l_sole'][k], ref.ang['l_sole'][k]]),
             T_world_rsole=se3(ref.pos['r_sole'][k], ref.quat['r_sole'][k]),
