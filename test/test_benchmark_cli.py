@@ -20,3 +20,40 @@ def test_table1_bad_arguments_exit_2(tmp_path, args, msg):
     assert p.returncode == 2, (p.returncode, p.stderr)
     assert msg in p.stderr
     assert not (tmp_path / 'out').exists()
+
+
+@pytest.mark.parametrize('args, msg', [
+    (['--repeats', '0'], '--repeats must be in [1, 50]'),
+    (['--duration', '-1'], '--duration must be > 0'),
+    (['--speed', 'nan'], '--duration must be > 0 and --speed >= 0'),
+])
+def test_timing_bad_arguments_exit_2(tmp_path, args, msg):
+    p = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'benchmark.py'), 'timing',
+                        '--out', str(tmp_path / 'out')] + args, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert msg in p.stderr
+    assert not (tmp_path / 'out').exists()
+
+
+def test_timing_tables_give_medians_over_repeats_and_count_falls():
+    import argparse
+    sys.path.insert(0, ROOT)
+    from dcm_walking.tools.benchmark_walk import timing_markdown
+
+    def run(rt, rep, rtf, ik_median, fell=False, misses=0):
+        return {'controller': 'instantaneous', 'mode': 'velocity', 'realtime': rt, 'repeat': rep, 'rtf': rtf,
+                'fell': fell, 'sim_time_s': 20.0, 'graph_up_s': 4.0 + rep, 'deadline_misses': misses,
+                'distance_m': 4.0, 'rms_dcm_m': 0.04,
+                'compute_ms': {'wbc': {'ik': {'median': ik_median, 'p99': 2 * ik_median, 'max': 3 * ik_median},
+                                       'cpu_per_tick': {'mean': 2.5}}}}
+    rows = [run(False, 0, 0.8, 1.0), run(True, 0, 0.7, 9.0, misses=20),
+            run(False, 1, 0.6, 3.0), run(True, 1, 0.5, 9.0, fell=True, misses=40),
+            run(False, 2, 0.9, 2.0), run(True, 2, 0.6, 9.0, misses=200)]
+    md = timing_markdown(rows, argparse.Namespace(speed=0.3, duration=20.0, composed=False))
+    assert 'medians over 3 repeats' in md
+    assert '| instantaneous/velocity | wbc/ik | 2.000 | 4.000 | 6.000 | 20.0% |' in md
+    line = [x for x in md.splitlines() if x.startswith('| instantaneous/velocity | 0.80')][0]
+    cells = [c.strip() for c in line.split('|')[1:-1]]
+    assert cells[2] == '5.0'                          # graph up: median of 4, 5, 6 s
+    assert cells[5] == '0.60' and cells[6] == '1 of 3'
+    assert cells[7] == '2.0% (1.0-10.0%)'             # misses of 2000 ticks: 20, 40, 200

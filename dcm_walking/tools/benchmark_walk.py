@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import math
 import os
 import sys
 import time
@@ -157,32 +158,40 @@ def markdown(results) -> str:
 
 
 def timing(a) -> int:
+    """Every architecture, lockstep then real time, a.repeats times (interleaved, so the
+    machine's drift hits every architecture alike); timing.json has every run, timing.md the
+    medians over the repeats."""
     out = os.path.abspath(a.out)
     os.makedirs(out, exist_ok=True)
     rows = []
-    for controller, mode, _ in COMBOS:
-        for rt in (False, True):
-            name = '%s_%s_%s' % (controller, mode, 'realtime' if rt else 'lockstep')
-            if os.path.exists(os.path.join(out, name)):
-                name += '_%d' % int(time.time())
-            args = ['--controller', controller, '--mode', mode, '--speed', str(a.speed),
-                    '--duration', str(a.duration)] + (['--realtime'] if rt else []) + \
-                   (['--params'] + list(a.params) if a.params else []) + \
-                   (['--sensors', a.sensors] if a.sensors else []) + \
-                   (['--composed'] if a.composed else []) + \
-                   (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else [])
-            code, s, _ = report.run_walk(args, out, name)
-            rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'exit': code,
-                         'rtf': s.get('rtf'), 'fell': s.get('fell'), 'sim_time_s': s.get('sim_time_s'),
-                         'missed_ticks': s.get('missed_ticks'), 'deadline_misses': s.get('deadline_misses'),
-                         'stale_commands': s.get('stale_commands'), 'distance_m': s.get('distance_m'),
-                         'rms_dcm_m': s.get('rms_dcm_m'), 'compute_ms': s.get('compute_ms') or {}})
-            print('%s/%s %s: rtf %s, fell %s' % (controller, mode, 'real-time' if rt else 'lockstep',
-                                                 s.get('rtf'), s.get('fell')), flush=True)
+    for rep in range(a.repeats):
+        for controller, mode, _ in COMBOS:
+            for rt in (False, True):
+                name = '%s_%s_%s%s' % (controller, mode, 'realtime' if rt else 'lockstep',
+                                       '_%d' % rep if a.repeats > 1 else '')
+                if os.path.exists(os.path.join(out, name)):
+                    name += '_%d' % int(time.time())
+                args = ['--controller', controller, '--mode', mode, '--speed', str(a.speed),
+                        '--duration', str(a.duration)] + (['--realtime'] if rt else []) + \
+                       (['--params'] + list(a.params) if a.params else []) + \
+                       (['--sensors', a.sensors] if a.sensors else []) + \
+                       (['--composed'] if a.composed else []) + \
+                       (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else [])
+                code, s, _ = report.run_walk(args, out, name)
+                rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'repeat': rep,
+                             'exit': code, 'rtf': s.get('rtf'), 'fell': s.get('fell'),
+                             'sim_time_s': s.get('sim_time_s'), 'graph_up_s': s.get('graph_up_s'),
+                             'stop_s': s.get('stop_s'), 'wall_time_s': s.get('wall_time_s'),
+                             'missed_ticks': s.get('missed_ticks'), 'deadline_misses': s.get('deadline_misses'),
+                             'stale_commands': s.get('stale_commands'), 'distance_m': s.get('distance_m'),
+                             'rms_dcm_m': s.get('rms_dcm_m'), 'compute_ms': s.get('compute_ms') or {}})
+                print('%s/%s %s (repeat %d): rtf %s, fell %s' % (
+                    controller, mode, 'real-time' if rt else 'lockstep', rep, s.get('rtf'), s.get('fell')),
+                    flush=True)
     with open(os.path.join(out, 'timing.json'), 'w') as f:
         json.dump({'date': datetime.date.today().isoformat(), 'commit': report.commit(), 'speed': a.speed,
                    'duration_s': a.duration, 'composed': a.composed, 'realtime_factor': a.realtime_factor,
-                   'machine': _machine(), 'rows': rows}, f, indent=1)
+                   'repeats': a.repeats, 'machine': _machine(), 'rows': rows}, f, indent=1)
     md = timing_markdown(rows, a)
     with open(os.path.join(out, 'timing.md'), 'w') as f:
         f.write(md)
@@ -190,50 +199,65 @@ def timing(a) -> int:
     return 0
 
 
+def _median(values):
+    v = sorted(x for x in values if x is not None)
+    if not v:
+        return None
+    n = len(v)
+    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+
+
+def _stat(runs, node, stage, key):
+    return _median([((r['compute_ms'].get(node) or {}).get(stage) or {}).get(key) for r in runs])
+
+
 def timing_markdown(rows, a) -> str:
     period_ms = 10.0
-    out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs%s; budget = share of the %.0f ms control period '
-           '(date %s, commit %s, %s)'
-           % (a.speed, a.duration, ', composed' if a.composed else '', period_ms,
+    reps = max((r.get('repeat', 0) for r in rows), default=0) + 1
+    med = ', medians over %d repeats' % reps if reps > 1 else ''
+    out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs%s%s; budget = share of the %.0f ms '
+           'control period (date %s, commit %s, %s)'
+           % (a.speed, a.duration, ', composed' if a.composed else '', med, period_ms,
               datetime.date.today().isoformat(), report.commit(), _machine()), '',
            '| architecture | node/stage | median | p99 | max | budget (median) |', '|---|---|---|---|---|---|']
-    for r in rows:
-        if r['realtime']:
-            continue
-        arch = '%s/%s' % (r['controller'], r['mode'])
-        for node, stages in sorted(r['compute_ms'].items()):
-            for st, v in sorted(stages.items()):
-                if st in ('cpu_per_tick', 'rtf_steady'):
-                    continue
-                med = v.get('median')
-                out.append('| %s | %s/%s | %s | %s | %s | %s |' % (
-                    arch, node, st, _f(med), _f(v.get('p99')), _f(v.get('max')),
-                    '-' if med is None else '%.1f%%' % (100 * med / period_ms)))
-    out += ['', 'Per architecture: lockstep RTF (recorder on); the control path (the recorder\'s receipt of '
-            '/joint_states(t_k) to that of /joint_command(t_k)), ms median / p99 / max; CPU ms per 10 ms tick '
-            '(every thread of the process); the real-time run: deadline misses of the bridge, fall, '
-            'distance and DCM RMS against the lockstep run.', '',
-            '| architecture | lockstep RTF (steady) | control path ms | CPU/tick ms: bridge, planner, dcm_controller, wbc '
-            '| real-time RTF | deadline misses | fell | distance m: lockstep / real-time | DCM RMS m: lockstep / real-time |',
-            '|---|---|---|---|---|---|---|---|---|']
     by = {}
     for r in rows:
-        by.setdefault((r['controller'], r['mode']), {})[r['realtime']] = r
+        by.setdefault((r['controller'], r['mode']), {}).setdefault(r['realtime'], []).append(r)
     for (c, m), d in by.items():
-        ls, rt = d.get(False, {}), d.get(True, {})
-        cm = ls.get('compute_ms') or {}
-        path = (cm.get('graph') or {}).get('control_path') or {}
-        cpu = ', '.join(_f((cm.get(n) or {}).get('cpu_per_tick', {}).get('mean'), '%.1f')
+        ls = d.get(False, [])
+        stages = sorted({(n, st) for r in ls for n, sts in r['compute_ms'].items() for st in sts
+                         if st not in ('cpu_per_tick', 'rtf_steady')})
+        for node, st in stages:
+            md = _stat(ls, node, st, 'median')
+            out.append('| %s/%s | %s/%s | %s | %s | %s | %s |' % (
+                c, m, node, st, _f(md), _f(_stat(ls, node, st, 'p99')), _f(_stat(ls, node, st, 'max')),
+                '-' if md is None else '%.1f%%' % (100 * md / period_ms)))
+    out += ['', 'Per architecture%s: lockstep RTF (recorder on; the whole run, its steady part from t = 1 s, '
+            'and the launch-to-first-tick time); the control path (the recorder\'s receipt of '
+            '/joint_states(t_k) to that of /joint_command(t_k)), ms median / p99 / max; CPU ms per 10 ms tick '
+            '(every thread of the process); the real-time runs: falls, deadline misses of the bridge, '
+            'distance and DCM RMS against the lockstep run.' % med, '',
+            '| architecture | lockstep RTF (steady) | graph up s | control path ms | CPU/tick ms: bridge, planner, '
+            'dcm_controller, wbc | real-time RTF | real-time falls | deadline misses | distance m: lockstep / '
+            'real-time | DCM RMS m: lockstep / real-time |',
+            '|---|---|---|---|---|---|---|---|---|---|']
+    for (c, m), d in by.items():
+        ls, rt = d.get(False, []), d.get(True, [])
+        cpu = ', '.join(_f(_stat(ls, n, 'cpu_per_tick', 'mean'), '%.1f')
                         for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc'))
-        ticks = (rt.get('sim_time_s') or 0.0) / 0.01
-        misses = rt.get('deadline_misses')
-        miss = '-' if misses is None else '%d (%.1f%%)' % (misses, 100.0 * misses / max(ticks, 1.0))
-        steady = ((cm.get('graph') or {}).get('rtf_steady') or {}).get('mean')
-        out.append('| %s/%s | %s (%s) | %s / %s / %s | %s | %s | %s | %s | %s / %s | %s / %s |' % (
-            c, m, _f(ls.get('rtf'), '%.2f'), _f(steady, '%.2f'), _f(path.get('median'), '%.1f'), _f(path.get('p99'), '%.1f'),
-            _f(path.get('max'), '%.1f'), cpu, _f(rt.get('rtf'), '%.2f'), miss, rt.get('fell'),
-            _f(ls.get('distance_m'), '%.2f'), _f(rt.get('distance_m'), '%.2f'),
-            _f(ls.get('rms_dcm_m'), '%.4f'), _f(rt.get('rms_dcm_m'), '%.4f')))
+        shares = [100.0 * r['deadline_misses'] / max((r.get('sim_time_s') or 0.0) / 0.01, 1.0)
+                  for r in rt if r.get('deadline_misses') is not None]
+        miss = '-' if not shares else '%.1f%%' % _median(shares) + (
+            ' (%.1f-%.1f%%)' % (min(shares), max(shares)) if len(shares) > 1 else '')
+        falls = '%d of %d' % (sum(1 for r in rt if r.get('fell')), len(rt))
+        out.append('| %s/%s | %s (%s) | %s | %s / %s / %s | %s | %s | %s | %s | %s / %s | %s / %s |' % (
+            c, m, _f(_median([r.get('rtf') for r in ls]), '%.2f'), _f(_stat(ls, 'graph', 'rtf_steady', 'mean'), '%.2f'),
+            _f(_median([r.get('graph_up_s') for r in ls]), '%.1f'),
+            _f(_stat(ls, 'graph', 'control_path', 'median'), '%.1f'), _f(_stat(ls, 'graph', 'control_path', 'p99'), '%.1f'),
+            _f(_stat(ls, 'graph', 'control_path', 'max'), '%.1f'), cpu,
+            _f(_median([r.get('rtf') for r in rt]), '%.2f'), falls, miss,
+            _f(_median([r.get('distance_m') for r in ls]), '%.2f'), _f(_median([r.get('distance_m') for r in rt]), '%.2f'),
+            _f(_median([r.get('rms_dcm_m') for r in ls]), '%.4f'), _f(_median([r.get('rms_dcm_m') for r in rt]), '%.4f')))
     return '\n'.join(out) + '\n'
 
 
@@ -286,6 +310,8 @@ def main(argv=None) -> int:
                     help='real-time runs at F sim seconds per wall second (default: the params file, 1.0)')
     tm.add_argument('--duration', type=float, default=20.0,
                     help='sim seconds per run (default 20: the real-time goal of issue 13)')
+    tm.add_argument('--repeats', type=int, default=1,
+                    help='runs per architecture and mode, interleaved; the tables give medians (default 1)')
     a = ap.parse_args(argv)
     if a.out is None:
         a.out = os.path.join('runs', 'benchmark_%s_%s' % (a.cmd, datetime.datetime.now().strftime('%Y%m%d-%H%M%S')))
@@ -302,6 +328,10 @@ def main(argv=None) -> int:
     if a.cmd == 'push':
         benchmark_push.check_args(pu, a)
         return benchmark_push.push(a)
+    if not 1 <= a.repeats <= 50:
+        ap.error('--repeats must be in [1, 50], not %d' % a.repeats)
+    if not (a.duration > 0 and math.isfinite(a.duration)) or not (a.speed >= 0 and math.isfinite(a.speed)):
+        ap.error('--duration must be > 0 and --speed >= 0 (finite)')
     return timing(a)
 
 

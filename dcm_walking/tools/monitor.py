@@ -63,6 +63,7 @@ class RunMonitor:
         self.diag_time = {}          # node -> latest /diagnostics stamp [s]
         self.quiet = quiet
         self._wall0 = time.monotonic()
+        self.started_at = None       # time.monotonic() once the scenario is out (the graph is up)
         self._progress = None
         self._last_print = 0.0
 
@@ -91,7 +92,7 @@ class RunMonitor:
         wait_acked(self.p_pose, 5.0)
         wait_acked(self.p_push, 5.0)
         sub(self.node, JointState, '/joint_states', lambda m: None, raw=True)   # a start-barrier token
-        self._wall0 = time.monotonic()
+        self._wall0 = self.started_at = time.monotonic()
         self._start_progress()
         return True
 

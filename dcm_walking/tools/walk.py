@@ -290,7 +290,11 @@ def run(a) -> int:
     except KeyboardInterrupt:   # a Ctrl-C before the handler above was installed
         interrupted = True
     finally:
+        t_stop = time.monotonic()
         codes = sup.stop(order=STOP_ORDER, timeout_s=1.5)
+        phases = {'stop_s': time.monotonic() - t_stop}
+        if monitor is not None and monitor.started_at is not None:
+            phases['graph_up_s'] = monitor.started_at - wall0
         if monitor is not None:
             monitor.close()
         try:
@@ -312,7 +316,7 @@ def run(a) -> int:
         status = 'failed: see the error above'
     else:
         status = 'ok'
-    summary = summarize(a, scen, bag, wall, monitor, codes, run_dir, status)
+    summary = summarize(a, scen, bag, wall, monitor, codes, run_dir, status, phases)
     if a.video and os.path.isdir(bag):
         try:
             from sim_bridge.video import render_bag
@@ -334,13 +338,16 @@ def _write_summary(run_dir, summary):
         json.dump(summary, f, indent=1, sort_keys=False)
 
 
-def summarize(a, scen, bag, wall, monitor, codes, run_dir, status='ok') -> dict:
+def summarize(a, scen, bag, wall, monitor, codes, run_dir, status='ok', phases=None) -> dict:
+    """summary.json. `phases`: wall seconds from the launch to the first tick (graph_up_s: the
+    nodes' start-up, discovery, the scenario sent) and of the stop (stop_s)."""
     from dcm_walking.analysis.metrics import compute_metrics, load_run
     s = {'status': status, 'controller': a.controller, 'mode': a.mode, 'scenario': scen.name,
          'speed_cmd': a.speed if not a.scenario else None,
          'yaw_rate_cmd': a.yaw_rate if not a.scenario else None,
          'duration_s': scen.duration, 'realtime': bool(a.realtime), 'sensors': a.sensors or 'params',
          'wall_time_s': wall, 'exit_codes': codes, 'bag': bag}
+    s.update(phases or {})
     try:
         m = compute_metrics(load_run(bag))
     except Exception as e:  # noqa: BLE001 - the bag may be missing if the recorder never started
