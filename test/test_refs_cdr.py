@@ -157,3 +157,25 @@ def test_diagnostics_and_odometry_read_from_cdr_match_rclpy(frame):
     assert odom_stamp_xy_cdr(serialize_message(od)) == (3_000_000_005, 1.25, -0.5)
     with pytest.raises((struct.error, IndexError)):
         diag_statuses_cdr(serialize_message(arr)[:30])
+
+
+def test_measured_points_read_from_cdr_match_rclpy():
+    """The recorder's /walking/markers input: the measured paths' points of a /walking/measured
+    message, read from its CDR with the reference's decoder, equal rclpy's deserialization;
+    truncated bytes or a missing name give None (the sample is skipped)."""
+    from dcm_walking.messages.markers import measured_points_cdr
+    from dcm_walking.messages.reference import PointEncoder
+    from dcm_walking.nodes.dcm_controller_io import MEAS_NAMES
+    from dcm_walking.viz.markers import MEASURED_NAMES
+    T = np.random.default_rng(3).normal(size=(len(MEAS_NAMES), 7))
+    raw = PointEncoder(list(MEAS_NAMES)).encode(5_010_000_000, T)
+    msg = deserialize_message(raw, MultiDOFJointTrajectory)
+    names = list(msg.joint_names)
+    got = measured_points_cdr(raw)
+    assert set(got) == set(MEASURED_NAMES)
+    for name in MEASURED_NAMES:
+        v = msg.points[0].transforms[names.index(name)].translation
+        assert got[name] == (v.x, v.y, v.z)
+    assert measured_points_cdr(raw[:40]) is None
+    other = [n for n in MEAS_NAMES if n != MEASURED_NAMES[0]]
+    assert measured_points_cdr(PointEncoder(other).encode(0, T[:len(other)])) is None

@@ -8,9 +8,9 @@ from typing import Optional, Tuple
 import numpy as np
 from nav_msgs.msg import Path
 from scipy.spatial.transform import Rotation
-from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dcm_walking.messages.common import cdr_header_stamp_ns
+from dcm_walking.messages.reference import CdrError, decode_reference_cdr
 from dcm_walking.ros import deserialize_message
 from dcm_walking.viz.markers import (MEASURED_NAMES, MarkersConfig, PlannedStep, WalkingMarkers,
                                      marker_array_cdr)
@@ -34,7 +34,7 @@ class MarkersFromTopics:
             return None
         t_ns = cdr_header_stamp_ns(raw)
         if self.markers.wants(t_ns):
-            values = measured_points(deserialize_message(raw, MultiDOFJointTrajectory))
+            values = measured_points_cdr(raw)
             if values is not None:
                 self.markers.add(t_ns, values)
         if self.markers.due(t_ns):
@@ -42,19 +42,16 @@ class MarkersFromTopics:
         return None
 
 
-def measured_points(msg) -> Optional[dict]:
-    """{name: (x, y, z)} of the MEASURED_NAMES in a /walking/measured message, None if absent."""
-    names = list(msg.joint_names)
-    if not msg.points or len(msg.points[0].transforms) != len(names):
+def measured_points_cdr(raw) -> Optional[dict]:
+    """measured_points of a /walking/measured message's CDR bytes, read with the reference's numpy
+    decoder (104 us against 365 us through rclpy's rosidl objects); None if malformed."""
+    try:
+        r = decode_reference_cdr(raw)
+    except CdrError:
         return None
-    tr = msg.points[0].transforms
-    out = {}
-    for name in MEASURED_NAMES:
-        if name not in names:
-            return None
-        v = tr[names.index(name)].translation
-        out[name] = (v.x, v.y, v.z)
-    return out
+    if r.n < 1 or any(name not in r.pos for name in MEASURED_NAMES):
+        return None
+    return {name: tuple(float(v) for v in r.pos[name][0]) for name in MEASURED_NAMES}
 
 
 def footsteps_from_path(msg) -> list:
