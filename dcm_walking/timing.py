@@ -1,7 +1,8 @@
 """Per-stage compute-time statistics (mean, p99, max), measured on every tick.
 
 Nodes wrap each stage in `with timers.stage('mpc'):` and publish `timers.summary()` on
-/diagnostics; the orchestrator copies the last one into summary.json.
+/diagnostics; the orchestrator copies the last one into summary.json. Stages are wall time; the
+solver stages (the DCM law, the IK) also record their thread's CPU time as `<stage>_cpu`.
 """
 from __future__ import annotations
 
@@ -44,12 +45,17 @@ class StageTimers:
         self.stats: dict[str, StageStats] = {}
 
     @contextmanager
-    def stage(self, name: str):
+    def stage(self, name: str, cpu: bool = False):
+        """Wall time of the block as `name`; with cpu, also its thread's CPU time as `name`_cpu
+        (on a loaded machine the wall time includes the time other processes held the core)."""
         t0 = time.perf_counter()
+        c0 = time.thread_time() if cpu else 0.0
         try:
             yield
         finally:
             self.add(name, time.perf_counter() - t0)
+            if cpu:
+                self.add(name + '_cpu', time.thread_time() - c0)
 
     def add(self, name: str, seconds: float) -> None:
         st = self.stats.get(name)

@@ -80,6 +80,7 @@ def test_standing_without_reference_is_safe(robot, q0):
     assert np.all(np.isfinite(o.com_star)) and np.linalg.norm(o.com_star - com[:2]) < 0.05
     for key in ('estimation', 'dcm_controller', 'zmp_com', 'total'):
         assert o.timing[key] > 0
+    assert 0.0 <= o.timing['dcm_controller_cpu'] <= o.timing['dcm_controller'] + 1e-3
 
 
 def test_reference_in_use_then_stale_after_timeout(robot, q0):

@@ -329,6 +329,7 @@ class DcmControllerPipeline:
 
         # DCM law
         t0 = time.perf_counter()
+        c0 = time.thread_time()
         mpc_status, fb_used, fb_count, iters = '', False, 0, 0
         infeasible, slack_count, slack_max = 0, 0, 0.0
         if self.mpc is None:
@@ -351,6 +352,7 @@ class DcmControllerPipeline:
                                                   mo.slack_max)
         t1 = time.perf_counter()
         timing['dcm_controller'] = t1 - t0
+        timing['dcm_controller_cpu'] = time.thread_time() - c0   # without the time other processes held the core
 
         # CoM reference and ZMP-CoM law
         if c.com_reference_source == 'stable_dcm_model':

@@ -98,7 +98,7 @@ class WbcTick:
             v_world_rsole=np.concatenate([ref.lin['r_sole'][k], ref.ang['r_sole'][k]]),
             R_world_torso=se3((0, 0, 0), ref.quat['torso'][k]).rotation @ self.R_torso_upright,
             R_world_base=pin.utils.rpyToMatrix(0.0, 0.0, float(quat_xyzw_to_yaw(ref.quat['torso'][k]))) @ self.R_base_walk)
-        with timers.stage('ik'):
+        with timers.stage('ik', cpu=True):
             reason = self.ik.set_input(refs, self._q_measured(s, base_p, base_q))
             self.ik.advance()
             out = self.out = self.ik.output()
