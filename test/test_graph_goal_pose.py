@@ -59,7 +59,9 @@ print('STATE ' + (got[0] if got else 'none'), flush=True)
 
 def test_goal_pose_reached_and_malformed_ones_refused(tmp_path):
     scen = tmp_path / 'stand.yaml'
-    scen.write_text('name: stand\nduration: 26.0\nevents: []\n')
+    # long enough for the goal to be reached however late it arrives (it goes out 5-10 s of wall
+    # time after the start, and the graph runs at up to 1.2x real time in lockstep here)
+    scen.write_text('name: stand\nduration: 40.0\nevents: []\n')
     env = graph_env()
     walk = subprocess.Popen([PY, WALK, '--scenario', str(scen), '--sensors', 'ideal', '--quiet',
                              '--out', str(tmp_path), '--name', 'run'],
@@ -73,8 +75,8 @@ def test_goal_pose_reached_and_malformed_ones_refused(tmp_path):
         peer = subprocess.run([PY, '-c', PEER], env=peer_env, capture_output=True, text=True, timeout=180)
         time.sleep(1.0)
         send = subprocess.run([PY, SEND_GOAL, '--domain', str(domain), '--pose', '1.5', '0.5', '1.5708',
-                               '--wait', '--wait-timeout', '400'], env=env, capture_output=True, text=True,
-                              timeout=500)
+                               '--wait', '--wait-timeout', '150'], env=env, capture_output=True, text=True,
+                              timeout=200)
         rest, _ = walk.communicate(timeout=500)
     finally:
         if walk.poll() is None:
@@ -83,6 +85,7 @@ def test_goal_pose_reached_and_malformed_ones_refused(tmp_path):
     state = json.loads(peer.stdout.split('STATE ', 1)[1])
     assert state['state'] in ('preparing', 'standing') and state['goal']['type'] == 'velocity', state
     assert send.returncode == 0, (send.stdout, send.stderr)
+    print(send.stdout)
     assert 'goal accepted' in send.stdout and 'standing at' in send.stdout, send.stdout
     assert 'final pose error (odometry, mid feet)' in send.stdout, send.stdout
     assert walk.returncode == 0, rest[-3000:]

@@ -12,12 +12,13 @@ a malformed or unreachable pose is refused (the planner's log says why; --wait t
 
 --wait follows /walking/state (transient-local: the current state arrives at once) until the
 goal was accepted and the robot stands again: exit 0; on a fall: exit 1; after --wait-timeout
-seconds of wall time, or when another goal replaced this one: exit 3. For a goal pose it prints
-the final pose error by the robot's odometry (/walking/measured: mid feet and heading).
+seconds of wall time, or when another goal replaced this one: exit 3; when the planner leaves
+the graph first (the walk ended): exit 4. For a goal pose it prints the final pose error by the
+robot's odometry (/walking/measured: mid feet and heading).
 
 The graph is found by its ROS domain id, which walk.py prints when it starts (or ROS_DOMAIN_ID).
 Exit codes: 0 sent (and, with --wait, standing), 1 no planner found or fallen, 2 bad arguments,
-3 --wait timed out or the goal was replaced.
+3 --wait timed out or the goal was replaced, 4 the planner left the graph during --wait.
 """
 from __future__ import annotations
 
@@ -79,7 +80,7 @@ class StateFollower:
         from trajectory_msgs.msg import MultiDOFJointTrajectory
         self.records = []
         self.mid = None
-        sub(node, String, '/walking/state', self._on_state)
+        self.state_sub = sub(node, String, '/walking/state', self._on_state)
         sub(node, MultiDOFJointTrajectory, '/walking/measured', self._on_measured)
 
     def _on_state(self, msg):
@@ -173,8 +174,16 @@ def _wait(node, follower, before, kind, values, timeout_s) -> int:
     accepted = None
     seen = len(follower.records) - (1 if before is not None else 0)
     t_end = time.monotonic() + timeout_s
+    planner_seen = False
     while time.monotonic() < t_end and ros.ok():
         ros.spin_once(node, timeout_sec=0.1)
+        writers = follower.state_sub.get_publisher_count()
+        planner_seen = planner_seen or writers > 0
+        if planner_seen and writers == 0 and seen >= len(follower.records):
+            print('error: the planner left the graph (the walk ended) before the goal was reached '
+                  '(last state: %s)' % (follower.records[-1].get('state') if follower.records else 'none received'),
+                  file=sys.stderr)
+            return 4
         while seen < len(follower.records):
             rec = follower.records[seen]
             seen += 1
