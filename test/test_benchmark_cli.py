@@ -1,4 +1,4 @@
-"""benchmark.py table1 refuses bad arguments before starting any trial."""
+"""benchmark.py table1 / timing refuse bad arguments before starting any run; timing's tables."""
 import os
 import subprocess
 import sys
@@ -8,27 +8,17 @@ import pytest
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
 
 
-@pytest.mark.parametrize('args, msg', [
-    (['--grid', '0.3', '0.2'], '--grid must be positive and increasing'),
-    (['--speed-tolerance', '0'], '--speed-tolerance must be in (0, 1]'),
-    (['--speed-tolerance', '1.5'], '--speed-tolerance must be in (0, 1]'),
-    (['--distance', '-1'], '--distance and --resolution must be positive'),
+@pytest.mark.parametrize('cmd, args, msg', [
+    ('table1', ['--grid', '0.3', '0.2'], '--grid must be positive and increasing'),
+    ('table1', ['--speed-tolerance', '0'], '--speed-tolerance must be in (0, 1]'),
+    ('table1', ['--speed-tolerance', '1.5'], '--speed-tolerance must be in (0, 1]'),
+    ('table1', ['--distance', '-1'], '--distance and --resolution must be positive'),
+    ('timing', ['--repeats', '0'], '--repeats must be in [1, 50]'),
+    ('timing', ['--duration', '-1'], '--duration must be > 0'),
+    ('timing', ['--speed', 'nan'], '--duration must be > 0 and --speed >= 0'),
 ])
-def test_table1_bad_arguments_exit_2(tmp_path, args, msg):
-    p = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'benchmark.py'), 'table1',
-                        '--out', str(tmp_path / 'out')] + args, capture_output=True, text=True, timeout=120)
-    assert p.returncode == 2, (p.returncode, p.stderr)
-    assert msg in p.stderr
-    assert not (tmp_path / 'out').exists()
-
-
-@pytest.mark.parametrize('args, msg', [
-    (['--repeats', '0'], '--repeats must be in [1, 50]'),
-    (['--duration', '-1'], '--duration must be > 0'),
-    (['--speed', 'nan'], '--duration must be > 0 and --speed >= 0'),
-])
-def test_timing_bad_arguments_exit_2(tmp_path, args, msg):
-    p = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'benchmark.py'), 'timing',
+def test_bad_arguments_exit_2_before_any_run(tmp_path, cmd, args, msg):
+    p = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'benchmark.py'), cmd,
                         '--out', str(tmp_path / 'out')] + args, capture_output=True, text=True, timeout=120)
     assert p.returncode == 2, (p.returncode, p.stderr)
     assert msg in p.stderr

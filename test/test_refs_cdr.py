@@ -1,6 +1,5 @@
 """The numpy codec of /walking/reference (messages/reference.py) against rclpy's own serializer and
 rosbags': the same layout both ways, every value back exactly, malformed bytes refused."""
-import struct
 import numpy as np
 import pytest
 from rosbags.typesys import Stores, get_typestore
@@ -135,28 +134,29 @@ def test_diag_cdr_matches_rclpy(pairs, level):
 
 @pytest.mark.parametrize('frame', ['', 'o', 'odom', 'odom_frame', 'ödöm'])
 def test_diagnostics_and_odometry_read_from_cdr_match_rclpy(frame):
-    """The monitor's raw readers against rclpy's serializer: every status of a foreign
+    """walk.py's monitor reads these raw (rosbags) against rclpy's serializer: every status of a foreign
     DiagnosticArray (several statuses, odd string lengths), and an Odometry's stamp and x, y for
     frame ids of every length modulo 4 (the alignment of the pose after them)."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from nav_msgs.msg import Odometry
-    from dcm_walking.messages.common import diag_statuses_cdr, odom_stamp_xy_cdr
+    from dcm_walking.bag.cdr import SerdeError
+    from dcm_walking.tools.monitor import diag_statuses, odom_stamp_xy
     arr = DiagnosticArray()
     arr.header.stamp.sec, arr.header.stamp.nanosec, arr.header.frame_id = 7, 250_000_000, frame
     for i, name in enumerate(['sim_bridge', 'x', frame + 'zz']):
         st = DiagnosticStatus(level=bytes([i]), name=name, message='m' * i, hardware_id=frame)
         st.values = [KeyValue(key='k%d' % j, value='v' * j + frame) for j in range(i * 3)]
         arr.status.append(st)
-    t_ns, statuses = diag_statuses_cdr(serialize_message(arr))
+    t_ns, statuses = diag_statuses(serialize_message(arr))
     assert t_ns == 7_250_000_000
     assert statuses == [(s.name, s.message, {kv.key: kv.value for kv in s.values}) for s in arr.status]
     od = Odometry()
     od.header.stamp.sec, od.header.stamp.nanosec = 3, 5
     od.header.frame_id, od.child_frame_id = frame, frame + 'b'
     od.pose.pose.position.x, od.pose.pose.position.y, od.pose.pose.position.z = 1.25, -0.5, 0.6
-    assert odom_stamp_xy_cdr(serialize_message(od)) == (3_000_000_005, 1.25, -0.5)
-    with pytest.raises((struct.error, IndexError)):
-        diag_statuses_cdr(serialize_message(arr)[:30])
+    assert odom_stamp_xy(serialize_message(od)) == (3_000_000_005, 1.25, -0.5)
+    with pytest.raises(SerdeError):
+        diag_statuses(serialize_message(arr)[:30])
 
 
 def test_measured_points_read_from_cdr_match_rclpy():

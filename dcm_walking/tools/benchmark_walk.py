@@ -23,6 +23,7 @@ import datetime
 import json
 import math
 import os
+import statistics
 import sys
 import time
 
@@ -200,11 +201,8 @@ def timing(a) -> int:
 
 
 def _median(values):
-    v = sorted(x for x in values if x is not None)
-    if not v:
-        return None
-    n = len(v)
-    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+    v = [x for x in values if x is not None]
+    return statistics.median(v) if v else None
 
 
 def _stat(runs, node, stage, key):
