@@ -46,6 +46,10 @@ sim_bridge:
     startup_timeout_s: 60.0         # [s wall] for the graph to match and for the first /joint_command (tick 0;
                                     # 5 processes importing pinocchio on 2 loaded cores can take 20 s)
     realtime_factor: 1.0            # real-time mode: sim seconds per wall second
+    realtime_command_deadline_s: 0.008  # [s wall] real-time mode: the command for t_k acts from the physics step
+                                    # it arrives in (a servo takes a command when it comes), up to this long after
+                                    # t_k; later it waits for the next tick (a late command). The rest of the period
+                                    # is the bridge's: its remaining physics steps and the next state
     tf_every_ticks: 2               # publish /tf every N ticks (50 Hz)
     diagnostics_every_ticks: 50     # full timing statistics every N ticks (0.5 s)
     max_sim_time: 0.0               # [s] stop stepping after this (0 = no limit; walk.py ends runs)
@@ -226,11 +230,13 @@ wbc:
     integral_limit: 0.02            # [m s]
     relaxed_hard_weight: 10000.0
     residual_tolerance: 0.001
-    # velocity mode, real time only (lockstep: 0, the bridge waits for each command): ticks from
-    # the measured state to the step that applies the command solved on it; the bridge steps with
-    # the last command it holds, so 1. The QP is evaluated on the measured state moved that far by
-    # the last command (without it both velocity rows fell within 2-3 s in real time)
-    realtime_command_delay_ticks: 1
+    # velocity mode, real time only (lockstep: 0, the bridge waits for each command): ticks (a
+    # fraction allowed) from the measured state to the moment the command solved on it acts. The
+    # bridge applies a command from the physics step it arrives in (sim_bridge
+    # realtime_command_deadline_s), so this is the control path's latency rounded up to the 2 ms
+    # physics step: 0.6 (median 4 ms). The QP is evaluated on the measured state moved that far
+    # by the commands in flight (docs/design.md, velocity mode in real time)
+    realtime_command_delay_ticks: 0.6
     osqp:
       eps_abs: 1.0e-5
       eps_rel: 1.0e-5

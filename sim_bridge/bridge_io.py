@@ -35,6 +35,7 @@ class BridgeConfig:
     diag_every: int
     max_sim_time: float
     velocity_ff: bool
+    command_deadline: float
     sim: SimConfig
 
 
@@ -49,7 +50,8 @@ def read_config(P: Params) -> BridgeConfig:
                 startup_timeout=P.float('startup_timeout_s'),
                 realtime_factor=P.float('realtime_factor'), tf_every=P.int('tf_every_ticks'),
                 diag_every=P.int('diagnostics_every_ticks'), max_sim_time=P.float('max_sim_time'),
-                velocity_ff=P.bool('position_velocity_feedforward'))
+                velocity_ff=P.bool('position_velocity_feedforward'),
+                command_deadline=P.float('realtime_command_deadline_s'))
     model_cfg = ModelConfig(
         robot_name=P.str('robot_name'), timestep=P.float('physics_timestep'),
         integrator=P.str('integrator'), actuation=mode,
@@ -79,6 +81,9 @@ def read_config(P: Params) -> BridgeConfig:
         raise ValueError('sim_bridge: control_period must be a multiple of physics_timestep')
     if rest['diag_every'] < 1:
         raise ValueError('sim_bridge: diagnostics_every_ticks must be >= 1')
+    if not 0.0 < rest['command_deadline'] < dt_ns / NS:
+        raise ValueError('sim_bridge: realtime_command_deadline_s must be in (0, control_period), got %r'
+                         % rest['command_deadline'])
     return BridgeConfig(dt_ns=dt_ns, lockstep=lockstep, mode=mode, sim=sim, **rest)
 
 

@@ -5,7 +5,10 @@ Per control tick t_k = k * control_period:
      /imu/data, /ground_truth/odom, /tf (every tf_every_ticks), /diagnostics;
   2. lockstep: wait (spinning) for /joint_command stamped t_k, up to lockstep_timeout_s of wall
      time; if it does not come, hold the last command, count a missed tick, warn.
-     real-time: take whatever command arrived (zero-order hold);
+     real-time: wait for it up to realtime_command_deadline_s of wall time after t_k; the physics
+     steps before its arrival hold the previous command, the rest take it (a joint servo takes a
+     command when it comes: the loop's delay is the controllers' measured latency, rounded up to
+     the physics step); later than the deadline: held for the whole tick (a late command);
   3. apply the pushes (/sim/push) whose stamp is <= t_k, step physics to t_{k+1}; in real-time
      mode sleep until the wall clock reaches t_{k+1} (scaled by realtime_factor).
 Fallen (base too low, or a link other than the soles touching the floor): state `fallen` and
@@ -48,6 +51,7 @@ class SimBridge:
         self.startup_timeout, self.realtime_factor = c.startup_timeout, c.realtime_factor
         self.tf_every, self.diag_every, self.max_sim_time = c.tf_every, c.diag_every, c.max_sim_time
         self.velocity_ff = c.velocity_ff
+        self.command_deadline = c.command_deadline
         cfg, model_cfg, sensors = c.sim, c.sim.model, c.sim.sensors
         self.sim = IcubSim(cfg)
         self.robot = self.sim.robot
@@ -76,7 +80,9 @@ class SimBridge:
         self.cmd_stamp_ns = None     # stamp of the last accepted command
         self.missed_ticks = 0
         self.deadline_misses = 0     # real-time mode: ticks whose step started after its deadline
-        self.stale_commands = 0      # real-time mode: ticks stepped without the command for t_k
+        self.stale_commands = 0      # real-time mode: ticks whose command came after the deadline
+        self._tick_wall = None       # real-time mode: wall time of t_k while its physics is open
+        self._done = 0               # physics steps of the open tick already taken
         self.rejected_commands = 0
         self.pushes = []             # pending (t_ns, seq, body, force, torque)
         self._push_seq = 0
@@ -106,6 +112,7 @@ class SimBridge:
                 validation.length(ff, len(msg.name), '/joint_command', 'velocity'),
                 validation.finite(ff, '/joint_command', 'velocity'))
         if reason is None:
+            self._catch_up()
             reason = self.sim.set_command(list(msg.name), values, ff)
             if reason is not None:
                 reason = '/joint_command: ' + reason + '; last valid command held'
@@ -114,6 +121,26 @@ class SimBridge:
             self.throttle.warn(reason)
             # a rejected command still answers its tick in lockstep (the last valid one is held)
         self.cmd_stamp_ns = t_ns
+
+    def _catch_up(self):
+        """Real-time mode, a command arriving while tick k's physics is open: take the physics
+        steps due by now with the command held so far, so the new one acts from its arrival."""
+        if self._tick_wall is None:
+            return
+        elapsed = (time.monotonic() - self._tick_wall) * self.realtime_factor
+        due = self.sim.physics_steps_due(elapsed, self.dt_ns / NS)
+        if due > self._done:
+            self._apply_pushes()
+            with self.timers.stage('step'):
+                self.sim.step_physics(due - self._done)
+            self._done = due
+
+    def _apply_pushes(self):
+        """The pushes due at this tick (latest per body wins), before its first physics step."""
+        t_ns = self.k * self.dt_ns
+        while self.pushes and self.pushes[0][0] <= t_ns:
+            _, _, body, f, tq = self.pushes.pop(0)
+            self.sim.apply_wrench(body, f, tq)
 
     def _on_push(self, msg):
         f = [msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z]
@@ -221,15 +248,24 @@ class SimBridge:
                         break
                     spin_once(self.node, timeout_sec=min(left, 0.5))
             else:
+                # the physics of tick k is open until the command for t_k arrives or the deadline
+                tick_wall = wall0 + self.k * self.dt_ns / NS / self.realtime_factor
+                self._tick_wall, self._done = tick_wall, 0
+                deadline = tick_wall + self.command_deadline / self.realtime_factor
                 spin_once(self.node, timeout_sec=0.0)
+                while self.cmd_stamp_ns != t_ns and ok():
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        break
+                    spin_once(self.node, timeout_sec=left)
+                self._tick_wall = None
                 if self.cmd_stamp_ns != t_ns:
                     self.stale_commands += 1
-            # pushes due at this tick (latest per body wins)
-            while self.pushes and self.pushes[0][0] <= t_ns:
-                _, _, body, f, tq = self.pushes.pop(0)
-                self.sim.apply_wrench(body, f, tq)
+            if self._done == 0:
+                self._apply_pushes()
             with self.timers.stage('step'):
-                self.sim.step_control(self.dt_ns / NS)
+                self.sim.step_control(self.dt_ns / NS, done=self._done)
+            self._done = 0
             self.k += 1
             if not self.lockstep:
                 target = wall0 + self.k * self.dt_ns / NS / self.realtime_factor

@@ -362,16 +362,35 @@ class IcubSim:
         self.data.xfrc_applied[:] = 0.0
 
     # ------------------------------------------------------------------------------------
-    def step_control(self, dt_control: float) -> None:
-        """Advance by one control period: n = dt_control / timestep physics steps (must be an
-        integer), holding the current command; then sample the sensors and check for a fall
-        (once per control tick, on the state at the end of the period)."""
+    def physics_steps_per_control(self, dt_control: float) -> int:
+        """n = dt_control / timestep physics steps per control period (must be an integer)."""
         n = int(round(dt_control / self.dt_physics))
         if n < 1 or abs(n * self.dt_physics - dt_control) > 1e-9:
             raise ValueError('control period %.6g s is not a multiple of the physics step %.6g s'
                              % (dt_control, self.dt_physics))
+        return n
+
+    def physics_steps_due(self, elapsed_s: float, dt_control: float) -> int:
+        """Physics steps of a control period that have begun `elapsed_s` into it: a command that
+        arrives then acts from the next step boundary (ceil(elapsed / timestep), at most n)."""
+        n = self.physics_steps_per_control(dt_control)
+        return min(n, max(0, math.ceil(elapsed_s / self.dt_physics - 1e-9)))
+
+    def step_physics(self, nstep: int) -> None:
+        """Advance nstep physics steps holding the current command, without sampling the sensors
+        (a control period split at the step a new command arrives: step_control(dt, done=nstep))."""
+        if nstep > 0:
+            mujoco.mj_step(self.model, self.data, nstep=nstep)
+
+    def step_control(self, dt_control: float, done: int = 0) -> None:
+        """Advance to the end of the control period, of which `done` physics steps were already
+        taken with step_physics, holding the current command; then sample the sensors and check
+        for a fall (once per control tick, on the state at the end of the period)."""
+        n = self.physics_steps_per_control(dt_control)
+        if not 0 <= done <= n:
+            raise ValueError('%d physics steps done of %d per control period' % (done, n))
         m, d = self.model, self.data
-        mujoco.mj_step(m, d, nstep=n)
+        self.step_physics(n - done)
         mujoco.mj_forward(m, d)  # sensors and contacts consistent with the new state
         if not self.fallen:
             self._check_fall()

@@ -32,7 +32,8 @@ def test_timing_tables_give_medians_over_repeats_and_count_falls():
 
     def run(rt, rep, rtf, ik_median, fell=False, misses=0):
         return {'controller': 'instantaneous', 'mode': 'velocity', 'realtime': rt, 'repeat': rep, 'rtf': rtf,
-                'fell': fell, 'sim_time_s': 20.0, 'graph_up_s': 4.0 + rep, 'deadline_misses': misses,
+                'fell': fell, 'sim_time_s': 20.0, 'graph_up_s': 4.0 + rep, 'stale_commands': misses,
+                'deadline_misses': misses // 10,
                 'distance_m': 4.0, 'rms_dcm_m': 0.04,
                 'compute_ms': {'wbc': {'ik': {'median': ik_median, 'p99': 2 * ik_median, 'max': 3 * ik_median},
                                        'cpu_per_tick': {'mean': 2.5}}}}
@@ -46,4 +47,5 @@ def test_timing_tables_give_medians_over_repeats_and_count_falls():
     cells = [c.strip() for c in line.split('|')[1:-1]]
     assert cells[2] == '5.0'                          # graph up: median of 4, 5, 6 s
     assert cells[5] == '0.60' and cells[6] == '1 of 3'
-    assert cells[7] == '2.0% (1.0-10.0%)'             # misses of 2000 ticks: 20, 40, 200
+    assert cells[7] == '2.0% (1.0-10.0%)'             # late commands of 2000 ticks: 20, 40, 200
+    assert cells[8] == '0.2% (0.1-1.0%)'              # bridge overruns: 2, 4, 20

@@ -237,3 +237,47 @@ def test_friction_cone_stops_creep(robot):
     ours = creep_rate(p['friction_cone'], p['impratio'])
     assert soft > 0.01                      # the artefact is there with MuJoCo's defaults
     assert abs(ours) < soft / 10.0
+
+
+def test_command_arriving_within_the_period_acts_from_its_physics_step(robot):
+    """Real-time bridge: a command arriving `elapsed` into the period acts from the next physics
+    step (ceil(elapsed / timestep)); the steps before hold the previous command. Split at 0 or
+    with the same command, the period is bitwise the unsplit one (lockstep unchanged); a command
+    taken later moves the joint less by the period's end, in proportion to the steps it missed."""
+    n = IcubSim(default_sim_config(), robot=robot).physics_steps_per_control(DT)
+    assert n == 5
+    sim = IcubSim(default_sim_config(), robot=robot)
+    assert [sim.physics_steps_due(e, DT) for e in (0.0, 0.0001, 0.002, 0.0021, 0.0079, 0.0095, 0.02)] \
+        == [0, 1, 1, 2, 4, 5, 5]
+    with pytest.raises(ValueError, match='6 physics steps done of 5'):
+        sim.step_control(DT, done=6)
+    st0 = sim.state()
+    names, q0 = st0.joint_names, st0.joint_positions
+    j = names.index('l_shoulder_pitch')
+    q1 = q0.copy()
+    q1[j] -= 0.2
+
+    def period(done):
+        s = IcubSim(default_sim_config(), robot=robot)
+        s.set_command(names, q0)
+        s.step_physics(done)
+        s.set_command(names, q1)
+        s.step_control(DT, done=done)
+        return s.state()
+
+    ref = IcubSim(default_sim_config(), robot=robot)
+    ref.set_command(names, q1)
+    ref.step_control(DT)
+    np.testing.assert_array_equal(period(0).joint_positions, ref.state().joint_positions)
+    same = IcubSim(default_sim_config(), robot=robot)
+    same.set_command(names, q0)
+    same.step_physics(3)
+    same.step_control(DT, done=3)
+    whole = IcubSim(default_sim_config(), robot=robot)
+    whole.set_command(names, q0)
+    whole.step_control(DT)
+    np.testing.assert_array_equal(same.state().joint_positions, whole.state().joint_positions)
+    q_held = whole.state().joint_positions[j]
+    moved = [q_held - period(d).joint_positions[j] for d in range(n + 1)]
+    assert all(a > b for a, b in zip(moved, moved[1:])), moved       # later: less motion
+    assert moved[0] > 0.005 and moved[-1] == 0.0                     # all 5 held: none of it

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -255,34 +256,42 @@ def test_velocity_mode_actuator_gain_error_bounded(robot, q_stand):
 
 
 def _delayed_walk(robot, q_stand, plant_delay, compensated, T=4.0):
-    """Velocity mode on a robot that applies each command `plant_delay` ticks after the state
-    it was solved on (real time: the bridge steps with the last command it holds). Compensated:
-    command_delay_ticks = plant_delay and the references of the tick the command acts at (as
+    """Velocity mode on a robot that applies each command `plant_delay` ticks (a fraction
+    allowed) after the state it was solved on: over tick k the robot moves with the command of
+    tick k - m - 1 for f of it, then with that of tick k - m (plant_delay = m + f; the real-time
+    bridge applies a command from the physics step it arrives in). Compensated:
+    command_delay_ticks = plant_delay and the references of the moment the command acts at (as
     WbcTick gives them). Errors are against the references of the measured state's own tick."""
     d = plant_delay if compensated else 0
+    m = int(math.floor(plant_delay))
+    f = plant_delay - m
     ik = WholeBodyIK(robot, make_cfg('velocity', command_delay_ticks=d))
     ik.reset(q_stand)
     ref = walking_reference(ik, q_stand, n_steps=4)
-    q, in_flight, errs = q_stand.copy(), [np.zeros(ik.n)] * plant_delay, []
+    q, sent, errs = q_stand.copy(), [], []
+    nu_of = lambda i: sent[i] if i >= 0 else np.zeros(ik.n)     # noqa: E731
     for k in range(int(round(T / DT))):
         assert ik.set_input(ref.sample((k + d) * DT), q) is None
         errs.append(errors(ik, q, ref.sample(k * DT)))
         ik.advance()
-        in_flight.append(ik.output().nu.copy())
-        q = pin.integrate(robot.model, q, ik.kin.nu_to_v(q, in_flight.pop(0)) * DT)
+        sent.append(ik.output().nu.copy())
+        for i, share in ((k - m - 1, f), (k - m, 1.0 - f)):
+            if share > 0:
+                q = pin.integrate(robot.model, q, ik.kin.nu_to_v(q, nu_of(i)) * share * DT)
     return hard_max({key: np.array([x[key] for x in errs]) for key in errs[0]})
 
 
 def test_velocity_mode_command_delay_compensation_recovers_the_undelayed_loop(robot, q_stand):
     """WbcConfig.command_delay_ticks: eq. (19) on the measured state moved by the commands in
-    flight, with the references of the tick the command acts at, gives the tracking of the loop
-    without delay (measured: 0.46 mm for 0, 1 and 2 ticks; uncompensated 1.9 and 4.2 mm)."""
+    flight, with the references of the moment the command acts at, gives the tracking of the
+    loop without delay, for whole and fractional delays (measured: 0.46 mm without delay; 0.40,
+    0.46, 0.40 mm for 0.6, 1 and 1.5 ticks compensated; 1.15, 1.85, 2.78 mm uncompensated)."""
     base = _delayed_walk(robot, q_stand, 0, False)
-    for delay in (1, 2):
+    for delay in (0.6, 1, 1.5):
         late = _delayed_walk(robot, q_stand, delay, False)
         fixed = _delayed_walk(robot, q_stand, delay, True)
-        assert late > 2.5 * base, (delay, late, base)
-        assert abs(fixed - base) < 0.05 * base, (delay, fixed, base)
+        assert late > 2.0 * base, (delay, late, base)
+        assert fixed < 1.05 * base, (delay, fixed, base)
 
 
 def test_joint_limits_respected_when_posture_asks_beyond(robot, q_stand):
@@ -388,7 +397,7 @@ def test_config_errors_name_the_culprit(robot):
         WholeBodyIK(robot, make_cfg(foot_kp=(50.0, -1.0, 50.0)))
     with pytest.raises(ValueError, match='dt'):
         WholeBodyIK(robot, make_cfg(dt=float('nan')))
-    for bad in (-1, 6, 1.0, True):
+    for bad in (-1, 6, float('nan'), True):
         with pytest.raises(ValueError, match='command_delay_ticks'):
             WholeBodyIK(robot, make_cfg(mode='velocity', command_delay_ticks=bad))
 

@@ -43,7 +43,7 @@ def read_config(P: Params) -> dict:
              velocity_posture_gain=P.float('velocity_posture_gain'))
     joints = P.strs('controlled_joints')
     w = P.floats('postural_weights')
-    rt_delay = P.int('realtime_command_delay_ticks')     # lockstep: no delay (the bridge waits)
+    rt_delay = P.float('realtime_command_delay_ticks')     # lockstep: no delay (the bridge waits)
     cfg = WbcConfig(
         mode=P.choice('mode', ('position', 'velocity')), dt=c['control_period'],
         controlled_joints=tuple(joints), frame_l_sole=P.str('frame_l_sole'),
@@ -60,7 +60,7 @@ def read_config(P: Params) -> dict:
         residual_tolerance=P.float('residual_tolerance'), osqp_eps_abs=P.float('osqp.eps_abs'),
         osqp_eps_rel=P.float('osqp.eps_rel'), osqp_max_iter=P.int('osqp.max_iter'),
         osqp_polishing=P.bool('osqp.polishing'),
-        command_delay_ticks=0 if c['lockstep'] else rt_delay)
+        command_delay_ticks=0.0 if c['lockstep'] else rt_delay)
     P.done()
     cfg.validate()
     PrepareRobotConfig(c['prepare_duration']).validate()

@@ -233,30 +233,37 @@ def timing_markdown(rows, a) -> str:
     out += ['', 'Per architecture%s: lockstep RTF (recorder on; the whole run, its steady part from t = 1 s, '
             'and the launch-to-first-tick time); the control path (the recorder\'s receipt of '
             '/joint_states(t_k) to that of /joint_command(t_k)), ms median / p99 / max; CPU ms per 10 ms tick '
-            '(every thread of the process); the real-time runs: falls, deadline misses of the bridge, '
-            'distance and DCM RMS against the lockstep run.' % med, '',
+            '(every thread of the process); the real-time runs: falls, late commands (the ticks whose '
+            '/joint_command came after the bridge\'s realtime_command_deadline_s: the controllers\' deadline '
+            'misses), the bridge\'s own overruns (a tick\'s step done after its period), distance and DCM RMS '
+            'against the lockstep run.' % med, '',
             '| architecture | lockstep RTF (steady) | graph up s | control path ms | CPU/tick ms: bridge, planner, '
-            'dcm_controller, wbc | real-time RTF | real-time falls | deadline misses | distance m: lockstep / '
-            'real-time | DCM RMS m: lockstep / real-time |',
-            '|---|---|---|---|---|---|---|---|---|---|']
+            'dcm_controller, wbc | real-time RTF | real-time falls | late commands | bridge overruns | '
+            'distance m: lockstep / real-time | DCM RMS m: lockstep / real-time |',
+            '|---|---|---|---|---|---|---|---|---|---|---|']
     for (c, m), d in by.items():
         ls, rt = d.get(False, []), d.get(True, [])
         cpu = ', '.join(_f(_stat(ls, n, 'cpu_per_tick', 'mean'), '%.1f')
                         for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc'))
-        shares = [100.0 * r['deadline_misses'] / max((r.get('sim_time_s') or 0.0) / 0.01, 1.0)
-                  for r in rt if r.get('deadline_misses') is not None]
-        miss = '-' if not shares else '%.1f%%' % _median(shares) + (
-            ' (%.1f-%.1f%%)' % (min(shares), max(shares)) if len(shares) > 1 else '')
         falls = '%d of %d' % (sum(1 for r in rt if r.get('fell')), len(rt))
-        out.append('| %s/%s | %s (%s) | %s | %s / %s / %s | %s | %s | %s | %s | %s / %s | %s / %s |' % (
+        out.append('| %s/%s | %s (%s) | %s | %s / %s / %s | %s | %s | %s | %s | %s | %s / %s | %s / %s |' % (
             c, m, _f(_median([r.get('rtf') for r in ls]), '%.2f'), _f(_stat(ls, 'graph', 'rtf_steady', 'mean'), '%.2f'),
             _f(_median([r.get('graph_up_s') for r in ls]), '%.1f'),
             _f(_stat(ls, 'graph', 'control_path', 'median'), '%.1f'), _f(_stat(ls, 'graph', 'control_path', 'p99'), '%.1f'),
             _f(_stat(ls, 'graph', 'control_path', 'max'), '%.1f'), cpu,
-            _f(_median([r.get('rtf') for r in rt]), '%.2f'), falls, miss,
+            _f(_median([r.get('rtf') for r in rt]), '%.2f'), falls, _share(rt, 'stale_commands'),
+            _share(rt, 'deadline_misses'),
             _f(_median([r.get('distance_m') for r in ls]), '%.2f'), _f(_median([r.get('distance_m') for r in rt]), '%.2f'),
             _f(_median([r.get('rms_dcm_m') for r in ls]), '%.4f'), _f(_median([r.get('rms_dcm_m') for r in rt]), '%.4f')))
     return '\n'.join(out) + '\n'
+
+
+def _share(runs, key) -> str:
+    """Median (range) over the runs of `key` as a share of their ticks."""
+    shares = [100.0 * r[key] / max((r.get('sim_time_s') or 0.0) / 0.01, 1.0)
+              for r in runs if r.get(key) is not None]
+    return '-' if not shares else '%.1f%%' % _median(shares) + (
+        ' (%.1f-%.1f%%)' % (min(shares), max(shares)) if len(shares) > 1 else '')
 
 
 def _machine() -> str:

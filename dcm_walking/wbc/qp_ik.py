@@ -77,11 +77,11 @@ class WbcConfig:
     osqp_eps_rel: float
     osqp_max_iter: int
     osqp_polishing: bool
-    #: velocity mode: ticks from the measured state to the step that applies the command computed
-    #: on it (0 in lockstep: the simulator waits for the command; 1 in real time: it steps with
-    #: the last command it holds). The QP is evaluated on the measured state moved that many
-    #: ticks by the last command (a Smith predictor of the loop delay). Position mode: unused.
-    command_delay_ticks: int
+    #: velocity mode: ticks (a fraction allowed) from the measured state to the moment the command
+    #: computed on it starts to act (0 in lockstep: the simulator waits for the command; in real
+    #: time the controllers' latency). The QP is evaluated on the measured state moved that far
+    #: by the commands in flight (a Smith predictor of the loop delay). Position mode: unused.
+    command_delay_ticks: float
 
     def validate(self) -> None:
         """Raise ValueError naming the first offending field."""
@@ -103,9 +103,10 @@ class WbcConfig:
         if not isinstance(self.osqp_max_iter, int) or isinstance(self.osqp_max_iter, bool) \
                 or self.osqp_max_iter <= 0:
             fail('osqp_max_iter', 'must be a positive int, got %r' % (self.osqp_max_iter,))
-        if not isinstance(self.command_delay_ticks, int) or isinstance(self.command_delay_ticks, bool) \
-                or not 0 <= self.command_delay_ticks <= 5:
-            fail('command_delay_ticks', 'must be an int in [0, 5], got %r' % (self.command_delay_ticks,))
+        d = self.command_delay_ticks
+        if not isinstance(d, (int, float)) or isinstance(d, bool) or not math.isfinite(d) \
+                or not 0 <= d <= 5:
+            fail('command_delay_ticks', 'must be a number in [0, 5], got %r' % (d,))
         if not isinstance(self.osqp_polishing, bool):
             fail('osqp_polishing', 'must be a bool, got %r' % (self.osqp_polishing,))
         for name in ('frame_l_sole', 'frame_r_sole', 'frame_torso'):
@@ -349,7 +350,8 @@ class WholeBodyIK:
                               failed_tasks=(), tracking_errors={}, fallback_count=0,
                               rejected_count=0, reason='')
         self._qp.warm_start(x=np.zeros(self.n), y=np.zeros(self._nh + self.nc))
-        self._sent = collections.deque(maxlen=self.cfg.command_delay_ticks)   # velocity mode
+        # velocity mode: the commands still (partly) in flight after the measured state
+        self._sent = collections.deque(maxlen=math.ceil(self.cfg.command_delay_ticks))
 
     def set_postural_reference(self, s_full: np.ndarray) -> Optional[str]:
         """Postural target s_d (all joints, pinocchio order) of eq. (15)."""
@@ -375,10 +377,13 @@ class WholeBodyIK:
         if q_measured is not None and self.cfg.mode == 'velocity':
             q = self._clean_q
             if self._sent:
-                # the command solved now acts command_delay_ticks later; meanwhile the commands
-                # already sent move the robot: evaluate eq. (19) on the state where it will act
-                # (the caller gives the references of that tick too)
-                v = sum(self.kin.nu_to_v(q, nu) for nu in self._sent)
+                # the command solved now acts command_delay_ticks = m + f later; meanwhile the
+                # commands already sent move the robot (the m newest for a whole tick, the one
+                # before for f of one): evaluate eq. (19) on the state where it will act (the
+                # caller gives the references of that moment too)
+                d = self.cfg.command_delay_ticks
+                v = sum(min(1.0, d - age) * self.kin.nu_to_v(q, nu)
+                        for age, nu in enumerate(reversed(self._sent)))
                 q = pin.integrate(self.model, q, v * self.cfg.dt)
             self._q = q
         return None
