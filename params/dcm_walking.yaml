@@ -50,6 +50,9 @@ sim_bridge:
                                     # it arrives in (a servo takes a command when it comes), up to this long after
                                     # t_k; later it waits for the next tick (a late command). The rest of the period
                                     # is the bridge's: its remaining physics steps and the next state
+    command_latency_s: 0.0          # [s] every command acts this much later than it would (lockstep: after t_k;
+                                    # real time: after its arrival), rounded up to the physics step: a loop delay
+                                    # finer than noise.delay_ticks, for delay-tolerance tests (0: none)
     tf_every_ticks: 2               # publish /tf every N ticks (50 Hz)
     diagnostics_every_ticks: 50     # full timing statistics every N ticks (0.5 s)
     max_sim_time: 0.0               # [s] stop stepping after this (0 = no limit; walk.py ends runs)
@@ -235,7 +238,7 @@ wbc:
     # bridge applies a command from the physics step it arrives in (sim_bridge
     # realtime_command_deadline_s), so this is the control path's latency rounded up to the 2 ms
     # physics step: 0.6 (median 4 ms). The QP is evaluated on the measured state moved that far
-    # by the commands in flight (docs/design.md, velocity mode in real time)
+    # by the commands in flight (docs/design.md, real time: a command acts from its arrival)
     realtime_command_delay_ticks: 0.6
     osqp:
       eps_abs: 1.0e-5

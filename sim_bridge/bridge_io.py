@@ -36,6 +36,7 @@ class BridgeConfig:
     max_sim_time: float
     velocity_ff: bool
     command_deadline: float
+    command_latency: float
     sim: SimConfig
 
 
@@ -51,7 +52,8 @@ def read_config(P: Params) -> BridgeConfig:
                 realtime_factor=P.float('realtime_factor'), tf_every=P.int('tf_every_ticks'),
                 diag_every=P.int('diagnostics_every_ticks'), max_sim_time=P.float('max_sim_time'),
                 velocity_ff=P.bool('position_velocity_feedforward'),
-                command_deadline=P.float('realtime_command_deadline_s'))
+                command_deadline=P.float('realtime_command_deadline_s'),
+                command_latency=P.float('command_latency_s'))
     model_cfg = ModelConfig(
         robot_name=P.str('robot_name'), timestep=P.float('physics_timestep'),
         integrator=P.str('integrator'), actuation=mode,
@@ -84,6 +86,9 @@ def read_config(P: Params) -> BridgeConfig:
     if not 0.0 < rest['command_deadline'] < dt_ns / NS:
         raise ValueError('sim_bridge: realtime_command_deadline_s must be in (0, control_period), got %r'
                          % rest['command_deadline'])
+    if not 0.0 <= rest['command_latency'] < dt_ns / NS:
+        raise ValueError('sim_bridge: command_latency_s must be in [0, control_period), got %r'
+                         % rest['command_latency'])
     return BridgeConfig(dt_ns=dt_ns, lockstep=lockstep, mode=mode, sim=sim, **rest)
 
 

@@ -51,7 +51,7 @@ class SimBridge:
         self.startup_timeout, self.realtime_factor = c.startup_timeout, c.realtime_factor
         self.tf_every, self.diag_every, self.max_sim_time = c.tf_every, c.diag_every, c.max_sim_time
         self.velocity_ff = c.velocity_ff
-        self.command_deadline = c.command_deadline
+        self.command_deadline, self.command_latency = c.command_deadline, c.command_latency
         cfg, model_cfg, sensors = c.sim, c.sim.model, c.sim.sensors
         self.sim = IcubSim(cfg)
         self.robot = self.sim.robot
@@ -81,7 +81,8 @@ class SimBridge:
         self.missed_ticks = 0
         self.deadline_misses = 0     # real-time mode: ticks whose step started after its deadline
         self.stale_commands = 0      # real-time mode: ticks whose command came after the deadline
-        self._tick_wall = None       # real-time mode: wall time of t_k while its physics is open
+        self._open = False           # tick k's physics is open (waiting for its command)
+        self._tick_wall = None       # real-time mode: wall time of t_k
         self._done = 0               # physics steps of the open tick already taken
         self.rejected_commands = 0
         self.pushes = []             # pending (t_ns, seq, body, force, torque)
@@ -123,12 +124,15 @@ class SimBridge:
         self.cmd_stamp_ns = t_ns
 
     def _catch_up(self):
-        """Real-time mode, a command arriving while tick k's physics is open: take the physics
-        steps due by now with the command held so far, so the new one acts from its arrival."""
-        if self._tick_wall is None:
+        """A command arriving while tick k's physics is open: take the physics steps due by the
+        moment it acts (real time: its arrival, plus command_latency_s; lockstep: t_k plus
+        command_latency_s) with the command held so far; the new one acts from there."""
+        if not self._open:
             return
-        elapsed = (time.monotonic() - self._tick_wall) * self.realtime_factor
-        due = self.sim.physics_steps_due(elapsed, self.dt_ns / NS)
+        at = self.command_latency
+        if self._tick_wall is not None:
+            at += (time.monotonic() - self._tick_wall) * self.realtime_factor
+        due = self.sim.physics_steps_due(at, self.dt_ns / NS)
         if due > self._done:
             self._apply_pushes()
             with self.timers.stage('step'):
@@ -236,6 +240,7 @@ class SimBridge:
                 # the first command also waits for the controllers' start-up (models, first plan)
                 wait_s = self.lockstep_timeout if self.k > 0 else max(self.lockstep_timeout, self.startup_timeout)
                 deadline = time.monotonic() + wait_s
+                self._open = self.command_latency > 0
                 while self.cmd_stamp_ns != t_ns:
                     if not ok():
                         return
@@ -250,7 +255,7 @@ class SimBridge:
             else:
                 # the physics of tick k is open until the command for t_k arrives or the deadline
                 tick_wall = wall0 + self.k * self.dt_ns / NS / self.realtime_factor
-                self._tick_wall, self._done = tick_wall, 0
+                self._tick_wall, self._open = tick_wall, True
                 deadline = tick_wall + self.command_deadline / self.realtime_factor
                 spin_once(self.node, timeout_sec=0.0)
                 while self.cmd_stamp_ns != t_ns and ok():
@@ -258,9 +263,9 @@ class SimBridge:
                     if left <= 0:
                         break
                     spin_once(self.node, timeout_sec=left)
-                self._tick_wall = None
                 if self.cmd_stamp_ns != t_ns:
                     self.stale_commands += 1
+            self._open = False
             if self._done == 0:
                 self._apply_pushes()
             with self.timers.stage('step'):

@@ -17,6 +17,8 @@ from helpers_graph import PY, WALK, graph_env
     (['--duration=-3'], '--duration: -3 must be > 0'),
     (['--start=-1'], '--start: -1 must be >= 0'),
     (['--wall-timeout', 'nan'], "--wall-timeout: 'nan' is not finite"),
+    (['--rt-priority', '120'], "--rt-priority: '120' is not auto or an integer in 0-99"),
+    (['--rt-priority', 'high'], "--rt-priority: 'high' is not auto or an integer in 0-99"),
 ])
 def test_bad_values_exit_2_with_the_reason(tmp_path, args, reason):
     p = subprocess.run([PY, WALK, '--out', str(tmp_path)] + args, env=graph_env(), capture_output=True,
@@ -24,3 +26,48 @@ def test_bad_values_exit_2_with_the_reason(tmp_path, args, reason):
     assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
     assert reason in p.stderr, p.stderr
     assert list(tmp_path.iterdir()) == []        # nothing started, no run folder
+
+
+def test_rt_priority_only_in_real_time_and_refused_where_not_allowed(monkeypatch, capsys):
+    """--rt-priority: lockstep never asks for SCHED_FIFO; auto falls back to the normal scheduler
+    with a note where this user may not; an explicit priority that is not allowed is an error
+    (walk.py exits 2 with it) instead of a silent downgrade."""
+    import sys
+    from helpers_graph import ROOT
+    sys.path.insert(0, ROOT)
+    from dcm_walking.tools import supervisor, walk
+    asked = []
+    monkeypatch.setattr(supervisor, 'fifo_allowed', lambda p: asked.append(p) or False)
+    assert walk.rt_priority('auto', realtime=False) == 0 and walk.rt_priority(70, False) == 0
+    assert walk.rt_priority(0, realtime=True) == 0 and asked == []
+    assert walk.rt_priority('auto', realtime=True) == 0 and asked == [50]
+    assert 'normal scheduler' in capsys.readouterr().err
+    with pytest.raises(ValueError, match='--rt-priority 70: SCHED_FIFO is not allowed'):
+        walk.rt_priority(70, realtime=True)
+    monkeypatch.setattr(supervisor, 'fifo_allowed', lambda p: True)
+    assert walk.rt_priority('auto', True) == 50 and walk.rt_priority(70, True) == 70
+
+
+def test_fifo_allowed_matches_what_the_kernel_grants(tmp_path):
+    """supervisor.fifo_allowed tries SCHED_FIFO in a throwaway process: its answer is what a
+    child gets (root here in CI: allowed; elsewhere whatever the limits say)."""
+    import os
+    import sys
+    from helpers_graph import ROOT
+    sys.path.insert(0, ROOT)
+    from dcm_walking.tools import supervisor
+    code = 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10)); print(os.sched_getscheduler(0))'
+    p = subprocess.run([PY, '-c', code], capture_output=True, text=True)
+    assert supervisor.fifo_allowed(10) == (p.returncode == 0)
+    if p.returncode == 0:
+        assert int(p.stdout) == os.SCHED_FIFO
+        # Supervisor.start(rt_priority=...) sets it before exec, for every thread of the node
+        probe = ('import os, threading; r = []; t = threading.Thread(target=lambda: r.append('
+                 'os.sched_getscheduler(0))); t.start(); t.join(); print(os.sched_getscheduler(0), r[0], '
+                 'os.sched_getparam(0).sched_priority)')
+        sup = supervisor.Supervisor(env=dict(os.environ), log_dir=str(tmp_path))
+        for prio, want in ((10, '%d %d 10' % (os.SCHED_FIFO, os.SCHED_FIFO)), (0, '0 0 0')):
+            ch = sup.start('probe%d' % prio, [PY, '-c', probe], rt_priority=prio)
+            assert ch.proc.wait(timeout=30) == 0
+            ch.log_file.close()
+            assert open(ch.log_path).read().strip() == want

@@ -177,12 +177,14 @@ def timing(a) -> int:
                        (['--params'] + list(a.params) if a.params else []) + \
                        (['--sensors', a.sensors] if a.sensors else []) + \
                        (['--composed'] if a.composed else []) + \
-                       (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else [])
+                       (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else []) + \
+                       (['--rt-priority', str(a.rt_priority)] if rt else [])
                 code, s, _ = report.run_walk(args, out, name)
                 rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'repeat': rep,
                              'exit': code, 'rtf': s.get('rtf'), 'fell': s.get('fell'),
                              'sim_time_s': s.get('sim_time_s'), 'graph_up_s': s.get('graph_up_s'),
                              'stop_s': s.get('stop_s'), 'wall_time_s': s.get('wall_time_s'),
+                             'rt_priority': s.get('rt_priority'),
                              'missed_ticks': s.get('missed_ticks'), 'deadline_misses': s.get('deadline_misses'),
                              'stale_commands': s.get('stale_commands'), 'distance_m': s.get('distance_m'),
                              'rms_dcm_m': s.get('rms_dcm_m'), 'compute_ms': s.get('compute_ms') or {}})
@@ -213,9 +215,12 @@ def timing_markdown(rows, a) -> str:
     period_ms = 10.0
     reps = max((r.get('repeat', 0) for r in rows), default=0) + 1
     med = ', medians over %d repeats' % reps if reps > 1 else ''
-    out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs%s%s; budget = share of the %.0f ms '
+    prios = sorted({r.get('rt_priority') or 0 for r in rows if r.get('realtime')})
+    fifo = '' if not prios else '; real-time runs with SCHED_FIFO %s' % '/'.join(
+        'off' if p == 0 else str(p) for p in prios)
+    out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs%s%s%s; budget = share of the %.0f ms '
            'control period (date %s, commit %s, %s)'
-           % (a.speed, a.duration, ', composed' if a.composed else '', med, period_ms,
+           % (a.speed, a.duration, ', composed' if a.composed else '', med, fifo, period_ms,
               datetime.date.today().isoformat(), report.commit(), _machine()), '',
            '| architecture | node/stage | median | p99 | max | budget (median) |', '|---|---|---|---|---|---|']
     by = {}
@@ -313,6 +318,10 @@ def main(argv=None) -> int:
                     help='walk.py --composed: planner, controllers and bridge in one process')
     tm.add_argument('--realtime-factor', type=float, default=None, metavar='F',
                     help='real-time runs at F sim seconds per wall second (default: the params file, 1.0)')
+    from dcm_walking.tools.walk import parse_rt_priority
+    tm.add_argument('--rt-priority', type=parse_rt_priority, default='auto', metavar='auto|0-99',
+                    help='walk.py --rt-priority for the real-time runs: SCHED_FIFO for the control path '
+                         '(default auto: 50 where allowed)')
     tm.add_argument('--duration', type=float, default=20.0,
                     help='sim seconds per run (default 20: the real-time goal of issue 13)')
     tm.add_argument('--repeats', type=int, default=1,

@@ -26,6 +26,31 @@ def _die_with_parent():
         pass
 
 
+#: the processes of the control path: with walk.py --rt-priority they run SCHED_FIFO in real time
+CONTROL_PATH = ('sim_bridge', 'dcm_controller', 'wbc', 'composed')
+
+
+def fifo_allowed(priority: int) -> bool:
+    """Whether a child process may take SCHED_FIFO `priority` here (root, CAP_SYS_NICE or an
+    rtprio limit): tried in a throwaway process, so this one's scheduling is unchanged."""
+    code = 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(%d))' % priority
+    try:
+        return subprocess.run([sys.executable, '-c', code], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, timeout=30).returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        return False
+
+
+def _child_setup(rt_priority: int):
+    """preexec_fn: die with the parent; SCHED_FIFO before exec when rt_priority > 0, so every
+    thread of the node (Fast DDS's receive threads too) inherits it."""
+    def setup():
+        _die_with_parent()
+        if rt_priority > 0:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+    return setup
+
+
 @dataclass
 class Child:
     name: str
@@ -42,7 +67,7 @@ class Supervisor:
     log_dir: str
     children: dict = field(default_factory=dict)
 
-    def start(self, name: str, argv: list) -> Child:
+    def start(self, name: str, argv: list, rt_priority: int = 0) -> Child:
         os.makedirs(self.log_dir, exist_ok=True)
         log_path = os.path.join(self.log_dir, name + '.log')
         log_file = open(log_path, 'wb')
@@ -52,7 +77,7 @@ class Supervisor:
         # no node outlives it.
         proc = subprocess.Popen(argv, env=self.env, stdout=log_file, stderr=subprocess.STDOUT,
                                 stdin=subprocess.DEVNULL, start_new_session=True,
-                                preexec_fn=_die_with_parent)
+                                preexec_fn=_child_setup(rt_priority))
         ch = Child(name=name, argv=argv, log_path=log_path, proc=proc, log_file=log_file)
         self.children[name] = ch
         return ch

@@ -93,6 +93,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--realtime-factor', type=_number(0.0, 1.0, lo_open=True), default=None, metavar='F',
                     help='with --realtime: sim seconds per wall second (default: the params file, 1.0); '
                          'below 1 for a machine that cannot keep up with the wall clock')
+    ap.add_argument('--rt-priority', type=parse_rt_priority, default='auto', metavar='auto|0-99',
+                    help='with --realtime: SCHED_FIFO priority of the control path (sim_bridge, '
+                         'dcm_controller, wbc; with --composed its process), as a robot\'s control '
+                         'loop runs; 0: the normal scheduler; auto (default): 50 where this user may '
+                         '(root, CAP_SYS_NICE or an rtprio limit), else 0 with a note')
     ap.add_argument('--video', action='store_true', help='render RUN/video.mp4 from the bag afterwards')
     ap.add_argument('--seed', type=int, default=None, help='sensor noise seed (default: params file)')
     ap.add_argument('--stop-on-fall', type=_number(0.0, 3600.0), default=0.5, metavar='S',
@@ -110,6 +115,35 @@ def build_parser() -> argparse.ArgumentParser:
                          '"ip netns exec robot" (the two-host test), "taskset -c 1", "nice -n 5". '
                          'Nodes: %s. Repeatable' % ', '.join(NODES))
     return ap
+
+
+def parse_rt_priority(text: str):
+    if text == 'auto':
+        return text
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if not 0 <= v <= 99:
+        raise argparse.ArgumentTypeError('%r is not auto or an integer in 0-99' % text)
+    return v
+
+
+def rt_priority(requested, realtime: bool):
+    """The SCHED_FIFO priority the control path gets (0: none), or raise ValueError when an
+    explicit priority is not allowed here. Lockstep: 0 (the bridge waits; nothing to gain)."""
+    from dcm_walking.tools.supervisor import fifo_allowed
+    if not realtime or requested == 0:
+        return 0
+    prio = 50 if requested == 'auto' else requested
+    if fifo_allowed(prio):
+        return prio
+    if requested == 'auto':
+        print('note: --rt-priority auto: SCHED_FIFO not allowed for this user; the control path runs '
+              'on the normal scheduler (more late commands on a loaded machine)', file=sys.stderr)
+        return 0
+    raise ValueError('--rt-priority %d: SCHED_FIFO is not allowed for this user (needs root, CAP_SYS_NICE '
+                     'or an rtprio limit in /etc/security/limits.conf); --rt-priority 0 runs without' % prio)
 
 
 def node_prefixes(pairs, composed: bool = False) -> dict:
@@ -171,11 +205,12 @@ def run(a) -> int:
     from dcm_walking import ros
     from dcm_walking.nodes.preflight import check_sections
     from dcm_walking.tools import scenario as scmod
-    from dcm_walking.tools.supervisor import Supervisor
+    from dcm_walking.tools.supervisor import CONTROL_PATH, Supervisor
 
     try:
         scen = _scenario(a)
         prefixes = node_prefixes(a.node_prefix, a.composed)
+        prio = a.rt_priority_used = rt_priority(a.rt_priority, a.realtime)
     except (scmod.ScenarioError, ValueError) as e:
         print('error: %s' % e, file=sys.stderr)
         return 2
@@ -244,6 +279,9 @@ def run(a) -> int:
     ros.fast_acks_default(os.environ)   # walk.py's goal writers only (3 s -> 20 ms at the start)
     print('run %s: domain id %d (send goals with: scripts/send_goal.py --domain %d ...)'
           % (name, domain, domain), flush=True)
+    if prio:
+        print('real time: %s on SCHED_FIFO priority %d' % (
+            'the composed process' if a.composed else 'sim_bridge, dcm_controller, wbc', prio), flush=True)
     sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'))
     wall0 = time.monotonic()
     rc = 0
@@ -262,7 +300,7 @@ def run(a) -> int:
         signal.signal(signal.SIGINT, _on_signal)
     try:
         for n, argv in processes(files, ov, a.composed).items():
-            sup.start(n, prefixes.get(n, []) + argv)
+            sup.start(n, prefixes.get(n, []) + argv, rt_priority=prio if n in CONTROL_PATH else 0)
         ros.init(args=['walk'])
         from dcm_walking.tools.monitor import RunMonitor
         monitor = RunMonitor(scen, quiet=a.quiet)
@@ -345,7 +383,8 @@ def summarize(a, scen, bag, wall, monitor, codes, run_dir, status='ok', phases=N
     s = {'status': status, 'controller': a.controller, 'mode': a.mode, 'scenario': scen.name,
          'speed_cmd': a.speed if not a.scenario else None,
          'yaw_rate_cmd': a.yaw_rate if not a.scenario else None,
-         'duration_s': scen.duration, 'realtime': bool(a.realtime), 'sensors': a.sensors or 'params',
+         'duration_s': scen.duration, 'realtime': bool(a.realtime),
+         'rt_priority': getattr(a, 'rt_priority_used', 0), 'sensors': a.sensors or 'params',
          'wall_time_s': wall, 'exit_codes': codes, 'bag': bag}
     s.update(phases or {})
     try:
