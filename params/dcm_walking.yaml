@@ -53,6 +53,8 @@ sim_bridge:
     command_latency_s: 0.0          # [s] every command acts this much later than it would (lockstep: after t_k;
                                     # real time: after its arrival), rounded up to the physics step: a loop delay
                                     # finer than noise.delay_ticks, for delay-tolerance tests (0: none)
+    command_latency_jitter_s: 0.0   # [s] plus a uniform random latency in [0, this) per tick, drawn from `seed`
+                                    # (lockstep stays reproducible): the jitter of a real control path (0: none)
     tf_every_ticks: 2               # publish /tf every N ticks (50 Hz)
     diagnostics_every_ticks: 50     # full timing statistics every N ticks (0.5 s)
     max_sim_time: 0.0               # [s] stop stepping after this (0 = no limit; walk.py ends runs)

@@ -37,6 +37,7 @@ class BridgeConfig:
     velocity_ff: bool
     command_deadline: float
     command_latency: float
+    command_latency_jitter: float
     sim: SimConfig
 
 
@@ -53,7 +54,8 @@ def read_config(P: Params) -> BridgeConfig:
                 diag_every=P.int('diagnostics_every_ticks'), max_sim_time=P.float('max_sim_time'),
                 velocity_ff=P.bool('position_velocity_feedforward'),
                 command_deadline=P.float('realtime_command_deadline_s'),
-                command_latency=P.float('command_latency_s'))
+                command_latency=P.float('command_latency_s'),
+                command_latency_jitter=P.float('command_latency_jitter_s'))
     model_cfg = ModelConfig(
         robot_name=P.str('robot_name'), timestep=P.float('physics_timestep'),
         integrator=P.str('integrator'), actuation=mode,
@@ -86,9 +88,11 @@ def read_config(P: Params) -> BridgeConfig:
     if not 0.0 < rest['command_deadline'] < dt_ns / NS:
         raise ValueError('sim_bridge: realtime_command_deadline_s must be in (0, control_period), got %r'
                          % rest['command_deadline'])
-    if not 0.0 <= rest['command_latency'] < dt_ns / NS:
-        raise ValueError('sim_bridge: command_latency_s must be in [0, control_period), got %r'
-                         % rest['command_latency'])
+    if not (rest['command_latency'] >= 0.0 and rest['command_latency_jitter'] >= 0.0
+            and rest['command_latency'] + rest['command_latency_jitter'] < dt_ns / NS):
+        raise ValueError('sim_bridge: command_latency_s and command_latency_jitter_s must be >= 0 with a sum '
+                         'below control_period, got %r and %r'
+                         % (rest['command_latency'], rest['command_latency_jitter']))
     return BridgeConfig(dt_ns=dt_ns, lockstep=lockstep, mode=mode, sim=sim, **rest)
 
 

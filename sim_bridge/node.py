@@ -19,6 +19,8 @@ from __future__ import annotations
 import sys
 import time
 
+import numpy as np
+
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -52,6 +54,9 @@ class SimBridge:
         self.tf_every, self.diag_every, self.max_sim_time = c.tf_every, c.diag_every, c.max_sim_time
         self.velocity_ff = c.velocity_ff
         self.command_deadline, self.command_latency = c.command_deadline, c.command_latency
+        self.latency_jitter = c.command_latency_jitter
+        self._rng = np.random.default_rng([c.sim.sensors.seed, 2])   # the jitter's own stream
+        self._latency = self.command_latency
         cfg, model_cfg, sensors = c.sim, c.sim.model, c.sim.sensors
         self.sim = IcubSim(cfg)
         self.robot = self.sim.robot
@@ -129,7 +134,7 @@ class SimBridge:
         command_latency_s) with the command held so far; the new one acts from there."""
         if not self._open:
             return
-        at = self.command_latency
+        at = self._latency
         if self._tick_wall is not None:
             at += (time.monotonic() - self._tick_wall) * self.realtime_factor
         due = self.sim.physics_steps_due(at, self.dt_ns / NS)
@@ -236,11 +241,13 @@ class SimBridge:
                 while ok():
                     spin_once(self.node, timeout_sec=0.1)
                 return
+            self._latency = self.command_latency + (
+                self._rng.uniform(0.0, self.latency_jitter) if self.latency_jitter > 0 else 0.0)
             if self.lockstep:
                 # the first command also waits for the controllers' start-up (models, first plan)
                 wait_s = self.lockstep_timeout if self.k > 0 else max(self.lockstep_timeout, self.startup_timeout)
                 deadline = time.monotonic() + wait_s
-                self._open = self.command_latency > 0
+                self._open = self._latency > 0
                 while self.cmd_stamp_ns != t_ns:
                     if not ok():
                         return
