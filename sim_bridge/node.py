@@ -5,7 +5,8 @@ Per control tick t_k = k * control_period:
      /imu/data, /ground_truth/odom, /tf (every tf_every_ticks), /diagnostics;
   2. lockstep: wait (spinning) for /joint_command stamped t_k, up to lockstep_timeout_s of wall
      time; if it does not come, hold the last command, count a missed tick, warn.
-     real-time: wait for it up to realtime_command_deadline_s of wall time after t_k; the physics
+     real-time: tick 0 waits as in lockstep (the wall clock starts when it is answered); then
+     wait for it up to realtime_command_deadline_s of wall time after t_k; the physics
      steps before its arrival hold the previous command, the rest take it (a joint servo takes a
      command when it comes: the loop's delay is the controllers' measured latency, rounded up to
      the physics step); later than the deadline: held for the whole tick (a late command);
@@ -243,8 +244,9 @@ class SimBridge:
                 return
             self._latency = self.command_latency + (
                 self._rng.uniform(0.0, self.latency_jitter) if self.latency_jitter > 0 else 0.0)
-            if self.lockstep:
-                # the first command also waits for the controllers' start-up (models, first plan)
+            if self.lockstep or self.k == 0:
+                # the first command also waits for the controllers' start-up (models, first plan);
+                # in real time too: the wall clock starts once tick 0 is answered
                 wait_s = self.lockstep_timeout if self.k > 0 else max(self.lockstep_timeout, self.startup_timeout)
                 deadline = time.monotonic() + wait_s
                 self._open = self._latency > 0
@@ -259,6 +261,8 @@ class SimBridge:
                                            % (t_ns / NS, wait_s), key='missed')
                         break
                     spin_once(self.node, timeout_sec=min(left, 0.5))
+                if not self.lockstep:
+                    wall0 = time.monotonic()
             else:
                 # the physics of tick k is open until the command for t_k arrives or the deadline
                 tick_wall = wall0 + self.k * self.dt_ns / NS / self.realtime_factor

@@ -83,6 +83,33 @@ def test_realtime_takes_the_newest_complete_tick_and_drops_older_ones():
     assert sorted(g.pending) == [40 * MS]
 
 
+def test_realtime_waits_for_the_first_reference_once():
+    """Real time: before any reference came, a complete tick waits for the planner's first one
+    (up to the timeout, once); after that, ticks never wait for references."""
+    g = _gate(lockstep=False, timeout=0.05)
+    g.put('js', 0, 0)
+    g.put('wl', 0, 0)
+    assert g.ready() == []                      # no reference yet: wait
+    g.put_reference(_ref(0))
+    [(t, _, ref)] = g.ready()
+    assert t == 0 and ref.t0_ns == 0
+    g.put('js', 10 * REPLAN, 1)                 # far past the reference: not waited for
+    g.put('wl', 10 * REPLAN, 1)
+    [(t, _, _)] = g.ready()
+    assert t == 10 * REPLAN
+    late = _gate(lockstep=False, timeout=0.05)  # the planner never answers: the timeout, once
+    late.put('js', 0, 0)
+    late.put('wl', 0, 0)
+    assert late.ready() == []
+    time.sleep(0.08)
+    [(t, _, ref)] = late.ready()
+    assert t == 0 and ref is None and late.reference_timeouts == 1
+    late.put('js', 10 * MS, 1)
+    late.put('wl', 10 * MS, 1)
+    [(t, _, ref)] = late.ready()
+    assert t == 10 * MS and ref is None
+
+
 def test_reference_history_keeps_the_current_and_the_newest():
     g = _gate()
     for t0 in (0, REPLAN, 2 * REPLAN):

@@ -308,6 +308,7 @@ class TickGate:
         self.refs: list = []          # newest last
         self.last_done = -1
         self._waiting_since = None
+        self._first_wait_done = lockstep   # real time: the first reference is waited for, once
         self.reference_timeouts = 0
 
     def put(self, key: str, t_ns: int, value) -> None:
@@ -333,7 +334,9 @@ class TickGate:
         return r, r.t0_ns == scheduled or (r.t0_ns < scheduled and scheduled in self.kept)
 
     def ready(self):
-        """Ticks whose inputs are complete (and whose reference is there, in lockstep)."""
+        """Ticks whose inputs are complete (and whose reference is there, in lockstep; in real
+        time only before the first reference ever came: the start waits for the planner's first
+        plan, up to wait_timeout_s once, instead of walking off without one)."""
         out = []
         order = sorted(self.pending, reverse=not self.lockstep)  # real-time: newest first
         for t in order:
@@ -341,13 +344,16 @@ class TickGate:
             if not all(k in inputs for k in self.required):
                 continue
             ref, scheduled = self.reference_for(t)
-            if self.lockstep and not scheduled:
+            if not self._first_wait_done and ref is not None:
+                self._first_wait_done = True
+            if (self.lockstep and not scheduled) or not self._first_wait_done:
                 now = time.monotonic()
                 if self._waiting_since is None:
                     self._waiting_since = now
                 if now - self._waiting_since < self.wait_timeout_s:
                     break   # wait for the planner's reference of this tick
                 self.reference_timeouts += 1
+                self._first_wait_done = True
             self._waiting_since = None
             out.append((t, inputs, ref))
             self.last_done = t
