@@ -97,7 +97,7 @@ NODES = ('planner', 'dcm_controller', 'wbc', 'sim_bridge', 'recorder')
 
 def test_plain_rclpy_client_sees_the_graph_and_tunes_a_gain(tmp_path):
     env = graph_env()
-    walk = subprocess.Popen([PY, WALK, '--speed', '0.2', '--duration', '12', '--quiet',
+    walk = subprocess.Popen([PY, WALK, '--speed', '0.2', '--duration', '30', '--quiet',
                              '--out', str(tmp_path), '--name', 'run'],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
