@@ -210,7 +210,7 @@ def run(a) -> int:
     try:
         scen = _scenario(a)
         prefixes = node_prefixes(a.node_prefix, a.composed)
-        prio = a.rt_priority_used = rt_priority(a.rt_priority, a.realtime)
+        prio = rt_priority(a.rt_priority, a.realtime)
     except (scmod.ScenarioError, ValueError) as e:
         print('error: %s' % e, file=sys.stderr)
         return 2
@@ -330,7 +330,7 @@ def run(a) -> int:
     finally:
         t_stop = time.monotonic()
         codes = sup.stop(order=STOP_ORDER, timeout_s=1.5)
-        phases = {'stop_s': time.monotonic() - t_stop}
+        phases = {'stop_s': time.monotonic() - t_stop, 'rt_priority': prio}
         if monitor is not None and monitor.started_at is not None:
             phases['graph_up_s'] = monitor.started_at - wall0
         if monitor is not None:
@@ -378,13 +378,14 @@ def _write_summary(run_dir, summary):
 
 def summarize(a, scen, bag, wall, monitor, codes, run_dir, status='ok', phases=None) -> dict:
     """summary.json. `phases`: wall seconds from the launch to the first tick (graph_up_s: the
-    nodes' start-up, discovery, the scenario sent) and of the stop (stop_s)."""
+    nodes' start-up, discovery, the scenario sent) and of the stop (stop_s), and the control
+    path's SCHED_FIFO priority (rt_priority)."""
     from dcm_walking.analysis.metrics import compute_metrics, load_run
     s = {'status': status, 'controller': a.controller, 'mode': a.mode, 'scenario': scen.name,
          'speed_cmd': a.speed if not a.scenario else None,
          'yaw_rate_cmd': a.yaw_rate if not a.scenario else None,
          'duration_s': scen.duration, 'realtime': bool(a.realtime),
-         'rt_priority': getattr(a, 'rt_priority_used', 0), 'sensors': a.sensors or 'params',
+         'rt_priority': 0, 'sensors': a.sensors or 'params',
          'wall_time_s': wall, 'exit_codes': codes, 'bag': bag}
     s.update(phases or {})
     try:
