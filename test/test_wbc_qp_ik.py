@@ -294,6 +294,37 @@ def test_velocity_mode_command_delay_compensation_recovers_the_undelayed_loop(ro
         assert fixed < 1.05 * base, (delay, fixed, base)
 
 
+def test_equality_kkt_solution_is_the_bounded_qps_optimum(robot):
+    """With no joint bound active, eq. (19) is solved exactly from its KKT system, without
+    OSQP: on a synthetic walk from the shipped walking posture (ankles off their stops) every
+    tick takes that path, and its nu equals OSQP's solve of the same bounded QP at tight
+    tolerance 1e-7 (the two IKs get the same measured state each tick)."""
+    seed = (('l_hip_pitch', 0.54), ('r_hip_pitch', 0.54), ('l_knee', -1.04), ('r_knee', -1.04),
+            ('l_ankle_pitch', -0.5), ('r_ankle_pitch', -0.5), ('l_shoulder_roll', 0.35),
+            ('r_shoulder_roll', 0.35), ('l_elbow', 0.5), ('r_elbow', 0.5))
+    q0 = standing_posture(robot, StandingPostureConfig(
+        com_height=0.52, foot_width=0.14, com_x_offset=0.0, torso_pitch=0.3, s_seed=seed))
+    fast = WholeBodyIK(robot, make_cfg('velocity'))
+    ref_ik = WholeBodyIK(robot, make_cfg('velocity', osqp_eps_abs=1e-7, osqp_eps_rel=1e-7,
+                                         osqp_max_iter=100000, osqp_polishing=False))
+    ref_ik._solve_equality_qp = lambda *a: (None, None)     # OSQP on every tick
+    fast.reset(q0)
+    ref_ik.reset(q0)
+    ref = walking_reference(fast, q0, n_steps=3)
+    q, worst, ticks = q0.copy(), 0.0, 300
+    for k in range(ticks):
+        r = ref.sample(k * DT)
+        for ik in (fast, ref_ik):
+            assert ik.set_input(r, q) is None
+            ik.advance()
+        a, b = fast.output(), ref_ik.output()
+        assert a.status == b.status == 'solved'
+        worst = max(worst, float(np.max(np.abs(a.nu - b.nu))))
+        q = pin.integrate(robot.model, q, fast.kin.nu_to_v(q, a.nu) * DT)
+    assert fast.equality_solves == ticks and ref_ik.equality_solves == 0
+    assert worst < 1e-5, worst       # rad/s; OSQP at eps 1e-7 (nu is up to ~1 rad/s)
+
+
 def test_joint_limits_respected_when_posture_asks_beyond(robot, q_stand):
     ik = WholeBodyIK(robot, make_cfg('position'))
     ik.reset(q_stand)
@@ -314,6 +345,7 @@ def test_joint_limits_respected_when_posture_asks_beyond(robot, q_stand):
     s = ik.q[7:]
     assert s[i_el] == pytest.approx(robot.upper[i_el] - 0.01, abs=1e-6)   # at the margin
     assert errors(ik, ik.q, ref)['com'] < 1e-4
+    assert ik.equality_solves < 200      # the ticks at a bound went to OSQP
 
 
 # ------------------------------------------------------------------------------------------

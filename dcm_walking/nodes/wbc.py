@@ -165,6 +165,7 @@ class WbcNode:
         if o is not None:
             pairs += [('qp_status', o.status), ('qp_iterations', o.qp_iterations),
                       ('fallback_count', o.fallback_count), ('rejected_count', o.rejected_count),
+                      ('qp_equality_solves', self.tick.ik.equality_solves),
                       ('failed_tasks', ','.join(o.failed_tasks))]
             pairs += [('residual.%s' % k2, '%.3g' % v) for k2, v in o.task_residuals.items()]
             level = 1 if o.status != 'solved' else 0

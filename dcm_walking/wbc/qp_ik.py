@@ -8,7 +8,9 @@ with v_T* = -K_wT sk(R_T R_T*^T)^vee (eq. (14)), sdot* = -K_s (s - s_d) (eq. (15
 v_C* = xdot* - K_C^p (x - x*) - K_C^i int(x - x*) (eq. after (17)) and
 v_#F* = [p_dot*; omega*] - [K^p e^p + K^i int e^p;  K_w sk(R R*^T)^vee] (eq. (17)).
 
-Solved with OSQP, set up once with a dense sparsity pattern (so the pattern never changes) and
+When no bound of eq. (18) is active, the QP's optimum is that of its equality-constrained part,
+solved exactly from the KKT system (`_solve_equality_qp`; no OSQP call). Otherwise it is solved
+with OSQP, set up once with a dense sparsity pattern (so the pattern never changes) and
 updated every tick (Px, Ax, q, l, u), warm-started. If OSQP does not return `solved`, a relaxed
 QP (hard tasks as heavily weighted soft tasks, only the joint bounds kept) is solved instead;
 the per-task residuals of that solve name the task(s) that could not be met.
@@ -186,6 +188,9 @@ def _check_vec(name, x, n):
     return a, ''
 
 
+_I3 = np.eye(3)
+
+
 def _check_rot(name, R):
     try:
         a = np.asarray(R, dtype=float)
@@ -195,7 +200,13 @@ def _check_rot(name, R):
         return None, '%s has shape %s, expected (3, 3)' % (name, a.shape)
     if not np.all(np.isfinite(a)):
         return None, '%s is not finite' % name
-    if np.max(np.abs(a.T @ a - np.eye(3))) > 1e-6 or np.linalg.det(a) < 0:
+    e = a.T @ a
+    e -= _I3
+    # det(a) = a0 . (a1 x a2), written out (np.linalg.det and np.cross cost ~10 us each here)
+    det = (a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
+           + a[0, 1] * (a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2])
+           + a[0, 2] * (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]))
+    if abs(e).max() > 1e-6 or det < 0:
         return None, '%s is not a rotation matrix' % name
     return a, ''
 
@@ -350,6 +361,8 @@ class WholeBodyIK:
                               failed_tasks=(), tracking_errors={}, fallback_count=0,
                               rejected_count=0, reason='')
         self._qp.warm_start(x=np.zeros(self.n), y=np.zeros(self._nh + self.nc))
+        self._kkt = np.zeros((self.n + self._nh, self.n + self._nh))
+        self._kkt_solves = 0
         # velocity mode: the commands still (partly) in flight after the measured state
         self._sent = collections.deque(maxlen=math.ceil(self.cfg.command_delay_ticks))
 
@@ -449,16 +462,25 @@ class WholeBodyIK:
         lo = np.concatenate([b_hard, lb])
         up = np.concatenate([b_hard, ub])
         qp = self._qp
-        qp.update(Px=H[self._P_r, self._P_c], Ax=self._A[self._A_r, self._A_c], q=g, l=lo, u=up)
-        res = qp.solve(raise_error=False)
-        iters = int(res.info.iter)
-        solver_status = str(res.info.status)
-        x = res.x
-        ok = (x is not None and np.all(np.isfinite(x))
-              and (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
-                   or (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED_INACCURATE
-                       and np.max(np.abs(J_hard @ x - b_hard)) <= cfg.residual_tolerance)))
         status, reason = 'solved', ''
+        x, lam = self._solve_equality_qp(H, g, J_hard, b_hard, lb, ub)
+        if x is not None:
+            # the bounds are inactive: this is the QP's exact optimum (no OSQP call); keep OSQP
+            # warm for the ticks where a bound becomes active
+            iters, solver_status, ok = 0, 'solved (equality KKT)', True
+            self._kkt_solves += 1
+            qp.warm_start(x=x, y=np.concatenate([lam, np.zeros(self.nc)]))
+        else:
+            qp.update(Px=H[self._P_r, self._P_c], Ax=self._A[self._A_r, self._A_c], q=g,
+                      l=lo, u=up)
+            res = qp.solve(raise_error=False)
+            iters = int(res.info.iter)
+            solver_status = str(res.info.status)
+            x = res.x
+            ok = (x is not None and np.all(np.isfinite(x))
+                  and (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
+                       or (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED_INACCURATE
+                           and np.max(np.abs(J_hard @ x - b_hard)) <= cfg.residual_tolerance)))
         if not ok:
             # relaxed QP: hard tasks as heavily weighted soft tasks, only bounds kept
             w = cfg.relaxed_hard_weight
@@ -516,6 +538,42 @@ class WholeBodyIK:
                               failed_tasks=failed, tracking_errors=errors,
                               fallback_count=self._fallbacks, rejected_count=self._rejected,
                               reason=reason)
+
+    def _solve_equality_qp(self, H, g, J_hard, b_hard, lb, ub):
+        """Exact solution of eq. (19) when no joint bound of eq. (18) is active.
+
+        Without the bounds, eq. (19) is an equality-constrained QP (H > 0 by the posture and
+        base regularization terms): its KKT system [[H, J^T], [J, 0]] [nu; lambda] = [-g; b]
+        has one solution when the hard-task Jacobian J has full row rank. If that nu satisfies
+        the bounds, it is the optimum of the bounded QP too (the bounded feasible set is a subset
+        and contains it). Returns (nu, lambda), or (None, None) when a bound is violated or the
+        system is singular or ill-conditioned (the caller then solves the bounded QP with OSQP).
+        """
+        n, nh = self.n, self._nh
+        K = self._kkt
+        K[:n, :n] = H
+        K[:n, n:] = J_hard.T
+        K[n:, :n] = J_hard
+        rhs = np.concatenate([-g, b_hard])
+        try:
+            sol = np.linalg.solve(K, rhs)
+        except np.linalg.LinAlgError:
+            return None, None
+        x = sol[:n]
+        if not np.all(np.isfinite(sol)):
+            return None, None
+        # a near-singular J gives a solution that misses its own equations: not trusted
+        if np.max(np.abs(J_hard @ x - b_hard)) > 1e-9 * (1.0 + np.max(np.abs(b_hard))):
+            return None, None
+        s = x[6:]
+        if np.any(s < lb) or np.any(s > ub):
+            return None, None
+        return x, sol[n:]
+
+    @property
+    def equality_solves(self) -> int:
+        """Ticks solved exactly by the equality-constrained KKT system (bounds inactive)."""
+        return self._kkt_solves
 
     def output(self) -> WbcOutput:
         return self._out
