@@ -238,3 +238,31 @@ def test_is_starting_covers_the_initial_double_support_only():
     lift2 = min(f.lift_off_time for f in p.footsteps() if f.lift_off_time is not None)
     assert lift2 == pytest.approx(first_lift + 0.2)
     assert p.is_starting(1.19) and p.is_starting(lift2 - 0.01) and not p.is_starting(lift2)
+
+
+def test_horizon_extension_never_restarts_a_start_from_standing():
+    """With steps so short that the first plan's cover (t + horizon + the closing step's double
+    support) runs out inside the 0.6 s initial double support, extending the horizon must merge
+    at the first impact, not restart the start: before the fix every extension restarted it
+    (0.21 s steps at 0.7 m/s: the first lift-off moved from 0.6 s to 6 s, the CoM went 0.1 m)."""
+    import dataclasses
+    import os
+    from dcm_walking.nodes.preflight import read_node_config
+    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
+    cp = read_node_config('dcm_walking.nodes.planner', [
+        'test', '--ros-args', '--params-file', os.path.join(root, 'params', 'dcm_walking.yaml')])
+    shipped = cp['planner']
+    fs = dataclasses.replace(shipped.footsteps, min_step_duration=0.21, max_forward_speed=0.76)
+    cfg = dataclasses.replace(shipped, footsteps=fs)
+    w = cp['foot_width'] / 2
+    p = WalkingPlanner(cfg)
+    p.initialize(InitialState(0.0, SolePose(0.0, w, 0.0, 0.0), SolePose(0.0, -w, 0.0, 0.0), (0.0, 0.0)))
+    p.set_goal(0.7, 0.0, 0.0, 0.0)
+    first_lift = p.footsteps()[2].lift_off_time
+    assert first_lift == pytest.approx(fs.initial_double_support_duration)
+    tick(p, 4.0)
+    assert p.footsteps()[2].lift_off_time == first_lift        # the start was kept
+    assert all(t >= first_lift for t in p.merge_times[1:])      # extensions merge at impacts
+    assert p.t_walk_cover >= 4.0 + cfg.horizon
+    s = p.sample(4.0, 1, 0.01)
+    assert s.p_world_com[0, 0] > 0.7 * (4.0 - first_lift) * 0.8  # walking at about 0.7 m/s

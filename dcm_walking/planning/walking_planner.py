@@ -255,18 +255,22 @@ class WalkingPlanner:
         h = self.config.horizon
         while not self._stopped and self._t_walk_cover < t + h:
             t_trig = max(self._t_now, self._t_walk_cover - h)
-            self._replan(self._merge_time(t_trig))
+            # same goal: extend from the next impact, never by restarting a start from standing
+            # (with short steps the cover ran out within the 0.6 s initial double support, and
+            # each extension restarted it: at 0.7 m/s the robot never left the ground)
+            self._replan(self._merge_time(t_trig, restart_start=False))
             changed = True
         return changed
 
     # ---- replanning ----------------------------------------------------------------------
-    def _merge_time(self, t: float) -> float:
+    def _merge_time(self, t: float, restart_start: bool = True) -> float:
         """Next merge point at or after t: t itself if it falls in the initial double support of a
-        start from standing (no step begun yet), else the next impact (DS start), else t (feet
-        down for good: final double support or standing)."""
-        for w0, w1 in self._start_windows:
-            if w0 - 1e-12 <= t < w1:
-                return t
+        start from standing (no step begun yet) and `restart_start` (a new goal), else the next
+        impact (DS start), else t (feet down for good: final double support or standing)."""
+        if restart_start:
+            for w0, w1 in self._start_windows:
+                if w0 - 1e-12 <= t < w1:
+                    return t
         impacts = [f.impact_time for f in self._footprints
                    if f.lift_off_time is not None and f.impact_time >= t - 1e-12]
         return min(impacts) if impacts else t
