@@ -171,8 +171,11 @@ planner:
         # pitch and 0.39 rad of knee, kinematically: scripts/gait_reach.py). Longer steps (0.18 m)
         # fell at 0.45 m/s in position mode; a CoM at 0.53 m (knee nearly straight) within 5 s.
         nominal_step_duration: 0.45 # [s] impact-to-impact
-        min_step_duration: 0.263    # with duration_candidates 24 the grid is the 0.32-0.7 s grid of 21 (19 ms
-                                    # apart) plus three faster values: below 0.5 m/s the steps stay the same
+        min_step_duration: 0.206    # with duration_candidates 27 the grid is the 0.32-0.7 s grid of 21 (19 ms
+                                    # apart) plus six faster values (0.206-0.301 s): below 0.5 m/s the steps stay
+                                    # the same, and up to 0.6 m/s they are the ones of the 0.263 s grid before;
+                                    # 0.206 s steps reach 0.777 m/s (instantaneous/velocity walks 0.70 in Table I
+                                    # with them, 0.65 with 0.263 s: docs/results.md)
         max_step_duration: 0.7
         double_support_ratio: 0.2   # DS share of each step (0.3 -> 0.2: slower swing in the same step time; at
                                     # 0.3 m/s, 3 seeds each, instantaneous/position 0.265 -> 0.275 m/s mean speed)
@@ -184,13 +187,15 @@ planner:
         max_step_width: 0.22
         max_yaw_change: 0.31        # [rad]
         first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
-        max_forward_speed: 0.60     # [m/s] goals beyond are saturated (warning); <= max_step_length / min_step_duration
-                                    # (0.608), the fastest the step bounds above can walk. The position
-                                    # variants lower it to what they walk (params/variants/)
+        max_forward_speed: 0.60     # [m/s] goals beyond are saturated (warning). The step bounds above reach
+                                    # max_step_length / min_step_duration = 0.777 m/s (what Table I measures:
+                                    # params/table1.yaml); 0.60 is the speed the random goal timelines were walked
+                                    # at (stops and reversals from top speed). The position variants lower it to
+                                    # what they walk (params/variants/)
         max_backward_speed: 0.10
         max_lateral_speed: 0.05
         max_yaw_rate: 0.35          # [rad/s]
-        duration_candidates: 24     # impact-time grid over [min, max]_step_duration (see min_step_duration)
+        duration_candidates: 27     # impact-time grid over [min, max]_step_duration (see min_step_duration)
       dcm:
         com_height: 0.52            # [m] = posture.com_height
         gravity: 9.81

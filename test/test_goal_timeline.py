@@ -49,7 +49,17 @@ def test_architecture_limits_layer_the_variant_over_the_base_file():
 
 
 def test_table1_overlay_lifts_the_forward_limit_to_the_gait_reach():
-    """benchmark.py table1 adds params/table1.yaml: every row measured up to the base file's limit."""
-    lim = GoalLimits.from_params(*architecture_files('predictive', 'position'),
-                                 os.path.join(ROOT, 'params', 'table1.yaml'))
-    assert lim == LIMITS
+    """benchmark.py table1 adds params/table1.yaml: every row is measured up to the reach of the
+    base file's step bounds (max_step_length / min_step_duration), above every variant's limit."""
+    import yaml
+    with open(os.path.join(ROOT, 'params', 'dcm_walking.yaml')) as f:
+        fs = yaml.safe_load(f)['planner']['ros__parameters']['plan']['footsteps']
+    reach = fs['max_step_length'] / fs['min_step_duration']
+    table1 = os.path.join(ROOT, 'params', 'table1.yaml')
+    for c in ('instantaneous', 'predictive'):
+        for m in ('position', 'velocity'):
+            lim = GoalLimits.from_params(*architecture_files(c, m), table1)
+            assert reach - 0.01 <= lim.max_forward_speed <= reach
+            assert lim.max_forward_speed > GoalLimits.for_architecture(c, m).max_forward_speed
+            assert (lim.max_backward_speed, lim.max_lateral_speed, lim.max_yaw_rate) == (
+                LIMITS.max_backward_speed, LIMITS.max_lateral_speed, LIMITS.max_yaw_rate)
