@@ -336,3 +336,10 @@ dcm_controller:
                                       # (0.034 -> 0.018 m at 0.15 m/s) - it removes the ringing after impacts
                                       # and the 0.15 rad/s quantization noise of finite-difference velocities
       joint_velocity_cutoff_hz: 10.0
+      com_filter:                   # Kalman filter of the planar CoM on the LIPM, eq. (3), with the measured ZMP as
+                                    # input (estimation/com_filter.py; beyond the paper): smooths the CoM velocity of
+                                    # the DCM without a low-pass's lag
+        enabled: false
+        acc_noise: 1.0              # [m/s^2] std of the CoM acceleration the LIPM does not model
+        pos_noise: 0.002            # [m] std of the kinematic CoM position
+        vel_noise: 0.05             # [m/s] std of the kinematic CoM velocity

@@ -28,6 +28,19 @@ def _pair(P, name):
     return pair_value(name, P.floats(name))
 
 
+def _com_filter(P, common):
+    """LipmComFilterConfig from `estimation.com_filter.*`, or None when it is off."""
+    from dcm_walking.control.lipm import lipm_omega
+    from dcm_walking.estimation.com_filter import LipmComFilterConfig
+    enabled = P.bool('estimation.com_filter.enabled')
+    cfg = LipmComFilterConfig(dt=common['dt'],
+                              omega=lipm_omega(common['com_height'], common['gravity']),
+                              acc_noise=P.float('estimation.com_filter.acc_noise'),
+                              pos_noise=P.float('estimation.com_filter.pos_noise'),
+                              vel_noise=P.float('estimation.com_filter.vel_noise'))
+    return cfg if enabled else None
+
+
 def pipeline_config(P, lockstep: bool) -> PipelineConfig:
     """PipelineConfig (DCM law eq. (7) or (9)-(12), ZMP-CoM eq. (13), estimation) from the
     parameters of section `dcm_controller`. lockstep: the MPC gets no wall-clock time limit
@@ -74,7 +87,8 @@ def pipeline_config(P, lockstep: bool) -> PipelineConfig:
                                frozen_ticks=P.int('estimation.frozen_ticks'),
                                compensate_foot_mass=P.bool('estimation.compensate_foot_mass')),
         filter_joint_velocities=P.bool('estimation.filter_joint_velocities'),
-        joint_velocity_cutoff_hz=P.float('estimation.joint_velocity_cutoff_hz'), **common)
+        joint_velocity_cutoff_hz=P.float('estimation.joint_velocity_cutoff_hz'),
+        com_filter=_com_filter(P, common), **common)
     return PipelineConfig(dcm_controller=P.choice('controller', ('instantaneous', 'predictive')),
                            instantaneous=inst, mpc=mpc, zmp_com=zc, estimator=est,
                            com_reference_source=P.choice('com_reference_source',

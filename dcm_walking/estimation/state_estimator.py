@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from dcm_walking.control.lipm import lipm_omega
+from dcm_walking.estimation.com_filter import LipmComFilter, LipmComFilterConfig
 from dcm_walking.estimation.legged_odometry import (BaseEstimate, LeggedOdometry,
                                                      LeggedOdometryConfig)
 from dcm_walking.estimation.zmp import ZmpEstimate, ZmpEstimator, ZmpEstimatorConfig
@@ -35,6 +36,9 @@ class StateEstimatorConfig:
     zmp: ZmpEstimatorConfig
     filter_joint_velocities: bool      #: first-order low-pass of sdot (paper: off)
     joint_velocity_cutoff_hz: float    #: cutoff of that filter [Hz], 0 < f < 1/(2 dt)
+    #: LIPM Kalman filter of the planar CoM with the measured ZMP as input (com_filter.py);
+    #: None: the kinematic CoM and velocity as they are (the paper)
+    com_filter: Optional[LipmComFilterConfig] = None
 
     def __post_init__(self):
         if not (np.isfinite(self.dt) and self.dt > 0):
@@ -53,6 +57,12 @@ class StateEstimatorConfig:
         if not (np.isfinite(fc) and 0 < fc < 0.5 / self.dt):
             raise ValueError('joint_velocity_cutoff_hz must be in (0, %g) (Nyquist), got %r'
                              % (0.5 / self.dt, fc))
+        if self.com_filter is not None:
+            if not isinstance(self.com_filter, LipmComFilterConfig):
+                raise ValueError('com_filter must be a LipmComFilterConfig or None')
+            if abs(self.com_filter.dt - self.dt) > 1e-12 or \
+                    abs(self.com_filter.omega - lipm_omega(self.com_height, self.gravity)) > 1e-9:
+                raise ValueError('com_filter.dt / omega differ from the estimator\'s')
 
 
 @dataclass
@@ -104,6 +114,7 @@ class StateEstimator:
         self._sdot_f = None
         self._out = None
         self.rejected_count = 0
+        self.com_filter = None if config.com_filter is None else LipmComFilter(config.com_filter)
 
     # initialization delegates to the odometry
     def reset_from_base(self, s, T_world_base: pin.SE3, stance: str) -> None:
@@ -115,6 +126,8 @@ class StateEstimator:
         self._reset_common()
 
     def _reset_common(self) -> None:
+        if self.com_filter is not None:
+            self.com_filter.reset()
         self._sdot_f = None
         self._out = None
         self.zmp.reset()
@@ -191,6 +204,14 @@ class StateEstimator:
         com_b = odo.data.com[0]
         p_com = T_wb.act(com_b)
         v_com = T_wb.rotation @ (Jcom @ v)
+        if self.com_filter is not None:
+            from dcm_walking.estimation.zmp import ZmpValidity
+            r = z.p_world_zmp[:2] if z.validity == ZmpValidity.OK else None
+            self.com_filter.set_input(p_com[:2], v_com[:2], r)
+            self.com_filter.advance()
+            p_xy, v_xy = self.com_filter.output()
+            p_com = np.array([p_xy[0], p_xy[1], p_com[2]])
+            v_com = np.array([v_xy[0], v_xy[1], v_com[2]])
         xi = p_com[:2] + v_com[:2] / self.omega
         self._out = StateEstimate(base=base, p_world_com=p_com, v_world_com=v_com, xi=xi,
                                   zmp=z, T_world_lsole=Tl, T_world_rsole=Tr, sdot_used=sdot)
