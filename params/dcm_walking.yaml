@@ -338,8 +338,10 @@ dcm_controller:
       joint_velocity_cutoff_hz: 10.0
       com_filter:                   # Kalman filter of the planar CoM on the LIPM, eq. (3), with the measured ZMP as
                                     # input (estimation/com_filter.py; beyond the paper): smooths the CoM velocity of
-                                    # the DCM without a low-pass's lag
-        enabled: false
+                                    # the DCM without a low-pass's lag. On (2026-12-21): predictive/position walked
+                                    # 0.35 m/s on seeds 0 1 2 (fell at 4.3 s on seed 1 without), predictive/velocity
+                                    # 0.55 and 0.65 (0.60 fell before), with no MPC slack tick; docs/results.md
+        enabled: true
         acc_noise: 1.0              # [m/s^2] std of the CoM acceleration the LIPM does not model
         pos_noise: 0.002            # [m] std of the kinematic CoM position
         vel_noise: 0.05             # [m/s] std of the kinematic CoM velocity
