@@ -6,6 +6,11 @@
 dcm_controller:
   ros__parameters:
     controller: instantaneous
+    estimation:
+      com_filter:
+        # the one variant without the LIPM CoM filter: Table I over seeds 0 1 2 (2026-12-21) walked 0.45 m/s
+        # without it (ad3f540) and 0.40 with it (0.425 fell on seed 2; 43405ff); the three others gain with it
+        enabled: false
 planner:
   ros__parameters:
     plan:
