@@ -10,8 +10,10 @@ from __future__ import annotations
 
 from dcm_walking.control.dcm_instantaneous import DcmInstantaneousConfig
 from dcm_walking.control.dcm_mpc import DcmMpcConfig
+from dcm_walking.control.lipm import lipm_omega
 from dcm_walking.control.pipeline import PipelineConfig
 from dcm_walking.control.zmp_com import ZmpComConfig
+from dcm_walking.estimation.com_filter import LipmComFilterConfig
 from dcm_walking.estimation.legged_odometry import LeggedOdometryConfig
 from dcm_walking.estimation.state_estimator import StateEstimatorConfig
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig
@@ -30,8 +32,6 @@ def _pair(P, name):
 
 def _com_filter(P, common):
     """LipmComFilterConfig from `estimation.com_filter.*`, or None when it is off."""
-    from dcm_walking.control.lipm import lipm_omega
-    from dcm_walking.estimation.com_filter import LipmComFilterConfig
     enabled = P.bool('estimation.com_filter.enabled')
     cfg = LipmComFilterConfig(dt=common['dt'],
                               omega=lipm_omega(common['com_height'], common['gravity']),

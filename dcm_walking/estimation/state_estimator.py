@@ -21,7 +21,7 @@ from dcm_walking.control.lipm import lipm_omega
 from dcm_walking.estimation.com_filter import LipmComFilter, LipmComFilterConfig
 from dcm_walking.estimation.legged_odometry import (BaseEstimate, LeggedOdometry,
                                                      LeggedOdometryConfig)
-from dcm_walking.estimation.zmp import ZmpEstimate, ZmpEstimator, ZmpEstimatorConfig
+from dcm_walking.estimation.zmp import ZmpEstimate, ZmpEstimator, ZmpEstimatorConfig, ZmpValidity
 from dcm_walking.robot import icub
 
 
@@ -205,7 +205,6 @@ class StateEstimator:
         p_com = T_wb.act(com_b)
         v_com = T_wb.rotation @ (Jcom @ v)
         if self.com_filter is not None:
-            from dcm_walking.estimation.zmp import ZmpValidity
             r = z.p_world_zmp[:2] if z.validity == ZmpValidity.OK else None
             self.com_filter.set_input(p_com[:2], v_com[:2], r)
             self.com_filter.advance()

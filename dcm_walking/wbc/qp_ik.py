@@ -458,9 +458,6 @@ class WholeBodyIK:
         lb, ub = self.bounds.bounds(q[7:][self.jidx])                               # eq. (18)
         H, g, J_hard, b_hard = assemble_qp(rows, self.n)                       # eq. (14), (16)
         n = self.n
-        self._A[:self._nh] = J_hard
-        lo = np.concatenate([b_hard, lb])
-        up = np.concatenate([b_hard, ub])
         qp = self._qp
         status, reason = 'solved', ''
         x, lam = self._solve_equality_qp(H, g, J_hard, b_hard, lb, ub)
@@ -471,6 +468,10 @@ class WholeBodyIK:
             self._kkt_solves += 1
             qp.warm_start(x=x, y=np.concatenate([lam, np.zeros(self.nc)]))
         else:
+            # the bounded QP (only assembled for OSQP when the exact path does not apply)
+            self._A[:self._nh] = J_hard
+            lo = np.concatenate([b_hard, lb])
+            up = np.concatenate([b_hard, ub])
             qp.update(Px=H[self._P_r, self._P_c], Ax=self._A[self._A_r, self._A_c], q=g,
                       l=lo, u=up)
             res = qp.solve(raise_error=False)
