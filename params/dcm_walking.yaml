@@ -106,6 +106,8 @@ recorder:
     compression: zstd               # zstd | none (per chunk)
     history_depth: 1000             # reader history per topic (at least the contract's depth): a recorder that
                                     # falls behind on a loaded machine must not lose reliable samples
+    poll_period_s: 0.02             # [s] wall time between the batches that empty the readers (no executor: one
+                                    # callback per message cost as much CPU as a controller; docs/performance.md)
     tf_period_s: 0.02               # [s] sim time between the /tf messages the recorder writes from the states
     markers:                        # /walking/markers (made and published by the recorder, when recorded)
       period_s: 0.5                 # [s] sim time between MarkerArrays (each ~0.4 ms to build and encode)

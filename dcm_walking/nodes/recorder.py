@@ -19,6 +19,12 @@ the same stamp (dcm_walking/messages/tf.py), so every bag shows the robot walkin
 whether or not the live /tf exists. /walking/markers is made here too, from the recorded
 /walking/measured and /walking/footsteps (dcm_walking/messages/markers.py): written into the bag and
 published live.
+
+Reading: the node is never spun. Every poll_period_s the recorder empties its readers in one batch
+(ros.take_all) and writes the batch in order of arrival, each message with its middleware receive
+time as the bag's log time (what rosbag2 records too). Through the executor, one callback per
+message, the recorder cost as much CPU as a controller (docs/performance.md). So the node offers no
+parameter services: its parameters are read-only for the life of the run anyway.
 """
 from __future__ import annotations
 
@@ -36,14 +42,14 @@ from dcm_walking.nodes.recorder_io import (GATE_TOPIC, MADE_HERE, NODE_NAME, TF_
                                           expected_writers, read_config)
 from dcm_walking.messages.tf import TfFromStates, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
-from dcm_walking.ros import Node, get_message, spin, spin_once
+from dcm_walking.ros import Node, get_message, ok, take_all
 
 
 class Recorder:
     def __init__(self):
-        self.node = Node('recorder')
-        bag_path, topics, flush, compression, depth, tf_period, robot_name, mk, wait = load_config(
-            read_config, self.node)
+        self.node = Node('recorder', start_parameter_services=False)
+        (bag_path, topics, flush, compression, depth, self._poll_s, tf_period, robot_name, mk,
+         wait) = load_config(read_config, self.node)
         spec = contract.load()
         if os.path.exists(bag_path):
             raise ValueError('recorder: bag_path %s exists already; refusing to overwrite' % bag_path)
@@ -56,7 +62,7 @@ class Recorder:
             self.markers = markers.MarkersFromTopics(mk)
             self.p_markers = pub(self.node, MarkerArray, markers.TOPIC)
         self._spec, self._depth, self._topics = spec, depth, topics
-        self._subs = {}
+        self._subs, self._writers = {}, {}
         for t in topics:
             self.writer.add_topic(t, spec[t].type, spec[t].qos)
             if t not in MADE_HERE and t != GATE_TOPIC:
@@ -66,9 +72,9 @@ class Recorder:
         # the gate topic itself is subscribed after the wait
         self._expected = {t: n for t, n in expected_writers(spec, topics, wait[0]).items() if t != GATE_TOPIC}
         self._wait_end = time.monotonic() + wait[1]
-        self._gate_timer = None
+        self._gate_pending = False
         if GATE_TOPIC in topics and wait[1] > 0 and self._expected:
-            self._gate_timer = self.node.create_timer(0.01, self._open_gate)
+            self._gate_pending = True       # checked at every poll (run())
             self.node.get_logger().info('startup: waiting for the writers of %s (%s) before %s'
                                         % (', '.join(sorted(self._expected)), ', '.join(wait[0]), GATE_TOPIC))
         else:
@@ -79,8 +85,9 @@ class Recorder:
         # deep reader history: with the contract's depth (5 for /joint_states) a recorder that
         # falls behind for a few ticks on a loaded machine loses reliable samples
         spec = self._spec[t]
-        self._subs[t] = self.node.create_subscription(
-            get_message(spec.type), t, self._make_cb(t, spec.type), deep_qos(t, self._depth), raw=True)
+        self._writers[t] = self._make_writer(t, spec.type)
+        self._subs[t] = self.node.create_subscription(   # taken by poll(), never by an executor
+            get_message(spec.type), t, lambda _m: None, deep_qos(t, self._depth), raw=True)
 
     def _unmatched(self) -> dict:
         """{topic: (matched, expected)} of the readers that have not matched their writers yet."""
@@ -94,13 +101,11 @@ class Recorder:
     def _open_gate(self):
         """Subscribe the gate topic once every other reader has matched its writers (or on timeout),
         so that the bridge's start barrier also means: the recorder loses nothing of tick 0."""
-        if self._gate_timer is not None:
+        if self._gate_pending:
             missing = self._unmatched()
             if missing and time.monotonic() < self._wait_end:
                 return
-            self._gate_timer.cancel()
-            self.node.destroy_timer(self._gate_timer)
-            self._gate_timer = None
+            self._gate_pending = False
             if missing:
                 self.node.get_logger().warn(
                     'startup: writers still unmatched after startup_wait.timeout_s (messages they '
@@ -110,20 +115,21 @@ class Recorder:
             self._subscribe(GATE_TOPIC)
         self.node.get_logger().info('recording %d topics to %s' % (len(self._topics), self.writer.path))
 
-    def _tf_input(self, key, raw: bytes):
+    def _tf_input(self, key, raw: bytes, t_log: int):
         data = self.tf.put(key, raw)
         if data is not None:
-            self.writer.write('/tf', data, time.time_ns())
+            self.writer.write('/tf', data, t_log)
             self.counts['/tf'] = self.counts.get('/tf', 0) + 1
 
-    def _markers_input(self, topic, raw: bytes):
+    def _markers_input(self, topic, raw: bytes, t_log: int):
         out = self.markers.put(topic, raw)
         if out is not None:
-            self.writer.write(markers.TOPIC, out[1], time.time_ns())
+            self.writer.write(markers.TOPIC, out[1], t_log)
             self.p_markers.publish(out[1])
             self.counts[markers.TOPIC] = self.counts.get(markers.TOPIC, 0) + 1
 
-    def _make_cb(self, topic, type_name):
+    def _make_writer(self, topic, type_name):
+        """write(data, t_log): one received message into the bag (and into /tf, markers)."""
         write = self.writer.write
         # rmw_fastrtps may hand over 4 bytes per empty 8-byte sequence past the message's end
         # (e.g. JointState effort=[]); rosbags refuses those, so cut them (bag/cdr.py)
@@ -131,28 +137,44 @@ class Recorder:
         tf_key = TF_SOURCES.get(topic) if self.tf is not None else None
         to_markers = self.markers is not None and topic in markers.SOURCES
 
-        def cb(data):
+        def write_one(data, t_log: int):
             data = normalize(bytes(data))
-            write(topic, data, time.time_ns())
+            write(topic, data, t_log)
             if tf_key is not None:
-                self._tf_input(tf_key, data)
+                self._tf_input(tf_key, data, t_log)
             if to_markers:
-                self._markers_input(topic, data)
+                self._markers_input(topic, data, t_log)
             self.counts[topic] = self.counts.get(topic, 0) + 1
-        return cb
+        return write_one
 
-    def drain(self, max_s: float = 5.0, idle_slices: int = 3) -> None:
+    def poll(self) -> int:
+        """One batch: every message the readers hold, written in order of arrival (receive time;
+        a topic's own order is kept on ties). Returns how many."""
+        batch = []
+        for t, s in list(self._subs.items()):
+            batch.extend((t_rx, t, data) for data, t_rx in take_all(s))
+        batch.sort(key=lambda b: b[0])
+        for t_rx, t, data in batch:
+            self._writers[t](data, t_rx)
+        return len(batch)
+
+    def drain(self, max_s: float = 5.0, idle_polls: int = 3) -> None:
         """After a stop request: take what the middleware still holds (a recorder that fell
-        behind on a loaded machine had hundreds of messages queued), until `idle_slices` empty
-        50 ms waits in a row or max_s."""
+        behind on a loaded machine had hundreds of messages queued), until `idle_polls` empty
+        polls 50 ms apart in a row, or max_s."""
         t_end, idle = time.monotonic() + max_s, 0
-        while idle < idle_slices and time.monotonic() < t_end:
-            n0 = sum(self.counts.values())
-            spin_once(self.node, timeout_sec=0.05)
-            idle = idle + 1 if sum(self.counts.values()) == n0 else 0
+        while idle < idle_polls and time.monotonic() < t_end:
+            idle = 0 if self.poll() else idle + 1
+            time.sleep(0.05)
 
     def run(self):
-        spin(self.node)       # until the stop request
+        """Poll every poll_period_s until the stop request, then drain."""
+        while ok():
+            t0 = time.monotonic()
+            if self._gate_pending:
+                self._open_gate()
+            self.poll()
+            time.sleep(max(0.0, self._poll_s - (time.monotonic() - t0)))
         self.drain()
 
     def close(self):

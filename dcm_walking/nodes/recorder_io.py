@@ -6,6 +6,7 @@ waits for at start-up; ROS-side, no rclpy node.
   flush_period_s (float)  longest time a message waits in memory before it is on disk
   compression (str)       zstd | none (per chunk, readable by Foxglove)
   history_depth (int)     reader history per topic
+  poll_period_s (float)   the readers are emptied in one batch this often (wall time)
   tf_period_s (float)     /tf written into the bag every this much sim time (from the states)
   robot_name (str)        URDF of the /tf links
   markers.*               /walking/markers: period_s, history_s, sample_period_s, line_width
@@ -41,6 +42,7 @@ def read_config(P: Params):
     flush = P.float('flush_period_s')
     compression = P.choice('compression', ('zstd', 'none'))
     depth = P.int('history_depth')
+    poll = P.float('poll_period_s')
     tf_period = P.float('tf_period_s')
     robot_name = P.str('robot_name')
     mk = MarkersConfig(period_s=P.float('markers.period_s'), history_s=P.float('markers.history_s'),
@@ -61,13 +63,16 @@ def read_config(P: Params):
         raise ValueError('flush_period_s must be > 0')
     if depth < 1:
         raise ValueError('history_depth must be >= 1, got %d' % depth)
+    if not (0 < poll <= 0.5):
+        raise ValueError('poll_period_s must be in (0, 0.5] s, got %r' % poll)
     if not tf_period > 0:
         raise ValueError('tf_period_s must be > 0, got %r' % tf_period)
     if not (wait_timeout >= 0 and math.isfinite(wait_timeout)):
         raise ValueError('startup_wait.timeout_s must be finite and >= 0, got %r' % wait_timeout)
     _needs('/tf', topics, TF_SOURCES)
     _needs(markers.TOPIC, topics, markers.SOURCES)
-    return bag_path, topics, flush, compression, depth, tf_period, robot_name, mk, (wait_nodes, wait_timeout)
+    return (bag_path, topics, flush, compression, depth, poll, tf_period, robot_name, mk,
+            (wait_nodes, wait_timeout))
 
 
 def expected_writers(spec, topics, nodes) -> dict:

@@ -35,7 +35,7 @@ __all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'N
            'to_rclpy_qos', 'from_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
            'install_stop_signals', 'full_name', 'wait_acked', 'deserialize_message',
-           'local_discovery_default', 'fast_acks_default']
+           'local_discovery_default', 'fast_acks_default', 'take_all']
 
 _state = {'args': RosArgs(), 'stop': False}
 
@@ -110,6 +110,24 @@ def _executor(node, executor):
         node._dw_executor = ex
         ex.add_node(node)
     return ex
+
+
+def take_all(subscription, limit: int = 100000) -> list:
+    """Every message `subscription` holds now, as [(message, received_timestamp [ns, system
+    clock]), ...] in arrival order, taken without an executor (its callback is not called).
+
+    For the readers that need no low latency (the recorder, walk.py's monitor), on a node that is
+    never spun: a batch every few tens of ms costs about 15 us per message, against 65-80 us through
+    the EventsExecutor's one-callback-per-message path (docs/performance.md)."""
+    out = []
+    h = subscription.handle
+    with h:
+        for _ in range(limit):
+            r = h.take_message(subscription.msg_type, subscription.raw)
+            if r is None:
+                break
+            out.append((r[0], r[1]['received_timestamp']))
+    return out
 
 
 def use_shared_executor() -> None:

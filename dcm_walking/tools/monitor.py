@@ -1,4 +1,9 @@
-"""The orchestrator's own node: sends the scenario, follows the run (sim time, fall, distance)."""
+"""The orchestrator's own node: sends the scenario, follows the run (sim time, fall, distance).
+
+Its node is never spun: spin() empties the two readers in one batch (ros.take_all) and sleeps
+until the next batch, about 20 per second. One callback per message (4 /diagnostics and one
+/ground_truth/odom every tick) cost it about as much CPU as a controller on this 2-core machine
+(docs/performance.md)."""
 from __future__ import annotations
 
 import math
@@ -6,7 +11,7 @@ import time
 
 from dcm_walking.bag.cdr import SerdeError, deserialize_cdr_lenient
 from dcm_walking.messages.common import NS, pub, set_stamp, sub
-from dcm_walking.ros import Node, ok, spin_once, wait_acked
+from dcm_walking.ros import Node, ok, take_all, wait_acked
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
@@ -59,17 +64,24 @@ def odom_stamp_xy(raw) -> tuple:
     return m.header.stamp.sec * NS + m.header.stamp.nanosec, p.x, p.y
 
 
+def _taken_by_poll(_msg) -> None:
+    """The callback of a reader that RunMonitor.poll empties (never called: no executor)."""
+
+
 class RunMonitor:
     def __init__(self, scenario, quiet: bool = False):
         self.scenario = scenario
-        self.node = Node('walk')
+        self.node = Node('walk', start_parameter_services=False)   # never spun (take_all)
         self.p_goal = pub(self.node, TwistStamped, '/walking/cmd_vel')
         self.p_push = pub(self.node, WrenchStamped, '/sim/push')
         self.p_pose = pub(self.node, PoseStamped, '/walking/goal_pose')
         # raw CDR read with rosbags (13 / 20 us per odometry / diagnostics message against 43 / 25 us
         # for rclpy's rosidl objects; six of them every tick)
-        sub(self.node, DiagnosticArray, '/diagnostics', self._on_diag, raw=True)
-        sub(self.node, Odometry, '/ground_truth/odom', self._on_odom, raw=True)
+        # deep readers: a batch holds up to 50 ms of a fast lockstep run (4 + 1 per tick)
+        self._readers = [(sub(self.node, DiagnosticArray, '/diagnostics', _taken_by_poll, raw=True, min_depth=1000),
+                          self._on_diag),
+                         (sub(self.node, Odometry, '/ground_truth/odom', _taken_by_poll, raw=True, min_depth=200),
+                          self._on_odom)]
         self.sim_time = 0.0
         self.fall_time = None
         self.x0 = None
@@ -88,7 +100,7 @@ class RunMonitor:
         /joint_states (the simulator's start barrier counts this subscriber)."""
         t_end = time.monotonic() + timeout_s
         while time.monotonic() < t_end and ok():
-            spin_once(self.node, timeout_sec=0.05)
+            time.sleep(0.05)
             if sup.dead() is not None:
                 return False
             if (self.p_goal.get_subscription_count() >= 2 and self.p_push.get_subscription_count() >= 2
@@ -106,12 +118,23 @@ class RunMonitor:
         wait_acked(self.p_goal, 5.0)
         wait_acked(self.p_pose, 5.0)
         wait_acked(self.p_push, 5.0)
-        sub(self.node, JointState, '/joint_states', lambda m: None, raw=True)   # a start-barrier token
+        # a start-barrier token (the bridge counts the readers of /joint_states); never read: its
+        # keep-last history just holds the latest few
+        sub(self.node, JointState, '/joint_states', _taken_by_poll, raw=True)
         self._wall0 = self.started_at = time.monotonic()
         self._start_progress()
         return True
 
     # -- following the run ------------------------------------------------------------------
+    def poll(self) -> int:
+        """Every message the readers hold, handed to _on_diag / _on_odom. Returns how many."""
+        n = 0
+        for reader, handle in self._readers:
+            for raw, _t_rx in take_all(reader):
+                handle(raw)
+                n += 1
+        return n
+
     def _on_diag(self, raw):
         try:
             t_ns, statuses = diag_statuses(raw)
@@ -142,18 +165,23 @@ class RunMonitor:
         t_end = time.monotonic() + timeout_s
         done = False
         while time.monotonic() < t_end and ok():
+            self.poll()
             if all(self.diag_time.get(n, -1.0) >= t - 1e-9 for n in nodes):
                 done = True
                 break
-            spin_once(self.node, timeout_sec=0.05)
+            time.sleep(0.02)
         t_grace = time.monotonic() + grace_s
         while time.monotonic() < t_grace and ok():
-            spin_once(self.node, timeout_sec=0.05)
+            self.poll()
+            time.sleep(0.05)
         return done
 
-    def spin(self, timeout_s: float):
-        spin_once(self.node, timeout_sec=timeout_s)
+    def spin(self, period_s: float):
+        """One batch of messages, then sleep for the rest of period_s."""
+        t0 = time.monotonic()
+        self.poll()
         self._update_progress()
+        time.sleep(max(0.0, period_s - (time.monotonic() - t0)))
 
     def _start_progress(self):
         if self.quiet:
