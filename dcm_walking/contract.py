@@ -48,11 +48,21 @@ class TopicSpec:
     fields: dict = field(default_factory=dict)
 
 
+#: libyaml's SafeLoader where PyYAML has it (10x faster: each node process parses the contract and
+#: its params files at start-up, beside five others on 2 cores), else the pure-Python one
+SafeLoader = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
+
+def safe_load(stream):
+    """yaml.safe_load with SafeLoader."""
+    return yaml.load(stream, Loader=SafeLoader)
+
+
 @functools.lru_cache(maxsize=1)
 def load() -> dict:
     """Return {topic_name: TopicSpec}."""
     with open(_contract_path()) as f:
-        doc = yaml.safe_load(f)
+        doc = safe_load(f)
     profiles = doc['qos_profiles']
     out = {}
     for name, t in doc['topics'].items():

@@ -10,6 +10,8 @@ from typing import Any, Iterable, Mapping
 
 import yaml
 
+from dcm_walking.contract import safe_load
+
 ROSBAG2_VERSION = 9
 STORAGE_IDENTIFIER = 'mcap'
 ROS_DISTRO = 'jazzy'
@@ -74,7 +76,7 @@ def qos_profiles(q: Any) -> list:
     if q is None:
         return [qos_profile({})]
     if isinstance(q, str):
-        loaded = yaml.safe_load(q) if q.strip() else []
+        loaded = safe_load(q) if q.strip() else []
         return [qos_profile(x) for x in (loaded or [])]
     if isinstance(q, (list, tuple)):
         return [qos_profile(x) for x in q]
@@ -165,7 +167,7 @@ def read_metadata(bag_dir: str) -> dict | None:
         return None
     try:
         with open(path, encoding='utf-8') as f:
-            doc = yaml.safe_load(f)
+            doc = safe_load(f)
         return doc.get('rosbag2_bagfile_information') if isinstance(doc, dict) else None
     except (OSError, yaml.YAMLError):
         return None

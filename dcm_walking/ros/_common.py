@@ -60,9 +60,8 @@ class QoSProfile:
 
 
 def _profiles():
-    import yaml
     with open(contract._contract_path()) as f:
-        doc = yaml.safe_load(f)
+        doc = contract.safe_load(f)
     return {k: QoSProfile(depth=int(v['depth']), reliability=v['reliability'],
                           durability=v['durability'], history=v['history'])
             for k, v in doc['qos_profiles'].items()}

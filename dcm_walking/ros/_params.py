@@ -100,8 +100,8 @@ def check_value(v, ptype: str) -> Any:
 
 
 # ------------------------------------------------------------------------- YAML like rcl
-class _Loader(yaml.SafeLoader):
-    """SafeLoader whose float rule also takes '1e3' (rcl parses it as a double; YAML 1.1 not)."""
+class _Loader(getattr(yaml, 'CSafeLoader', yaml.SafeLoader)):
+    """SafeLoader (libyaml's where PyYAML has it) whose float rule also takes '1e3' (rcl parses it as a double; YAML 1.1 not)."""
 
 
 _Loader.add_implicit_resolver(

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
+from dcm_walking.contract import safe_load
+
 from dcm_walking.errors import ConfigError
 
 KINDS = ('forward', 'backward', 'sideways', 'turning', 'stop_from_top', 'reverse', 'stop')
@@ -38,7 +40,7 @@ class GoalLimits:
         got = {}
         for path in paths:
             with open(path) as f:
-                d = yaml.safe_load(f) or {}
+                d = safe_load(f) or {}
             fs = (((d.get('planner') or {}).get('ros__parameters') or {}).get('plan') or {}).get('footsteps') or {}
             got.update({k: float(fs[k]) for k in keys if k in fs})
         missing = [k for k in keys if k not in got]

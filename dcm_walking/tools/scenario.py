@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 
 import yaml
 
+from dcm_walking.contract import safe_load
+
 
 class ScenarioError(ValueError):
     pass
@@ -132,7 +134,7 @@ def parse(doc: dict, source: str = '<scenario>') -> Scenario:
 def load(path: str) -> Scenario:
     try:
         with open(path) as f:
-            doc = yaml.safe_load(f)
+            doc = safe_load(f)
     except OSError as e:
         raise ScenarioError('cannot read scenario %s: %s' % (path, e.strerror)) from None
     except yaml.YAMLError as e:
