@@ -136,6 +136,9 @@ planner:
       max_deceleration: [0.4, 0.1, 0.5]   # the same while a goal's magnitude decreases. 0.25 forward was tried
                                           # against falls in stops from 0.6 m/s: 5 of 40 velocity-row timelines
                                           # fell instead of 2 (docs/results.md#goal-timelines)
+      hold_in_start: true           # no acceleration in the initial double support of a start from standing: the first
+                                    # steps at the goal the start began with (false: each replan restarted that double
+                                    # support, and a 0.75 m/s start left the ground only at the full goal)
     step_adjustment:
       # DCM step adjustment (planning/step_adjustment.py; beyond the paper): at each reference tick in a
       # swing, the landing (and every later footstep) moves by the DCM error predicted at the end of the

@@ -57,6 +57,7 @@ def read_config(P: Params) -> dict:
         goal_ramp=P.bool('goal_ramp.enabled'),
         goal_max_acceleration=P.floats('goal_ramp.max_acceleration'),
         goal_max_deceleration=P.floats('goal_ramp.max_deceleration'),
+        goal_hold_in_start=P.bool('goal_ramp.hold_in_start'),
         planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')),
         step_adjustment=StepAdjustmentConfig(
             enabled=P.bool('step_adjustment.enabled'), deadband=P.float('step_adjustment.deadband'),
@@ -102,7 +103,7 @@ def read_config(P: Params) -> dict:
         heading_enabled=c['heading'].enabled, fall_tilt=c['fall_tilt'],
         prepare_duration=c['prepare_duration'], goal_pose_max_distance=c['goal_pose_max_distance'],
         goal_ramp=c['goal_ramp'], goal_max_acceleration=tuple(acc), goal_max_deceleration=tuple(dec),
-        reference_ns=ref_ns, step_adjustment=c['step_adjustment'])
+        goal_hold_in_start=c['goal_hold_in_start'], reference_ns=ref_ns, step_adjustment=c['step_adjustment'])
     return c
 
 

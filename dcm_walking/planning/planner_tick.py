@@ -51,6 +51,9 @@ class PlannerTickConfig:
     #: [m/s^2, m/s^2, rad/s^2] per axis (forward, lateral, yaw rate), with goal_ramp
     goal_max_deceleration: Tuple[float, float, float] = (0.4, 0.1, 0.5)
     #: the same, while the goal's magnitude on that axis decreases (towards a stop)
+    goal_hold_in_start: bool = False
+    #: with goal_ramp: no acceleration while the plan is in the initial double support of a start
+    #: from standing, so that the first steps are taken at the goal the start began with
     history_s: float = 5.0      #: the plan is forgotten this far behind each replan [s]
     reference_ns: Optional[int] = None   #: reference ticks [ns] (None: = replan_ns), divides replan_ns
     step_adjustment: Optional[StepAdjustmentConfig] = None   #: None or disabled: off
@@ -256,7 +259,7 @@ class PlannerTick:
             self._apply_due_goals(t_ns)
             if self.pose_goal is None:
                 # + the heading correction (planning/heading.py)
-                self.sender.update(t, self._ramp() if self.c.goal_ramp else self.goal)
+                self.sender.update(t, self._ramp(t) if self.c.goal_ramp else self.goal)
             self.planner.advance(t)                # also extends the plan to cover t + horizon
         self._publish(t_ns)
         self.planner.forget_before(t - self.c.history_s)
@@ -269,15 +272,25 @@ class PlannerTick:
         self.sink.replan(t_ns, sample, steps)
         self.sink.replanned(t_ns)
 
-    def _ramp(self) -> Tuple[float, float, float]:
+    def _ramp(self, t: float) -> Tuple[float, float, float]:
         """The goal moved from the last one handed on towards the user's, each axis by at most
         its max acceleration x replan_period, or max deceleration x replan_period while its
         magnitude decreases (the plan changes only at replan ticks); a reversal passes through
-        zero at a replan."""
+        zero at a replan.
+
+        With goal_hold_in_start, an axis does not accelerate while the plan is in the initial
+        double support of a start from standing (WalkingPlanner.is_starting): a goal merged there
+        restarts that double support, so each replan of the ramp would restart it, and the robot
+        left the ground only once the ramp was done, at the full goal (a 0.75 m/s start stood for
+        2 s, then fell within 1-5 s in 6 of 6 trials). Slowing down is never held."""
         dt = self.c.replan_ns / NS
+        hold = self.c.goal_hold_in_start and self.planner.is_starting(t)
         out = []
         for r, g, acc, dec in zip(self.ramped, self.goal, self.c.goal_max_acceleration,
                                   self.c.goal_max_deceleration):
+            if hold and r != 0.0 and (g - r) * r > 0:
+                out.append(r)                         # accelerating on this axis: held in the start
+                continue
             lim = dec if (g - r) * r < 0 else acc     # slowing down on this axis: the deceleration bound
             step = float(np.clip(g - r, -lim * dt, lim * dt))
             v = r + step
