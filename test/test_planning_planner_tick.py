@@ -182,3 +182,36 @@ def test_step_adjustment_ticks_wait_for_the_measured_dcm_and_move_the_landing():
     foot, t_imp, x0, y0 = landing
     g = next(g for g in tick.planner.footsteps() if g.foot == foot and abs(g.impact_time - t_imp) < 1e-9)
     assert abs(g.y) > abs(y0) + 0.02 and g.retargets      # landed further out
+
+
+def _first_lift_off(tick):
+    return min(f.lift_off_time for f in tick.planner.footsteps_after(0.0) if f.lift_off_time is not None)
+
+
+def test_goal_ramp_holds_its_acceleration_in_the_initial_double_support_of_a_start():
+    """goal_hold_in_start: 0 -> 0.6 m/s at 0.4 m/s^2 starts with 0.2, holds it at the replan
+    inside the start's initial double support (0.6 s), then ramps on: the robot lifts its first
+    foot 0.6 s after the goal, at 0.2 m/s. Without the hold each replan of the ramp restarts that
+    double support, and the first lift-off waits for the full goal (1.0 s + 0.6 s)."""
+    sent, lift = {}, {}
+    for hold in (True, False):
+        tick, _, _ = make(heading=False, goal_ramp=True, goal_max_acceleration=(0.4, 0.1, 0.5),
+                          goal_hold_in_start=hold)
+        tick.queue_velocity(0, 0.6, 0.0, 0.0)
+        sent[hold] = []
+        for k in range(0, 301):
+            tick.tick(10 * MS * k)
+            if k % 50 == 0:
+                sent[hold].append(round(tick.sender.sent[0], 9))
+        lift[hold] = _first_lift_off(tick)
+    assert sent[True][:5] == [0.2, 0.2, 0.4, 0.6, 0.6], sent[True]
+    assert sent[False][:4] == [0.2, 0.4, 0.6, 0.6], sent[False]
+    assert abs(lift[True] - 0.6) < 1e-6, lift
+    assert abs(lift[False] - 1.6) < 1e-6, lift
+    # slowing down is never held: a stop sent inside the start comes down at once
+    tick, _, _ = make(heading=False, goal_ramp=True, goal_hold_in_start=True)
+    tick.queue_velocity(0, 0.6, 0.0, 0.0)
+    tick.queue_velocity(400 * MS, 0.1, 0.0, 0.0)
+    for k in range(0, 51):
+        tick.tick(10 * MS * k)
+    assert round(tick.sender.sent[0], 9) == 0.1
