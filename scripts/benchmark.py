@@ -9,6 +9,7 @@
   control  DCM laws, MPC (horizon / knots), ZMP-CoM, estimation per tick
   ik       whole-body QP IK per tick, both modes, with pin-pink as yardstick
   sim      real-time factor of the MuJoCo bridge alone (1 ms and 2 ms physics)
+  readers  CPU per message of a batch reader (take_all) against the executors' callbacks
 Each has --help. Speeds are medians / ratios measured in one run (the machine is shared).
 """
 import os
@@ -18,7 +19,8 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..'))
 COMPONENT = {'graph': 'benchmark_graph.py', 'planner': 'benchmark_planner.py',
-             'control': 'benchmark_control.py', 'ik': 'benchmark_ik.py', 'sim': 'benchmark_sim.py'}
+             'control': 'benchmark_control.py', 'ik': 'benchmark_ik.py', 'sim': 'benchmark_sim.py',
+             'readers': 'benchmark_readers.py'}
 
 
 def main() -> int:

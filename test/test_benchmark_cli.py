@@ -50,3 +50,11 @@ def test_timing_tables_give_medians_over_repeats_and_count_falls():
     assert cells[6] == '- / - / -'                    # no control path in these runs
     assert cells[8] == '2.0% (1.0-10.0%)'             # late commands of 2000 ticks: 20, 40, 200
     assert cells[9] == '0.2% (0.1-1.0%)'              # bridge overruns: 2, 4, 20
+
+
+@pytest.mark.parametrize('args', [['--n', '0'], ['--repeats', '0'], ['--period-ms', 'nan']])
+def test_readers_refuses_bad_arguments(args):
+    p = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'benchmark.py'), 'readers'] + args,
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert 'must be' in p.stderr
