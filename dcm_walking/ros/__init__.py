@@ -17,6 +17,7 @@ from __future__ import annotations
 import importlib
 import math
 import sys as _sys
+import time as _time
 
 import rclpy
 import rclpy.executors
@@ -126,7 +127,8 @@ def take_all(subscription, limit: int = 100000) -> list:
             r = h.take_message(subscription.msg_type, subscription.raw)
             if r is None:
                 break
-            out.append((r[0], r[1]['received_timestamp']))
+            # an rmw without receive times gives 0: the time of the take, then
+            out.append((r[0], r[1].get('received_timestamp') or _time.time_ns()))
     return out
 
 
