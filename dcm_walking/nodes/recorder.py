@@ -42,7 +42,7 @@ from dcm_walking.nodes.recorder_io import (GATE_TOPIC, MADE_HERE, NODE_NAME, TF_
                                           expected_writers, read_config)
 from dcm_walking.messages.tf import TfFromStates, tf_message_cdr
 from dcm_walking.robot.icub import IcubModel
-from dcm_walking.ros import Node, get_message, ok, take_all
+from dcm_walking.ros import Node, get_message, ok, polled, take_all
 
 
 class Recorder:
@@ -87,7 +87,7 @@ class Recorder:
         spec = self._spec[t]
         self._writers[t] = self._make_writer(t, spec.type)
         self._subs[t] = self.node.create_subscription(   # taken by poll(), never by an executor
-            get_message(spec.type), t, lambda _m: None, deep_qos(t, self._depth), raw=True)
+            get_message(spec.type), t, polled, deep_qos(t, self._depth), raw=True)
 
     def _unmatched(self) -> dict:
         """{topic: (matched, expected)} of the readers that have not matched their writers yet."""
@@ -151,7 +151,7 @@ class Recorder:
         """One batch: every message the readers hold, written in order of arrival (receive time;
         a topic's own order is kept on ties). Returns how many."""
         batch = []
-        for t, s in list(self._subs.items()):
+        for t, s in self._subs.items():
             batch.extend((t_rx, t, data) for data, t_rx in take_all(s))
         batch.sort(key=lambda b: b[0])
         for t_rx, t, data in batch:

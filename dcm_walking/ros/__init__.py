@@ -36,7 +36,7 @@ __all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'N
            'to_rclpy_qos', 'from_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
            'install_stop_signals', 'full_name', 'wait_acked', 'deserialize_message',
-           'local_discovery_default', 'fast_acks_default', 'take_all']
+           'local_discovery_default', 'fast_acks_default', 'take_all', 'polled']
 
 _state = {'args': RosArgs(), 'stop': False}
 
@@ -111,6 +111,11 @@ def _executor(node, executor):
         node._dw_executor = ex
         ex.add_node(node)
     return ex
+
+
+def polled(_msg) -> None:
+    """The callback of a subscription emptied by take_all on a node that is never spun (never
+    called; rclpy needs a callable)."""
 
 
 def take_all(subscription, limit: int = 100000) -> list:

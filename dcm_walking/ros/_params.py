@@ -22,6 +22,7 @@ from typing import Any
 
 import yaml
 
+from dcm_walking import contract
 from dcm_walking.errors import ConfigError
 
 __all__ = ['ParameterError', 'ParameterType', 'RosArgs', 'parse_ros_args', 'load_params_file',
@@ -100,8 +101,8 @@ def check_value(v, ptype: str) -> Any:
 
 
 # ------------------------------------------------------------------------- YAML like rcl
-class _Loader(getattr(yaml, 'CSafeLoader', yaml.SafeLoader)):
-    """SafeLoader (libyaml's where PyYAML has it) whose float rule also takes '1e3' (rcl parses it as a double; YAML 1.1 not)."""
+class _Loader(contract.SafeLoader):
+    """contract.SafeLoader (libyaml's where PyYAML has it) whose float rule also takes '1e3' (rcl parses it as a double; YAML 1.1 not)."""
 
 
 _Loader.add_implicit_resolver(

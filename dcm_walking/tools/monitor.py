@@ -11,7 +11,7 @@ import time
 
 from dcm_walking.bag.cdr import SerdeError, deserialize_cdr_lenient
 from dcm_walking.messages.common import NS, pub, set_stamp, sub
-from dcm_walking.ros import Node, ok, take_all, wait_acked
+from dcm_walking.ros import Node, ok, polled, take_all, wait_acked
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
@@ -64,10 +64,6 @@ def odom_stamp_xy(raw) -> tuple:
     return m.header.stamp.sec * NS + m.header.stamp.nanosec, p.x, p.y
 
 
-def _taken_by_poll(_msg) -> None:
-    """The callback of a reader that RunMonitor.poll empties (never called: no executor)."""
-
-
 class RunMonitor:
     def __init__(self, scenario, quiet: bool = False):
         self.scenario = scenario
@@ -78,9 +74,9 @@ class RunMonitor:
         # raw CDR read with rosbags (13 / 20 us per odometry / diagnostics message against 43 / 25 us
         # for rclpy's rosidl objects; six of them every tick)
         # deep readers: a batch holds up to 50 ms of a fast lockstep run (4 + 1 per tick)
-        self._readers = [(sub(self.node, DiagnosticArray, '/diagnostics', _taken_by_poll, raw=True, min_depth=1000),
+        self._readers = [(sub(self.node, DiagnosticArray, '/diagnostics', polled, raw=True, min_depth=1000),
                           self._on_diag),
-                         (sub(self.node, Odometry, '/ground_truth/odom', _taken_by_poll, raw=True, min_depth=200),
+                         (sub(self.node, Odometry, '/ground_truth/odom', polled, raw=True, min_depth=200),
                           self._on_odom)]
         self.sim_time = 0.0
         self.fall_time = None
@@ -120,7 +116,7 @@ class RunMonitor:
         wait_acked(self.p_push, 5.0)
         # a start-barrier token (the bridge counts the readers of /joint_states); never read: its
         # keep-last history just holds the latest few
-        sub(self.node, JointState, '/joint_states', _taken_by_poll, raw=True)
+        sub(self.node, JointState, '/joint_states', polled, raw=True)
         self._wall0 = self.started_at = time.monotonic()
         self._start_progress()
         return True
