@@ -53,9 +53,19 @@ class TopicSpec:
 SafeLoader = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 
 
+#: libyaml's SafeDumper likewise (5x faster; the same text): the recorder rewrites the bag's
+#: metadata.yaml at every topic it adds, about 25 times while the graph starts
+SafeDumper = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+
+
 def safe_load(stream):
     """yaml.safe_load with SafeLoader."""
     return yaml.load(stream, Loader=SafeLoader)
+
+
+def safe_dump(data, stream=None, **kwargs):
+    """yaml.safe_dump with SafeDumper."""
+    return yaml.dump(data, stream, Dumper=SafeDumper, **kwargs)
 
 
 @functools.lru_cache(maxsize=1)

@@ -12,7 +12,7 @@ import numpy as np
 
 def finite(values, topic: str, field: str):
     a = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         bad = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
         return '%s: %s has a non-finite value at index %d; message dropped' % (topic, field, bad)
     return None

@@ -301,7 +301,7 @@ class IcubSim:
                 return 'duplicated joint(s) in command: %s' % ', '.join(dup)
             idx = np.array([self._jidx[n] for n in names], dtype=int)
             self._last_names, self._last_idx = names, idx
-        if not np.all(np.isfinite(vals)):
+        if not np.isfinite(vals).all():
             bad = [n for n, x in zip(names, vals) if not np.isfinite(x)]
             return 'non-finite command for joint(s): %s' % ', '.join(bad)
         if self.mode == 'position':
@@ -317,7 +317,7 @@ class IcubSim:
                 ff = np.asarray(velocity_feedforward, dtype=float).reshape(-1)
                 if ff.size != vals.size:
                     return 'velocity feed-forward has %d values for %d joints' % (ff.size, vals.size)
-                if not np.all(np.isfinite(ff)):
+                if not np.isfinite(ff).all():
                     return 'non-finite velocity feed-forward'
             self._ff_offset[idx] = self._kv_over_kp[idx] * ff
         else:
@@ -353,7 +353,7 @@ class IcubSim:
                 self.model.body(i).name for i in range(1, self.model.nbody)))) from None
         f = np.asarray(force_world, float).reshape(3)
         t = np.asarray(torque_world, float).reshape(3)
-        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(t))):
+        if not (np.isfinite(f).all() and np.isfinite(t).all()):
             raise ValueError('non-finite wrench for body %r' % body_name)
         self.data.xfrc_applied[bid, :3] = f
         self.data.xfrc_applied[bid, 3:] = t

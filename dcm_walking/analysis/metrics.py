@@ -383,7 +383,7 @@ def goal_pose_errors(rd: RunData) -> list:
                 pl, pr = rd.meas['l_sole'][i], rd.meas['r_sole'][i]
                 yl, yr = rd.meas_yaw['l_sole'][i], rd.meas_yaw['r_sole'][i]
                 ym = yl + 0.5 * math.atan2(math.sin(yr - yl), math.cos(yr - yl)) - yaw
-                if np.all(np.isfinite([pl[0], pl[1], pr[0], pr[1], ym])):
+                if np.isfinite([pl[0], pl[1], pr[0], pr[1], ym]).all():
                     rec.update(odometry_position_error_m=float(math.hypot(0.5 * (pl[0] + pr[0]) - x,
                                                                            0.5 * (pl[1] + pr[1]) - y)),
                                odometry_heading_error_rad=float(abs(math.atan2(math.sin(ym), math.cos(ym)))))

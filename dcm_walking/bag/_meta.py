@@ -10,7 +10,7 @@ from typing import Any, Iterable, Mapping
 
 import yaml
 
-from dcm_walking.contract import safe_load
+from dcm_walking.contract import safe_dump, safe_load
 
 ROSBAG2_VERSION = 9
 STORAGE_IDENTIFIER = 'mcap'
@@ -87,7 +87,7 @@ def dump_qos_yaml(profiles: list) -> str:
     """The `offered_qos_profiles` string of MCAP channel metadata (a YAML block sequence)."""
     if not profiles:
         return ''
-    return yaml.safe_dump(profiles, default_flow_style=False, sort_keys=False).rstrip('\n')
+    return safe_dump(profiles, default_flow_style=False, sort_keys=False).rstrip('\n')
 
 
 def build_metadata(*, relative_file: str, topics: Iterable[dict], counts: Mapping[str, int],
@@ -136,7 +136,7 @@ def build_metadata(*, relative_file: str, topics: Iterable[dict], counts: Mappin
 
 
 def dump_metadata(doc: dict) -> str:
-    return yaml.safe_dump(doc, default_flow_style=False, sort_keys=False)
+    return safe_dump(doc, default_flow_style=False, sort_keys=False)
 
 
 def write_metadata_atomic(bag_dir: str, doc: dict, *, fsync: bool = True) -> None:

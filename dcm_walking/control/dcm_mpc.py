@@ -298,7 +298,7 @@ class DcmMpcController:
         N, E = self.N, self.E
         xi = as_vec2('xi', xi)
         xr = np.asarray(xi_ref_knots, dtype=float)
-        if xr.shape != (N + 1, 2) or not np.all(np.isfinite(xr)):
+        if xr.shape != (N + 1, 2) or not np.isfinite(xr).all():
             raise ValueError('xi_ref_knots must be finite with shape (%d, 2), got %s'
                              % (N + 1, xr.shape))
         Ak = np.asarray(A_knots, dtype=float)
@@ -306,7 +306,7 @@ class DcmMpcController:
         if Ak.shape != (N, E, 2) or bk.shape != (N, E):
             raise ValueError('A_knots/b_knots must have shapes (%d, %d, 2)/(%d, %d), got %s/%s'
                              % (N, E, N, E, Ak.shape, bk.shape))
-        if not np.all(np.isfinite(Ak)) or np.any(np.isnan(bk)) or np.any(bk == -np.inf):
+        if not np.isfinite(Ak).all() or np.any(np.isnan(bk)) or np.any(bk == -np.inf):
             raise ValueError('A_knots must be finite and b_knots finite or +inf')
         self._inp = (xi, xr, as_vec2('xi_dot_ref', xi_dot_ref), Ak, bk)
 
@@ -342,7 +342,7 @@ class DcmMpcController:
         if res.info.status_val in INFEASIBLE_STATUS:
             self.infeasible_count += 1
         slack_max = 0.0
-        if ok and res.x is not None and np.all(np.isfinite(res.x)):
+        if ok and res.x is not None and np.isfinite(res.x).all():
             w = res.x
             r0 = w[ir:ir + 2].copy()
             xi_pred = w[:ir].reshape(N + 1, 2).copy()

@@ -56,6 +56,6 @@ def as_vec2(name: str, value) -> np.ndarray:
         v = np.full(2, float(v))
     if v.shape != (2,):
         raise ValueError('%s must be a scalar or a 2-vector, got shape %s' % (name, v.shape))
-    if not np.all(np.isfinite(v)):
+    if not np.isfinite(v).all():
         raise ValueError('%s must be finite, got %s' % (name, v))
     return v

@@ -124,7 +124,7 @@ class DcmReference:
             a = np.asarray(getattr(self, name))
             if a.shape != shape:
                 return 'reference %s has shape %s, expected %s' % (name, a.shape, shape)
-            if a.dtype.kind == 'f' and not np.all(np.isfinite(a)):
+            if a.dtype.kind == 'f' and not np.isfinite(a).all():
                 return 'reference %s is not finite' % name
         if not np.all(np.asarray(self.left_contact) | np.asarray(self.right_contact)):
             return 'reference has samples with no foot in contact'

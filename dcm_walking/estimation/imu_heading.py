@@ -45,7 +45,7 @@ class ImuHeading:
     @staticmethod
     def _rotation(q_xyzw) -> np.ndarray:
         q = np.asarray(q_xyzw, float).reshape(4)
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             raise ValueError('orientation is not finite')
         n = float(np.linalg.norm(q))
         if not 0.5 < n < 1.5:

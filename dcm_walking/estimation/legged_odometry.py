@@ -173,7 +173,7 @@ class LeggedOdometry:
         the linear part that keeps the stance sole's origin still: J_lin [v; w; sdot] = 0 (a sole
         rolling on its edge moves its origin by ~4 mm per 0.1 rad; a flat-sole twist would miss
         the whole tipping rate)."""
-        if self._gyro is None or not np.all(np.isfinite(self._gyro)):
+        if self._gyro is None or not np.isfinite(self._gyro).all():
             raise ValueError('use_imu_gyro is on but no finite IMU angular velocity was given')
         w = self.data.oMf[self.fid_imu].rotation @ self._gyro      # base frame (base <- IMU)
         J = pin.getFrameJacobian(self.model, self.data, self.fid[self._stance], pin.LOCAL)

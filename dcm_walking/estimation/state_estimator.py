@@ -93,7 +93,7 @@ class StateEstimate:
 
 def _finite(a, shape) -> bool:
     a = np.asarray(a)
-    return a.shape == shape and a.dtype.kind in 'fiu' and bool(np.all(np.isfinite(a)))
+    return a.shape == shape and a.dtype.kind in 'fiu' and bool(np.isfinite(a).all())
 
 
 class StateEstimator:

@@ -60,7 +60,7 @@ def footsteps_from_path(msg) -> list:
     for ps in msg.poses:
         foot = {'l_sole': 'left', 'r_sole': 'right'}.get(ps.header.frame_id)
         p, q = ps.pose.position, ps.pose.orientation
-        if foot is None or not np.all(np.isfinite([p.x, p.y, p.z, q.x, q.y, q.z, q.w])):
+        if foot is None or not np.isfinite([p.x, p.y, p.z, q.x, q.y, q.z, q.w]).all():
             continue
         yaw = float(Rotation.from_quat([q.x, q.y, q.z, q.w]).as_euler('zyx')[0])
         t = ps.header.stamp.sec + ps.header.stamp.nanosec * 1e-9

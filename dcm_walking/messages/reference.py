@@ -291,7 +291,7 @@ def take_reference(data, required, gate, warn, accept=None) -> None:
 def reference_is_finite(ref: Reference) -> bool:
     if ref.finite is not None:
         return ref.finite
-    return all(np.all(np.isfinite(d[k])) for d in (ref.pos, ref.quat, ref.lin, ref.ang, ref.acc)
+    return all(np.isfinite(d[k]).all() for d in (ref.pos, ref.quat, ref.lin, ref.ang, ref.acc)
                for k in ref.names)
 
 

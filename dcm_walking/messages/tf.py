@@ -125,7 +125,7 @@ class TfFromStates:
         js, od = got['js'], got['odom']
         p, q = od.pose.pose.position, od.pose.pose.orientation
         names, pos = list(js.name), list(js.position)
-        if len(pos) != len(names) or not np.all(np.isfinite(pos)):
+        if len(pos) != len(names) or not np.isfinite(pos).all():
             return None
         try:
             qv = q_from_state(self.robot, names, pos, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))

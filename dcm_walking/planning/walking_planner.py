@@ -71,7 +71,7 @@ class InitialState:
             if not isinstance(getattr(self, n), SolePose):
                 raise ValueError(f"InitialState.{n} must be a SolePose")
         c = np.asarray(self.p_world_com, float).ravel()
-        if c.size not in (2, 3) or not np.all(np.isfinite(c)):
+        if c.size not in (2, 3) or not np.isfinite(c).all():
             raise ValueError("InitialState.p_world_com must be 2 or 3 finite numbers")
 
 

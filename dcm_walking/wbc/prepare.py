@@ -50,7 +50,7 @@ class MinJerkJointInterpolator:
         b = np.asarray(s_goal, dtype=float)
         if a.ndim != 1 or a.shape != b.shape:
             return 's_start %s and s_goal %s must be vectors of equal size' % (a.shape, b.shape)
-        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        if not (np.isfinite(a).all() and np.isfinite(b).all()):
             return 's_start / s_goal must be finite'
         self._s0, self._s1, self._t = a.copy(), b.copy(), 0.0
         return None

@@ -124,7 +124,7 @@ class WbcConfig:
                                ('torso_weight', True), ('base_k_rot', True),
                                ('base_weight', False)):
             v = np.asarray(getattr(self, name), dtype=float)
-            if v.shape != (3,) or not np.all(np.isfinite(v)):
+            if v.shape != (3,) or not np.isfinite(v).all():
                 fail(name, 'must be 3 finite numbers, got %r' % (getattr(self, name),))
             if np.any(v < 0) or (positive and np.any(v <= 0)):
                 fail(name, 'must be %s' % ('> 0' if positive else '>= 0'))
@@ -132,7 +132,7 @@ class WbcConfig:
         if w.shape != (len(cj),):
             fail('postural_weights', 'needs one weight per controlled joint (%d), got %d'
                  % (len(cj), w.size))
-        if not np.all(np.isfinite(w)) or np.any(w <= 0):
+        if not np.isfinite(w).all() or np.any(w <= 0):
             fail('postural_weights', 'must all be finite and > 0')
         for name in ('com_kp', 'foot_kp', 'foot_k_rot'):
             if np.max(getattr(self, name)) * self.dt >= 2.0:
@@ -183,7 +183,7 @@ def _check_vec(name, x, n):
         return None, '%s is not numeric' % name
     if a.shape != (n,):
         return None, '%s has shape %s, expected (%d,)' % (name, a.shape, n)
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         return None, '%s is not finite' % name
     return a, ''
 
@@ -198,7 +198,7 @@ def _check_rot(name, R):
         return None, '%s is not numeric' % name
     if a.shape != (3, 3):
         return None, '%s has shape %s, expected (3, 3)' % (name, a.shape)
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         return None, '%s is not finite' % name
     e = a.T @ a
     e -= _I3
@@ -478,7 +478,7 @@ class WholeBodyIK:
             iters = int(res.info.iter)
             solver_status = str(res.info.status)
             x = res.x
-            ok = (x is not None and np.all(np.isfinite(x))
+            ok = (x is not None and np.isfinite(x).all()
                   and (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
                        or (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED_INACCURATE
                            and np.max(np.abs(J_hard @ x - b_hard)) <= cfg.residual_tolerance)))
@@ -492,7 +492,7 @@ class WholeBodyIK:
             iters += int(rr.info.iter)
             xr = rr.x
             self._fallbacks += 1
-            if xr is not None and np.all(np.isfinite(xr)):
+            if xr is not None and np.isfinite(xr).all():
                 x = xr
                 status = 'relaxed'
             else:
@@ -561,7 +561,7 @@ class WholeBodyIK:
         except np.linalg.LinAlgError:
             return None, None
         x = sol[:n]
-        if not np.all(np.isfinite(sol)):
+        if not np.isfinite(sol).all():
             return None, None
         # a near-singular J gives a solution that misses its own equations: not trusted
         if np.max(np.abs(J_hard @ x - b_hard)) > 1e-9 * (1.0 + np.max(np.abs(b_hard))):

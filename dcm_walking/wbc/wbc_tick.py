@@ -112,7 +112,7 @@ class WbcTick:
             cmd, ff = out.s_command[self.ctrl_idx], out.sdot_command[self.ctrl_idx]
         else:
             cmd = out.sdot_command[self.ctrl_idx]
-        if not np.all(np.isfinite(cmd)) or (ff is not None and not np.all(np.isfinite(ff))):
+        if not np.isfinite(cmd).all() or (ff is not None and not np.isfinite(ff).all()):
             warnings.append(('nan', 'wbc: non-finite command; last command held'))
             cmd, ff = self.last_command, None
         return self._out(cmd, ff, warnings)
