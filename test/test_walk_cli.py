@@ -71,3 +71,18 @@ def test_fifo_allowed_matches_what_the_kernel_grants(tmp_path):
             assert ch.proc.wait(timeout=30) == 0
             ch.log_file.close()
             assert open(ch.log_path).read().strip() == want
+
+
+def test_the_run_says_what_the_scenario_asks_and_when():
+    """walk.py prints the scenario's timeline at the start: a short --duration walks only until
+    duration - --stop-before-end, which the line shows (9 s: walking from 1 s, stop at 5 s)."""
+    from dcm_walking.tools import scenario as sc
+    assert (sc.describe(sc.straight(0.3, 0.0, 9.0, 1.0, 4.0))
+            == 'scenario straight, 9.0 s: t=1.0 s 0.30 m/s; t=5.0 s stop')
+    # no stop goal when the stop would come before the start: it walks to the end
+    assert (sc.describe(sc.straight(0.2, -0.1, 3.0, 1.0, 4.0))
+            == 'scenario straight, 3.0 s: t=1.0 s 0.20 m/s -0.10 rad/s')
+    s = sc.parse({'name': 'mix', 'duration': 8.0,
+                  'events': [{'t': 1.0, 'cmd_vel': {'vx': 0.1, 'vy': 0.05}},
+                             {'t': 2.0, 'push': {'body': 'root_link', 'force': [0, 40, 0], 'duration': 0.2}}]})
+    assert sc.describe(s) == 'scenario mix, 8.0 s: t=1.0 s 0.10 m/s +0.05 m/s lateral; 1 push from t=2.0 s'

@@ -150,3 +150,23 @@ def straight(speed: float, yaw_rate: float, duration: float, t_start: float, sto
     if t_stop > t_start:
         sc.goals.append(GoalEvent(t_stop, 0.0, 0.0, 0.0))
     return sc
+
+
+def describe(sc: Scenario, max_goals: int = 6) -> str:
+    """One line for the start of a run: what the scenario will ask and when (sim time), e.g.
+    'scenario straight, 9.0 s: t=1.0 s 0.30 m/s; t=5.0 s stop'."""
+    def goal(g):
+        if g.vx == 0.0 and g.vy == 0.0 and g.wz == 0.0:
+            return 't=%.1f s stop' % g.t
+        parts = ['%.2f m/s' % g.vx] + (['%+.2f m/s lateral' % g.vy] if g.vy else []) + \
+                (['%+.2f rad/s' % g.wz] if g.wz else [])
+        return 't=%.1f s %s' % (g.t, ' '.join(parts))
+    goals = sorted(sc.goals, key=lambda g: g.t)
+    items = [goal(g) for g in goals[:max_goals]]
+    if len(goals) > max_goals:
+        items.append('... %d goals in all' % len(goals))
+    items += ['t=%.1f s goal pose (%.2f, %.2f, %.2f rad)' % (p.t, p.x, p.y, p.yaw) for p in sc.poses]
+    if sc.pushes:
+        items.append('%d push%s from t=%.1f s' % (len(sc.pushes), 'es' if len(sc.pushes) > 1 else '',
+                                                  min(p.t for p in sc.pushes)))
+    return 'scenario %s, %.1f s: %s' % (sc.name, sc.duration, '; '.join(items) or 'standing only')

@@ -279,6 +279,7 @@ def run(a) -> int:
     ros.fast_acks_default(os.environ)   # walk.py's goal writers only (3 s -> 20 ms at the start)
     print('run %s: domain id %d (send goals with: scripts/send_goal.py --domain %d ...)'
           % (name, domain, domain), flush=True)
+    print(scmod.describe(scen), flush=True)
     if prio:
         print('real time: %s on SCHED_FIFO priority %d' % (
             'the composed process' if a.composed else 'sim_bridge, dcm_controller, wbc', prio), flush=True)
