@@ -202,7 +202,7 @@ class SimBridge:
             pairs.append(('fall_time_s', '%.3f' % self.fall_time))
         st = self.timers.stats.get('step')
         if st is not None and st.count:
-            pairs.append(('step.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))
+            pairs.append(('step.last_ms', '%.4f' % (st.last * 1e3)))
         if full:
             pairs += self.timers.key_values()
         self.p_diag.publish(diag_cdr('sim_bridge', t_ns, state, 2 if self.fall_time else 0, pairs))

@@ -22,3 +22,39 @@ def test_cpu_stage_separates_waiting_from_computing():
     assert 'plain_cpu' not in s
     keys = dict(t.key_values())
     assert float(keys['wait_cpu.median_ms']) < 10.0 and 'process.cpu_s' in keys
+
+
+def test_stage_statistics_match_the_exact_order_statistics_within_half_a_percent():
+    """Median and p99 from the log histogram against numpy's on the exact samples; count, mean
+    and max exact; the state does not grow with the number of samples."""
+    import numpy as np
+    import pytest
+    from dcm_walking.timing import StageStats
+    rng = np.random.default_rng(3)
+    for x in (rng.exponential(1e-3, 5000), rng.lognormal(-7.0, 1.0, 20000), 0.05 + rng.random(7),
+              np.full(100, 2.5e-3)):
+        s = StageStats()
+        for v in x:
+            s.add(v)
+        got = s.summary_ms()
+        ms = x * 1e3
+        assert got['count'] == len(x)
+        assert got['mean'] == pytest.approx(ms.mean(), rel=1e-9)
+        assert got['max'] == ms.max() and s.last == x[-1]
+        # numpy's default percentile (linear between the two order statistics around the rank)
+        for key, q in (('median', 0.5), ('p99', 0.99)):
+            exact = np.percentile(ms, 100 * q)
+            assert got[key] == pytest.approx(exact, rel=0.005), (key, got[key], exact)
+            assert ms.min() <= got[key] <= ms.max()
+    # few samples (a replan's stage): p99 sits next to the max, as numpy's
+    s = StageStats()
+    for v in (1e-3, 2e-3, 3e-3, 9e-3):
+        s.add(v)
+    assert s.quantile(0.99) == pytest.approx(np.percentile([1e-3, 2e-3, 3e-3, 9e-3], 99), rel=0.005)
+    assert len(s._hist) == StageStats.NBINS       # fixed size: an hour costs what a second does
+    # below 1 us, and far beyond the last bin
+    s = StageStats()
+    for v in (0.0, 2e-7, 5e3):
+        s.add(v)
+    assert s.summary_ms()['max'] == 5e6 and s.quantile(0.0) == 0.0 and s.quantile(1.0) == 5e3
+    assert StageStats().summary_ms()['median'] is None

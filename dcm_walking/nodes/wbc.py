@@ -159,7 +159,7 @@ class WbcNode:
         pairs = [('phase', self.tick.phase), ('mode', self.mode)]
         st = self.timers.stats.get('ik')
         if st is not None and st.count:
-            pairs.append(('ik.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))
+            pairs.append(('ik.last_ms', '%.4f' % (st.last * 1e3)))
         o = self.tick.out
         level = 0
         if o is not None:

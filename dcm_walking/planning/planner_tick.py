@@ -333,5 +333,5 @@ class PlannerTick:
             pairs.append(('step_adjustments', '%d' % self.adjustments))
         st = self.timers.stats.get('replan')
         if st is not None and st.count:
-            pairs.append(('replan.last_ms', '%.4f' % (st.samples()[-1] * 1e3)))
+            pairs.append(('replan.last_ms', '%.4f' % (st.last * 1e3)))
         return pairs
