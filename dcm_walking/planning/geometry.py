@@ -33,19 +33,16 @@ def foot_corners(x, y, yaw, foot: FootGeometryConfig, margin: float = 0.0) -> np
 def rectangles_intersect(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Separating-axis test for convex quadrilaterals a, b of shape (..., 4, 2) (broadcast).
 
-    Returns a bool array (...,): True where the (closed) rectangles overlap.
+    Returns a bool array (...,): True where the (closed) rectangles overlap. The four candidate
+    axes (the normals of two edges of each) are projected on at once.
     """
     a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
-    overlap = np.ones(a.shape[:-2], dtype=bool)
-    for poly in (a, b):
-        for i in range(2):  # rectangles: 2 edge directions each
-            edge = poly[..., i + 1, :] - poly[..., i, :]
-            axis = np.stack([-edge[..., 1], edge[..., 0]], axis=-1)[..., None, :]
-            pa = np.sum(a * axis, axis=-1)
-            pb = np.sum(b * axis, axis=-1)
-            sep = (pa.max(-1) < pb.min(-1)) | (pb.max(-1) < pa.min(-1))
-            overlap &= ~sep
-    return overlap
+    e = np.concatenate([a[..., 1:3, :] - a[..., 0:2, :], b[..., 1:3, :] - b[..., 0:2, :]], axis=-2)
+    axes = np.stack([-e[..., 1], e[..., 0]], axis=-1)                  # (..., 4 axes, 2)
+    pa = axes @ np.swapaxes(a, -1, -2)                                 # (..., 4 axes, 4 corners)
+    pb = axes @ np.swapaxes(b, -1, -2)
+    sep = (pa.max(-1) < pb.min(-1)) | (pb.max(-1) < pa.min(-1))
+    return ~sep.any(-1)
 
 
 def point_in_foot(px, py, x, y, yaw, foot: FootGeometryConfig, tol: float = 1e-9) -> np.ndarray:
