@@ -184,3 +184,29 @@ def test_initial_state_validation():
         p.initialize(InitialState(0.0, SolePose(0, 0.08, 0.0, 0), SolePose(0, -0.08, 0.05, 0), (0, 0)))
     with pytest.raises(ValueError, match="p_world_com"):
         InitialState(0.0, SolePose(0, 0.08, 0.0, 0), SolePose(0, -0.08, 0.0, 0), (0, 0, 0, 0))
+
+
+def test_rectangles_intersect_matches_corner_and_edge_tests_on_random_pairs():
+    """The separating-axis test against a direct one for convex quadrilaterals: they overlap iff
+    a corner of one lies inside the other or two edges cross."""
+    def inside(p, q):                          # p inside the counter-clockwise convex polygon q
+        return all((q[(i + 1) % 4][0] - q[i][0]) * (p[1] - q[i][1])
+                   - (q[(i + 1) % 4][1] - q[i][1]) * (p[0] - q[i][0]) >= 0 for i in range(4))
+
+    def cross(p1, p2, p3, p4):                 # segments p1p2 and p3p4 cross
+        def o(a, b, c):
+            return np.sign((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+        return o(p1, p2, p3) != o(p1, p2, p4) and o(p3, p4, p1) != o(p3, p4, p2)
+
+    rng = np.random.default_rng(7)
+    n = 3000
+    x, y, yaw = rng.uniform(-0.25, 0.25, n), rng.uniform(-0.15, 0.15, n), rng.uniform(-1.5, 1.5, n)
+    a = foot_corners(x, y, yaw, CFG.foot)
+    b = foot_corners(0.02, -0.01, 0.3, CFG.foot)
+    got = rectangles_intersect(a, b)
+    for k in range(n):
+        A, B = a[k].tolist(), b.tolist()
+        direct = (any(inside(p, B) for p in A) or any(inside(p, A) for p in B)
+                  or any(cross(A[i], A[(i + 1) % 4], B[j], B[(j + 1) % 4]) for i in range(4) for j in range(4)))
+        assert got[k] == direct, (k, x[k], y[k], yaw[k])
+    assert 0.2 < got.mean() < 0.8                # both outcomes are well represented
