@@ -12,6 +12,7 @@ from helpers_graph import PARAMS, ros_domain
 from dcm_walking import ros
 from dcm_walking.nodes import planner as planner_mod
 from dcm_walking.messages.reference import decode_reference_cdr
+from dcm_walking.ros import serialize as serialize_message
 from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import Imu, JointState
 
@@ -23,14 +24,14 @@ def _stamp(msg, t_ns):
     return msg
 
 
-def _js(t_ns):
-    return _stamp(JointState(), t_ns)
+def _js(t_ns):          # the node reads /joint_states and /imu/data raw (serialized, as delivered)
+    return serialize_message(_stamp(JointState(), t_ns))
 
 
 def _imu(t_ns, q_xyzw=(0.0, 0.0, 0.0, 1.0)):
     m = _stamp(Imu(), t_ns)
     m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = q_xyzw
-    return m
+    return serialize_message(m)
 
 
 def _goal(t_ns, vx):

@@ -179,3 +179,21 @@ def test_measured_points_read_from_cdr_match_rclpy():
     assert measured_points_cdr(raw[:40]) is None
     other = [n for n in MEAS_NAMES if n != MEASURED_NAMES[0]]
     assert measured_points_cdr(PointEncoder(other).encode(0, T[:len(other)])) is None
+
+
+@pytest.mark.parametrize('frame_id', ['', 'a', 'ab', 'abc', 'abcd', 'root_link_imu_acc'])
+def test_imu_stamp_and_orientation_read_from_rclpys_cdr(frame_id):
+    """The planner's raw /imu/data read (stamp, quaternion) against rclpy's serializer, for every
+    alignment of the quaternion after frame_id; NaN passes through (the planner warns on it)."""
+    from sensor_msgs.msg import Imu
+    from dcm_walking.messages.common import cdr_imu_stamp_orientation
+    m = Imu()
+    m.header.frame_id = frame_id
+    m.header.stamp.sec, m.header.stamp.nanosec = 1234, 567_000_001
+    m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = 0.1, -0.2, 0.3, float('nan')
+    m.angular_velocity.x = 9.0
+    t_ns, q = cdr_imu_stamp_orientation(serialize_message(m))
+    assert t_ns == 1234_567_000_001
+    assert q[:3] == (0.1, -0.2, 0.3) and np.isnan(q[3])
+    with pytest.raises(ValueError):
+        cdr_imu_stamp_orientation(b'\x01\x00\x00\x00' + bytes(60))     # big-endian: refused

@@ -25,7 +25,8 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dcm_walking.estimation.imu_heading import ImuHeading
-from dcm_walking.messages.common import NS, Throttled, diag_cdr, load_config, pub, quat_xyzw, run_main, stamp_to_ns, sub
+from dcm_walking.messages.common import (NS, Throttled, cdr_header_stamp_ns, cdr_imu_stamp_orientation, diag_cdr,
+                                         load_config, pub, run_main, stamp_to_ns, sub)
 from dcm_walking.messages.reference import CdrError, decode_reference_cdr, encode_reference_cdr, keep_reference_cdr
 from dcm_walking.nodes.planner_io import footsteps_message, read_config, reference_arrays
 from dcm_walking.planning import WalkingPlanner
@@ -58,13 +59,12 @@ class PlannerNode:
         self.p_steps = pub(n, Path, '/walking/footsteps')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
         self.p_state = pub(n, String, '/walking/state')
-        # every IMU sample counts (low-pass): a reader history deeper than the ticks between two
-        # replans. Created before the /joint_states reader, which the bridge's start barrier
-        # counts: a walk that starts at t = 0 waits for IMU sample 0, which must not go out
-        # before this reader matched.
+        # every IMU sample counts (low-pass): a history deeper than the ticks between two replans.
+        # Made before the /joint_states reader, which the bridge's start barrier counts: a walk
+        # from t = 0 waits for IMU sample 0, which must not go out before this reader matched.
         depth = 2 * (c['replan_ns'] // c['dt_ns']) + 10
-        sub(n, Imu, '/imu/data', self._on_imu, min_depth=depth)
-        sub(n, JointState, '/joint_states', self._on_tick)
+        sub(n, Imu, '/imu/data', self._on_imu, raw=True, min_depth=depth)   # raw: only the stamp and
+        sub(n, JointState, '/joint_states', self._on_tick, raw=True)       # orientation are read
         sub(n, TwistStamped, '/walking/cmd_vel', self._on_goal)
         sub(n, PoseStamped, '/walking/goal_pose', self._on_goal_pose)
         if c['step_adjustment'].enabled:    # the measured DCM (decoded as a reference: same type)
@@ -95,11 +95,11 @@ class PlannerNode:
             return
         self.tick.measured(m.t0_ns, xi)
 
-    def _on_imu(self, msg):
-        self.tick.imu(stamp_to_ns(msg.header.stamp), quat_xyzw(msg.orientation))
+    def _on_imu(self, raw):
+        self.tick.imu(*cdr_imu_stamp_orientation(raw))
 
-    def _on_tick(self, msg):
-        t_ns = stamp_to_ns(msg.header.stamp)
+    def _on_tick(self, raw):
+        t_ns = cdr_header_stamp_ns(raw)
         if not self.tick.tick(t_ns):
             return
         k = t_ns // self.c['dt_ns']
