@@ -182,18 +182,78 @@ def test_measured_points_read_from_cdr_match_rclpy():
 
 
 @pytest.mark.parametrize('frame_id', ['', 'a', 'ab', 'abc', 'abcd', 'root_link_imu_acc'])
-def test_imu_stamp_and_orientation_read_from_rclpys_cdr(frame_id):
+def test_imu_stamp_orientation_and_gyro_read_from_rclpys_cdr(frame_id):
     """The planner's raw /imu/data read (stamp, quaternion) against rclpy's serializer, for every
     alignment of the quaternion after frame_id; NaN passes through (the planner warns on it)."""
     from sensor_msgs.msg import Imu
-    from dcm_walking.messages.common import cdr_imu_stamp_orientation
+    from dcm_walking.messages.common import cdr_stamped_doubles
     m = Imu()
     m.header.frame_id = frame_id
     m.header.stamp.sec, m.header.stamp.nanosec = 1234, 567_000_001
     m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = 0.1, -0.2, 0.3, float('nan')
     m.angular_velocity.x = 9.0
-    t_ns, q = cdr_imu_stamp_orientation(serialize_message(m))
+    m.angular_velocity.z = -7.0
+    t_ns, d = cdr_stamped_doubles(serialize_message(m), 16)
     assert t_ns == 1234_567_000_001
-    assert q[:3] == (0.1, -0.2, 0.3) and np.isnan(q[3])
+    assert d[:3] == (0.1, -0.2, 0.3) and np.isnan(d[3]) and d[13:16] == (9.0, 0.0, -7.0)
     with pytest.raises(ValueError):
-        cdr_imu_stamp_orientation(b'\x01\x00\x00\x00' + bytes(60))     # big-endian: refused
+        cdr_stamped_doubles(b'\x01\x00\x00\x00' + bytes(60), 4)     # big-endian: refused
+    with pytest.raises(ValueError):
+        cdr_stamped_doubles(serialize_message(m)[:40], 16)               # truncated
+
+
+@pytest.mark.parametrize('frame_id', ['', 'l_foot_ft_sensor', 'abc'])
+def test_wrench_read_from_rclpys_cdr(frame_id):
+    from geometry_msgs.msg import WrenchStamped
+    from dcm_walking.messages.common import cdr_stamped_doubles
+    m = WrenchStamped()
+    m.header.frame_id = frame_id
+    m.header.stamp.sec, m.header.stamp.nanosec = 7, 10_000_000
+    (m.wrench.force.x, m.wrench.force.y, m.wrench.force.z, m.wrench.torque.x, m.wrench.torque.y,
+     m.wrench.torque.z) = (1.5, -2.0, 330.0, 0.25, -0.5, 1e-9)
+    assert cdr_stamped_doubles(serialize_message(m), 6) == (7_010_000_000, (1.5, -2.0, 330.0, 0.25, -0.5, 1e-9))
+
+
+def test_joint_state_read_from_rclpys_cdr_with_the_names_parsed_once():
+    """JointStateCdr against rclpy's serializer: every alignment of the name block, empty and
+    missing efforts, a changed name order (parsed again), and bad bytes refused."""
+    from sensor_msgs.msg import JointState
+    from dcm_walking.messages.joint_states import JointStateCdr
+    d = JointStateCdr()
+    cases = [(['a', 'bb', 'ccc', 'dddd'], True), (['j%d' % i for i in range(32)], False),
+             (['j%d' % i for i in range(32)], True), (['j%d' % i for i in reversed(range(32))], False),
+             ([], False), (['x'], True)]
+    for names, effort in cases:
+        m = JointState()
+        m.header.stamp.sec, m.header.stamp.nanosec = 3, 5
+        m.header.frame_id = 'f' * len(names)
+        m.name = names
+        m.position = [0.5 * i - 1.0 for i in range(len(names))]
+        m.velocity = [-1.0 * i for i in range(len(names))]
+        m.effort = [2.0] * len(names) if effort else []
+        raw = serialize_message(m)
+        for _ in range(2):                       # parsed, then from the cached name block
+            t_ns, got, p, v = d.decode(raw)
+            assert t_ns == 3_000_000_005 and got == names
+            assert list(p) == list(m.position) and list(v) == list(m.velocity)
+    with pytest.raises(ValueError):
+        d.decode(raw[:20])
+    with pytest.raises(ValueError):
+        d.decode(b'\x01\x00\x00\x00' + bytes(raw[4:]))
+
+
+def test_point_decoder_reads_the_point_encoders_bytes_and_declines_other_layouts():
+    from dcm_walking.messages.reference import PointDecoder, PointEncoder
+    names = ['com', 'zmp', 'base']
+    rng = np.random.default_rng(2)
+    tf, vel, acc = rng.normal(size=(3, 7)), rng.normal(size=(3, 6)), np.zeros((3, 6))
+    acc[:, :3] = rng.normal(size=(3, 3))
+    raw = PointEncoder(names).encode(12_345_678_901, tf, vel, acc)
+    a, b = PointDecoder(names).decode(raw), decode_reference_cdr(raw)
+    _assert_same(a, b)
+    assert a.finite and a.n == 1
+    tf[1, 2] = np.nan
+    assert not PointDecoder(names).decode(PointEncoder(names).encode(1, tf, vel, acc)).finite
+    assert PointDecoder(['zmp', 'com', 'base']).decode(raw) is None      # another order
+    assert PointDecoder(names).decode(encode_reference_cdr(_ref(2, names))) is None   # two points
+    assert PointDecoder(names, frame_id='world').decode(raw) is None

@@ -200,19 +200,21 @@ def cdr_header_stamp_ns(raw) -> int:
     return sec * NS + nsec
 
 
-_QUAT = struct.Struct('<4d')
-
-
-def cdr_imu_stamp_orientation(raw):
-    """(header.stamp [ns], orientation (x, y, z, w)) of a sensor_msgs/Imu's CDR (little endian:
-    the 4-byte encapsulation, the stamp, frame_id, then the quaternion 8-aligned after the
-    encapsulation), without deserializing: 6 us against 60 us for rclpy's Imu object."""
+def cdr_stamped_doubles(raw, n: int):
+    """(header.stamp [ns], the first n float64 after the std_msgs/Header) of a message's CDR
+    (little endian), without deserializing: a sensor_msgs/Imu's orientation (4), its covariance
+    (9) and angular_velocity (3); a geometry_msgs/WrenchStamped's force and torque (6). 3-6 us
+    against 55-60 us for rclpy's message object. The doubles are 8-aligned from the end of the
+    4-byte encapsulation, after frame_id. ValueError on other encodings and on short bytes."""
     if bytes(raw[:2]) != b'\x00\x01':
         raise ValueError('not little-endian CDR')
-    (n,) = _U32.unpack_from(raw, 12)
-    off = 16 + n
-    off += (-(off - 4)) % 8
-    return cdr_header_stamp_ns(raw), _QUAT.unpack_from(raw, off)
+    try:
+        (k,) = _U32.unpack_from(raw, 12)
+        off = 16 + k
+        off += (-(off - 4)) % 8
+        return cdr_header_stamp_ns(raw), struct.unpack_from('<%dd' % n, raw, off)
+    except struct.error as e:
+        raise ValueError('truncated CDR (%s)' % e) from None
 
 
 def diag_cdr(name: str, t_ns: int, state: str, level: int, pairs) -> bytes:

@@ -1,6 +1,7 @@
 """Message conversions shared by several nodes (the per-node ones sit beside each node)."""
 from __future__ import annotations
 
+import struct
 from typing import Tuple, Union
 
 import numpy as np
@@ -17,6 +18,17 @@ class JointStateReader:
         self.robot = robot
         self._order = None
         self._idx = None
+        self._cdr = JointStateCdr()
+
+    def read_cdr(self, raw):
+        """read() of a /joint_states message's CDR (a raw subscription): (t_ns, (s, sdot)), or
+        the reason it is refused."""
+        try:
+            t_ns, names, position, velocity = self._cdr.decode(raw)
+        except ValueError as e:
+            return '%s; message dropped' % e
+        r = self.read(names, position, velocity)
+        return r if isinstance(r, str) else (t_ns, r)
 
     def read(self, names, position, velocity) -> Union[Tuple[np.ndarray, np.ndarray], str]:
         n = len(names)
@@ -40,3 +52,58 @@ class JointStateReader:
         sd = np.empty(self.robot.nj)
         sd[self._idx] = velocity
         return s, sd
+
+
+_U32 = struct.Struct('<I')
+
+
+class JointStateCdr:
+    """(header.stamp [ns], name, position, velocity) of a sensor_msgs/JointState's CDR (little
+    endian), without rclpy's message object. The names are parsed once: later messages whose
+    name block has the same bytes reuse the list (the bridge's order does not change), so a
+    message costs one bytes compare and two numpy views. ValueError on other encodings and on
+    malformed or short bytes; the reader then refuses the message as JointStateReader does."""
+
+    def __init__(self):
+        self._block = None
+        self._names: list = []
+
+    def decode(self, raw):
+        if bytes(raw[:2]) != b'\x00\x01':
+            raise ValueError('/joint_states: not little-endian CDR')
+        mv = memoryview(raw)
+        try:
+            sec, nsec = struct.unpack_from('<iI', mv, 4)
+            (k,) = _U32.unpack_from(mv, 12)
+            pos = self._align(16 + k, 4)
+            (n,) = _U32.unpack_from(mv, pos)
+            start, pos = pos, pos + 4
+            if self._block is not None and bytes(mv[start:start + len(self._block)]) == self._block:
+                pos = start + len(self._block)
+            else:
+                names = []
+                for _ in range(n):
+                    pos = self._align(pos, 4)
+                    (m,) = _U32.unpack_from(mv, pos)
+                    if m < 1 or pos + 4 + m > len(mv):
+                        raise ValueError('bad name length')
+                    names.append(bytes(mv[pos + 4:pos + 3 + m]).decode())
+                    pos += 4 + m
+                self._block, self._names = bytes(mv[start:pos]), names
+            arrays = []
+            for _ in range(2):                        # position, velocity (effort is not read)
+                pos = self._align(pos, 4)
+                (c,) = _U32.unpack_from(mv, pos)
+                pos += 4
+                if c:
+                    pos = self._align(pos, 8)
+                arrays.append(np.frombuffer(mv, '<f8', c, pos))
+                pos += 8 * c
+        except (struct.error, UnicodeDecodeError) as e:
+            raise ValueError('/joint_states: malformed CDR (%s)' % e) from None
+        return sec * 1_000_000_000 + nsec, self._names, arrays[0], arrays[1]
+
+    @staticmethod
+    def _align(pos: int, a: int) -> int:
+        """CDR alignment counts from the end of the 4-byte encapsulation."""
+        return pos + (-(pos - 4)) % a

@@ -15,6 +15,7 @@ real-time mode it uses the newest reference it has.
 from __future__ import annotations
 
 import struct
+from typing import Optional
 import time
 from dataclasses import dataclass
 
@@ -189,6 +190,44 @@ class PointEncoder:
                     raise ValueError('PointEncoder: %d values, expected %d' % (a.size, size))
                 out[off:off + 8 * size] = a.tobytes()
         return bytes(out)
+
+
+class PointDecoder:
+    """The reader's side of PointEncoder: a one-point MultiDOFJointTrajectory with these names
+    in this order (/walking/com_command) has the encoder's layout, so decode() checks the bytes
+    that are not values against its template and reads the doubles at fixed offsets (about 10 us,
+    against 90 us for decode_reference_cdr and 130 us for rclpy's message object). It returns None
+    for any other layout (names, order, point count, frame): then decode_reference_cdr reads it."""
+
+    def __init__(self, names, frame_id: str = 'odom'):
+        enc = PointEncoder(names, frame_id)
+        self.names = enc.names
+        self._tmpl = bytes(enc._tmpl)
+        m = len(self.names)
+        widths = (7, 6, 6)
+        ends = [o + 8 * w * m for o, w in zip(enc._dbl, widths)]
+        # the spans between the value blocks (counts, padding, the point's time_from_start)
+        self._fixed = [(12, enc._dbl[0]), (ends[0], enc._dbl[1]), (ends[1], enc._dbl[2]), (ends[2], len(self._tmpl))]
+        self._blocks = list(zip(enc._dbl, widths))
+
+    def decode(self, raw) -> Optional[Reference]:
+        t = self._tmpl
+        if len(raw) != len(t) or bytes(raw[:4]) != t[:4]:
+            return None
+        mv = memoryview(raw)
+        if any(mv[a:b] != t[a:b] for a, b in self._fixed):
+            return None
+        sec, nsec = _STAMP.unpack_from(mv, 4)
+        m = len(self.names)
+        tf, vel, acc = (np.frombuffer(mv, '<f8', w * m, off).reshape(m, w) for off, w in self._blocks)
+        ref = Reference(sec * NS + nsec, 1, list(self.names),
+                        {k: tf[j:j + 1, 0:3] for j, k in enumerate(self.names)},
+                        {k: tf[j:j + 1, 3:7] for j, k in enumerate(self.names)},
+                        {k: vel[j:j + 1, 0:3] for j, k in enumerate(self.names)},
+                        {k: vel[j:j + 1, 3:6] for j, k in enumerate(self.names)},
+                        {k: acc[j:j + 1, 0:3] for j, k in enumerate(self.names)})
+        ref.finite = bool(np.isfinite(tf).all() and np.isfinite(vel).all() and np.isfinite(acc).all())
+        return ref
 
 
 class CdrError(ValueError):

@@ -24,7 +24,7 @@ from dcm_walking import validation
 from dcm_walking.control.config import pair_value
 from dcm_walking.control.pipeline import DcmControllerPipeline
 from dcm_walking.estimation.state_estimator import EstimatorInput
-from dcm_walking.messages.common import (NS, Throttled, diag_cdr, load_config, pub, quat_xyzw, run_main,
+from dcm_walking.messages.common import (NS, Throttled, cdr_stamped_doubles, diag_cdr, load_config, pub, quat_xyzw, run_main,
                                          stamp_to_ns, sub, wait_matched)
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_rows,
@@ -61,11 +61,12 @@ class DcmControllerNode:
         self.cmd_encoder, self.meas_encoder = PointEncoder(CMD_NAMES), PointEncoder(MEAS_NAMES)
         self.p_meas = pub(n, MultiDOFJointTrajectory, '/walking/measured')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
-        sub(n, JointState, '/joint_states', self._on_js)
-        sub(n, WrenchStamped, '/ft/l_foot/wrench', lambda m: self._on_wrench('wl', '/ft/l_foot/wrench', m))
-        sub(n, WrenchStamped, '/ft/r_foot/wrench', lambda m: self._on_wrench('wr', '/ft/r_foot/wrench', m))
+        # the tick's sensor inputs raw: read without rclpy's message objects (messages/common.py)
+        sub(n, JointState, '/joint_states', self._on_js, raw=True)
+        sub(n, WrenchStamped, '/ft/l_foot/wrench', lambda m: self._on_wrench('wl', '/ft/l_foot/wrench', m), raw=True)
+        sub(n, WrenchStamped, '/ft/r_foot/wrench', lambda m: self._on_wrench('wr', '/ft/r_foot/wrench', m), raw=True)
         if self.use_imu:
-            sub(n, Imu, '/imu/data', self._on_imu)
+            sub(n, Imu, '/imu/data', self._on_imu, raw=True)
         if self.use_gt:
             sub(n, Odometry, '/ground_truth/odom', self._on_gt)
         sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref, raw=True)
@@ -94,33 +95,39 @@ class DcmControllerNode:
         return None
 
     # -- inputs -------------------------------------------------------------------------------
-    def _on_js(self, msg):
-        r = self.js.read(msg.name, msg.position, msg.velocity)
+    def _on_js(self, raw):
+        r = self.js.read_cdr(raw)
         if isinstance(r, str):
             self.throttle.warn(r + '; last valid estimate kept')
             return
-        self.gate.put('js', stamp_to_ns(msg.header.stamp), r)
+        self.gate.put('js', *r)
         self._run()
 
-    def _on_wrench(self, key, topic, msg):
-        w = msg.wrench
-        v = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
-        reason = validation.finite(v, topic, 'wrench')
+    def _on_wrench(self, key, topic, raw):
+        try:
+            t_ns, v = cdr_stamped_doubles(raw, 6)       # force, torque
+            reason = validation.finite(v, topic, 'wrench')
+        except ValueError as e:
+            reason = '%s: %s' % (topic, e)
         if reason is not None:
             self.throttle.warn(reason + '; last valid estimate kept')
             return
-        self.gate.put(key, stamp_to_ns(msg.header.stamp), np.array(v))
+        self.gate.put(key, t_ns, np.array(v))
         self._run()
 
-    def _on_imu(self, msg):
-        q = quat_xyzw(msg.orientation)
+    def _on_imu(self, raw):
+        try:
+            t_ns, d = cdr_stamped_doubles(raw, 16)      # orientation, its covariance, angular velocity
+        except ValueError as e:
+            self.throttle.warn('/imu/data: %s' % e)
+            return
+        q = np.array(d[:4])
         reason = validation.finite(q, '/imu/data', 'orientation')
         if reason is not None:
             self.throttle.warn(reason)
             return
         R = pin.Quaternion(q[3], q[0], q[1], q[2]).normalized().matrix()
-        w = msg.angular_velocity
-        self.gate.put('imu', stamp_to_ns(msg.header.stamp), (R, np.array([w.x, w.y, w.z])))
+        self.gate.put('imu', t_ns, (R, np.array(d[13:16])))
         self._run()
 
     def _on_gt(self, msg):

@@ -25,7 +25,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dcm_walking.estimation.imu_heading import ImuHeading
-from dcm_walking.messages.common import (NS, Throttled, cdr_header_stamp_ns, cdr_imu_stamp_orientation, diag_cdr,
+from dcm_walking.messages.common import (NS, Throttled, cdr_header_stamp_ns, cdr_stamped_doubles, diag_cdr,
                                          load_config, pub, run_main, stamp_to_ns, sub)
 from dcm_walking.messages.reference import CdrError, decode_reference_cdr, encode_reference_cdr, keep_reference_cdr
 from dcm_walking.nodes.planner_io import footsteps_message, read_config, reference_arrays
@@ -96,7 +96,10 @@ class PlannerNode:
         self.tick.measured(m.t0_ns, xi)
 
     def _on_imu(self, raw):
-        self.tick.imu(*cdr_imu_stamp_orientation(raw))
+        try:
+            self.tick.imu(*cdr_stamped_doubles(raw, 4))     # (stamp, orientation x y z w)
+        except ValueError as e:     # bytes from another encoding (the quaternion itself is checked there)
+            self.throttle.warn('/imu/data: %s; sample skipped' % e, key='imu_cdr')
 
     def _on_tick(self, raw):
         t_ns = cdr_header_stamp_ns(raw)

@@ -15,11 +15,11 @@ import sys
 
 import numpy as np
 
-from dcm_walking import validation
+from dcm_walking import contract, validation
 from dcm_walking.messages.common import (load_config, read_posture, NS, Params, Throttled, diag_cdr, pub,
-                                         wait_matched, run_main, stamp_to_ns, sub)
+                                         wait_matched, run_main, sub)
 from dcm_walking.messages.joint_states import JointStateReader
-from dcm_walking.messages.reference import TickGate, take_reference
+from dcm_walking.messages.reference import CdrError, PointDecoder, TickGate, decode_reference_cdr, take_reference
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
 from diagnostic_msgs.msg import DiagnosticArray
@@ -85,42 +85,40 @@ class WbcNode:
         self.gate = TickGate(('js', 'cmd'), c['reference_ns'], c['lockstep'], c['reference_wait_timeout_s'])
         self.p_cmd = pub(n, JointState, '/joint_command')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
-        sub(n, JointState, '/joint_states', self._on_js)
-        sub(n, MultiDOFJointTrajectory, '/walking/com_command', self._on_cmd)
+        sub(n, JointState, '/joint_states', self._on_js, raw=True)      # raw: read without rclpy's
+        sub(n, MultiDOFJointTrajectory, '/walking/com_command', self._on_cmd, raw=True)   # objects
+        self.cmd_decoder = PointDecoder(contract.reference_joint_names('/walking/com_command'))
         sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref, raw=True)
         self._matched = False
         n.get_logger().info('wbc ready: %s mode, %d controlled joints' % (self.mode, len(self.ctrl)))
 
     # -- messages -> calls ------------------------------------------------------------------
-    def _on_js(self, msg):
-        r = self.js.read(msg.name, msg.position, msg.velocity)
+    def _on_js(self, raw):
+        r = self.js.read_cdr(raw)
         if isinstance(r, str):
             self.throttle.warn(r)
             return
-        self.gate.put('js', stamp_to_ns(msg.header.stamp), r)
+        self.gate.put('js', *r)
         self._run()
 
-    def _on_cmd(self, msg):
-        t = stamp_to_ns(msg.header.stamp)
-        if len(msg.points) != 1:
-            self.throttle.warn('/walking/com_command: expected 1 point, got %d; dropped' % len(msg.points))
+    def _on_cmd(self, raw):
+        try:
+            r = self.cmd_decoder.decode(raw) or decode_reference_cdr(raw)
+        except CdrError as e:
+            self.throttle.warn('/walking/com_command: %s; dropped' % e)
             return
-        pt = msg.points[0]
-        idx = {nm: i for i, nm in enumerate(msg.joint_names)}
-        if not all(k in idx for k in ('com', 'base')):
+        if r.n != 1:
+            self.throttle.warn('/walking/com_command: expected 1 point, got %d; dropped' % r.n)
+            return
+        if not all(k in r.pos for k in ('com', 'base')):
             self.throttle.warn('/walking/com_command: joint_names must hold com and base; dropped')
             return
-        tc, vc = pt.transforms[idx['com']], pt.velocities[idx['com']]
-        tb = pt.transforms[idx['base']]
-        vals = [tc.translation.x, tc.translation.y, tc.translation.z, vc.linear.x, vc.linear.y,
-                vc.linear.z, tb.translation.x, tb.translation.y, tb.translation.z,
-                tb.rotation.x, tb.rotation.y, tb.rotation.z, tb.rotation.w]
-        reason = validation.finite(vals, '/walking/com_command', 'com/base')
+        v = np.concatenate([r.pos['com'][0], r.lin['com'][0], r.pos['base'][0], r.quat['base'][0]])
+        reason = validation.finite(v, '/walking/com_command', 'com/base')
         if reason is not None:
             self.throttle.warn(reason)
             return
-        v = np.array(vals)
-        self.gate.put('cmd', t, (v[:3], v[3:6], v[6:9], v[9:13]))
+        self.gate.put('cmd', r.t0_ns, (v[:3], v[3:6], v[6:9], v[9:13]))
         self._run()
 
     def _on_ref(self, data):
