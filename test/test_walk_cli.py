@@ -86,3 +86,13 @@ def test_the_run_says_what_the_scenario_asks_and_when():
                   'events': [{'t': 1.0, 'cmd_vel': {'vx': 0.1, 'vy': 0.05}},
                              {'t': 2.0, 'push': {'body': 'root_link', 'force': [0, 40, 0], 'duration': 0.2}}]})
     assert sc.describe(s) == 'scenario mix, 8.0 s: t=1.0 s 0.10 m/s +0.05 m/s lateral; 1 push from t=2.0 s'
+
+
+def test_the_planner_runs_below_the_control_path_in_real_time():
+    """With the control path on SCHED_FIFO P, the planner gets P - 10 (at least 1, and none when P
+    is 1: never level with the loop it feeds); the recorder stays on the normal scheduler."""
+    from dcm_walking.tools.supervisor import rt_priority_of
+    assert [rt_priority_of(n, 50) for n in ('sim_bridge', 'dcm_controller', 'wbc', 'composed')] == [50] * 4
+    assert rt_priority_of('planner', 50) == 40 and rt_priority_of('planner', 5) == 1
+    assert rt_priority_of('planner', 1) == 0 and rt_priority_of('recorder', 50) == 0
+    assert all(rt_priority_of(n, 0) == 0 for n in ('sim_bridge', 'planner', 'recorder'))

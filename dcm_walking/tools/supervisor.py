@@ -28,6 +28,22 @@ def _die_with_parent():
 
 #: the processes of the control path: with walk.py --rt-priority they run SCHED_FIFO in real time
 CONTROL_PATH = ('sim_bridge', 'dcm_controller', 'wbc', 'composed')
+#: the planner runs SCHED_FIFO this much below the control path: above the recorder and walk.py's
+#: monitor (its replans took 14-24 ms of wall time for 4 ms of work on the normal scheduler), never
+#: ahead of the loop it feeds
+PLANNER_PRIORITY_BELOW = 10
+
+
+def rt_priority_of(node: str, control_path_priority: int) -> int:
+    """The SCHED_FIFO priority of `node` (0: the normal scheduler) when the control path runs at
+    `control_path_priority` (0: nothing is real-time)."""
+    if control_path_priority <= 0:
+        return 0
+    if node in CONTROL_PATH:
+        return control_path_priority
+    if node == 'planner':      # always strictly below the control path (priority 1: none left)
+        return max(1, control_path_priority - PLANNER_PRIORITY_BELOW) if control_path_priority > 1 else 0
+    return 0
 
 
 def fifo_allowed(priority: int) -> bool:

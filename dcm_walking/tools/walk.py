@@ -96,8 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--rt-priority', type=parse_rt_priority, default='auto', metavar='auto|0-99',
                     help='with --realtime: SCHED_FIFO priority of the control path (sim_bridge, '
                          'dcm_controller, wbc; with --composed its process), as a robot\'s control '
-                         'loop runs; 0: the normal scheduler; auto (default): 50 where this user may '
-                         '(root, CAP_SYS_NICE or an rtprio limit), else 0 with a note')
+                         'loop runs, and of the planner 10 below it; 0: the normal scheduler; auto '
+                         '(default): 50 where this user may (root, CAP_SYS_NICE or an rtprio limit), '
+                         'else 0 with a note')
     ap.add_argument('--video', action='store_true', help='render RUN/video.mp4 from the bag afterwards')
     ap.add_argument('--seed', type=int, default=None, help='sensor noise seed (default: params file)')
     ap.add_argument('--stop-on-fall', type=_number(0.0, 3600.0), default=0.5, metavar='S',
@@ -205,7 +206,7 @@ def run(a) -> int:
     from dcm_walking import ros
     from dcm_walking.nodes.preflight import check_sections
     from dcm_walking.tools import scenario as scmod
-    from dcm_walking.tools.supervisor import CONTROL_PATH, Supervisor
+    from dcm_walking.tools.supervisor import Supervisor, rt_priority_of
 
     try:
         scen = _scenario(a)
@@ -282,7 +283,8 @@ def run(a) -> int:
     print(scmod.describe(scen), flush=True)
     if prio:
         print('real time: %s on SCHED_FIFO priority %d' % (
-            'the composed process' if a.composed else 'sim_bridge, dcm_controller, wbc', prio), flush=True)
+            'the composed process' if a.composed else 'sim_bridge, dcm_controller, wbc', prio)
+              + ('' if a.composed else ', the planner %d' % rt_priority_of('planner', prio)), flush=True)
     sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'))
     wall0 = time.monotonic()
     rc = 0
@@ -301,7 +303,7 @@ def run(a) -> int:
         signal.signal(signal.SIGINT, _on_signal)
     try:
         for n, argv in processes(files, ov, a.composed).items():
-            sup.start(n, prefixes.get(n, []) + argv, rt_priority=prio if n in CONTROL_PATH else 0)
+            sup.start(n, prefixes.get(n, []) + argv, rt_priority=rt_priority_of(n, prio))
         ros.init(args=['walk'])
         from dcm_walking.tools.monitor import RunMonitor
         monitor = RunMonitor(scen, quiet=a.quiet)
