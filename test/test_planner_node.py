@@ -105,3 +105,16 @@ def test_bad_imu_sample_is_skipped_but_releases_the_tick(node):
     assert any('NaN' in w or 'finite' in w for w in warnings)
     assert any('unit quaternion' in w for w in warnings)
     assert np.isfinite(p.tick.heading.heading)
+
+
+def test_tick_and_imu_bytes_of_another_encoding_are_refused_with_a_warning(node):
+    p, published, warnings = node
+    big_endian = b'\x00\x00' + bytes(_js(0)[2:])
+    p._on_tick(big_endian)
+    p._on_imu(b'\x00\x00' + bytes(_imu(0)[2:]))
+    p._on_imu(_imu(0)[:30])                                  # truncated
+    assert published == []
+    assert sum('/joint_states' in w and 'little-endian' in w for w in warnings) == 1
+    assert sum('/imu/data' in w for w in warnings) == 2
+    p._on_tick(_js(0))                                       # a good tick still plans
+    assert published == [0]

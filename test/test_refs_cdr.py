@@ -200,6 +200,7 @@ def test_imu_stamp_orientation_and_gyro_read_from_rclpys_cdr(frame_id):
         cdr_stamped_doubles(b'\x01\x00\x00\x00' + bytes(60), 4)     # big-endian: refused
     with pytest.raises(ValueError):
         cdr_stamped_doubles(serialize_message(m)[:40], 16)               # truncated
+    assert cdr_stamped_doubles(serialize_message(m), 0) == (1234_567_000_001, ())   # the stamp alone
 
 
 @pytest.mark.parametrize('frame_id', ['', 'l_foot_ft_sensor', 'abc'])

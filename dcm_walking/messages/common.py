@@ -2,17 +2,17 @@
 from __future__ import annotations
 
 import faulthandler
-import struct
 import sys
 
 import numpy as np
 
 from dcm_walking import contract
 from dcm_walking.errors import ConfigError
+from dcm_walking.messages.cdr_read import (NS, STAMP, U32, align, cdr_header_stamp_ns,  # noqa: F401 (re-exported)
+                                           cdr_stamped_doubles)
 from dcm_walking.ros import qos_from_contract
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-NS = 1_000_000_000
 
 
 class Params:
@@ -183,38 +183,10 @@ def diag_msg(name: str, t_ns: int, state: str, level: int, pairs) -> DiagnosticA
 
 
 def _cdr_string(out: bytearray, text: str) -> None:
-    out.extend(b'\x00' * (-(len(out) - 4) % 4))
+    out.extend(b'\x00' * (align(len(out), 4) - len(out)))
     b = text.encode() + b'\x00'
-    out.extend(_U32.pack(len(b)))
+    out.extend(U32.pack(len(b)))
     out.extend(b)
-
-
-_U32 = struct.Struct('<I')
-_STAMP = struct.Struct('<iI')
-
-
-def cdr_header_stamp_ns(raw) -> int:
-    """header.stamp [ns] of a message's CDR whose first field is a std_msgs/Header (read after
-    the 4-byte encapsulation, without deserializing)."""
-    sec, nsec = _STAMP.unpack_from(raw, 4)
-    return sec * NS + nsec
-
-
-def cdr_stamped_doubles(raw, n: int):
-    """(header.stamp [ns], the first n float64 after the std_msgs/Header) of a message's CDR
-    (little endian), without deserializing: a sensor_msgs/Imu's orientation (4), its covariance
-    (9) and angular_velocity (3); a geometry_msgs/WrenchStamped's force and torque (6). 3-6 us
-    against 55-60 us for rclpy's message object. The doubles are 8-aligned from the end of the
-    4-byte encapsulation, after frame_id. ValueError on other encodings and on short bytes."""
-    if bytes(raw[:2]) != b'\x00\x01':
-        raise ValueError('not little-endian CDR')
-    try:
-        (k,) = _U32.unpack_from(raw, 12)
-        off = 16 + k
-        off += (-(off - 4)) % 8
-        return cdr_header_stamp_ns(raw), struct.unpack_from('<%dd' % n, raw, off)
-    except struct.error as e:
-        raise ValueError('truncated CDR (%s)' % e) from None
 
 
 def diag_cdr(name: str, t_ns: int, state: str, level: int, pairs) -> bytes:
@@ -222,16 +194,16 @@ def diag_cdr(name: str, t_ns: int, state: str, level: int, pairs) -> bytes:
     against 170 us for building and converting the rosidl message, on every tick of every node.
     Byte-identical to rclpy's serialize_message of diag_msg (test/test_refs_cdr.py)."""
     out = bytearray(b'\x00\x01\x00\x00')
-    out.extend(_STAMP.pack(*divmod(int(t_ns), NS)))
+    out.extend(STAMP.pack(*divmod(int(t_ns), NS)))
     _cdr_string(out, '')                      # header.frame_id
-    out.extend(b'\x00' * (-(len(out) - 4) % 4))
-    out.extend(_U32.pack(1))                  # one status
+    out.extend(b'\x00' * (align(len(out), 4) - len(out)))
+    out.extend(U32.pack(1))                  # one status
     out.append(int(level))
     for text in (name, state, 'dcm_walking'):   # name, message, hardware_id
         _cdr_string(out, text)
     vals = [('state', state)] + list(pairs)
-    out.extend(b'\x00' * (-(len(out) - 4) % 4))
-    out.extend(_U32.pack(len(vals)))
+    out.extend(b'\x00' * (align(len(out), 4) - len(out)))
+    out.extend(U32.pack(len(vals)))
     for k, v in vals:
         _cdr_string(out, str(k))
         _cdr_string(out, str(v))

@@ -7,6 +7,7 @@ from typing import Tuple, Union
 import numpy as np
 
 from dcm_walking import validation
+from dcm_walking.messages.cdr_read import U32, align, cdr_header_stamp_ns, check_little_endian
 
 
 class JointStateReader:
@@ -54,8 +55,6 @@ class JointStateReader:
         return s, sd
 
 
-_U32 = struct.Struct('<I')
-
 
 class JointStateCdr:
     """(header.stamp [ns], name, position, velocity) of a sensor_msgs/JointState's CDR (little
@@ -69,22 +68,20 @@ class JointStateCdr:
         self._names: list = []
 
     def decode(self, raw):
-        if bytes(raw[:2]) != b'\x00\x01':
-            raise ValueError('/joint_states: not little-endian CDR')
+        check_little_endian(raw, '/joint_states')
         mv = memoryview(raw)
         try:
-            sec, nsec = struct.unpack_from('<iI', mv, 4)
-            (k,) = _U32.unpack_from(mv, 12)
-            pos = self._align(16 + k, 4)
-            (n,) = _U32.unpack_from(mv, pos)
-            start, pos = pos, pos + 4
+            t_ns = cdr_header_stamp_ns(mv)
+            (k,) = U32.unpack_from(mv, 12)
+            start = align(16 + k, 4)                  # the name count, then the names
+            (n,) = U32.unpack_from(mv, start)
             if self._block is not None and bytes(mv[start:start + len(self._block)]) == self._block:
                 pos = start + len(self._block)
             else:
-                names = []
+                names, pos = [], start + 4
                 for _ in range(n):
-                    pos = self._align(pos, 4)
-                    (m,) = _U32.unpack_from(mv, pos)
+                    pos = align(pos, 4)
+                    (m,) = U32.unpack_from(mv, pos)
                     if m < 1 or pos + 4 + m > len(mv):
                         raise ValueError('bad name length')
                     names.append(bytes(mv[pos + 4:pos + 3 + m]).decode())
@@ -92,18 +89,13 @@ class JointStateCdr:
                 self._block, self._names = bytes(mv[start:pos]), names
             arrays = []
             for _ in range(2):                        # position, velocity (effort is not read)
-                pos = self._align(pos, 4)
-                (c,) = _U32.unpack_from(mv, pos)
+                pos = align(pos, 4)
+                (c,) = U32.unpack_from(mv, pos)
                 pos += 4
                 if c:
-                    pos = self._align(pos, 8)
+                    pos = align(pos, 8)
                 arrays.append(np.frombuffer(mv, '<f8', c, pos))
                 pos += 8 * c
         except (struct.error, UnicodeDecodeError) as e:
             raise ValueError('/joint_states: malformed CDR (%s)' % e) from None
-        return sec * 1_000_000_000 + nsec, self._names, arrays[0], arrays[1]
-
-    @staticmethod
-    def _align(pos: int, a: int) -> int:
-        """CDR alignment counts from the end of the 4-byte encapsulation."""
-        return pos + (-(pos - 4)) % a
+        return t_ns, self._names, arrays[0], arrays[1]

@@ -69,11 +69,16 @@ def _string_bytes(s: str) -> bytes:
     return _U32.pack(len(b)) + b
 
 
+#: doubles per name in a point's three blocks: transforms (x y z qx qy qz qw), velocities and
+#: accelerations (linear, angular)
+_WIDTHS = (7, 6, 6)
+
+
 def _one_point(start: int, m: int):
     """Offsets of one point's parts relative to `start`, and its size."""
     cnt, dbl = [], []
     pos = start
-    for width in (7, 6, 6):
+    for width in _WIDTHS:
         pos += _pad(pos, 4)
         cnt.append(pos - start)
         pos += 4
@@ -168,7 +173,7 @@ class PointEncoder:
         _, dbl, _, _ = _point_layout(start, 1, m)
         self._tmpl = bytearray(tmpl)
         self._dbl = [4 + int(o) for o in dbl[0]]
-        self._sizes = (7 * m, 6 * m, 6 * m)
+        self._sizes = tuple(w * m for w in _WIDTHS)
 
     def _points_start(self, m: int, frame_id: str) -> int:
         pos = _STAMP.size
@@ -195,20 +200,18 @@ class PointEncoder:
 class PointDecoder:
     """The reader's side of PointEncoder: a one-point MultiDOFJointTrajectory with these names
     in this order (/walking/com_command) has the encoder's layout, so decode() checks the bytes
-    that are not values against its template and reads the doubles at fixed offsets (about 10 us,
-    against 90 us for decode_reference_cdr and 130 us for rclpy's message object). It returns None
+    that are not values against its template and reads the doubles at fixed offsets (about 20 us,
+    against 80-90 us for decode_reference_cdr and 130 us for rclpy's message object). It returns None
     for any other layout (names, order, point count, frame): then decode_reference_cdr reads it."""
 
     def __init__(self, names, frame_id: str = 'odom'):
         enc = PointEncoder(names, frame_id)
         self.names = enc.names
         self._tmpl = bytes(enc._tmpl)
-        m = len(self.names)
-        widths = (7, 6, 6)
-        ends = [o + 8 * w * m for o, w in zip(enc._dbl, widths)]
+        ends = [o + 8 * size for o, size in zip(enc._dbl, enc._sizes)]
         # the spans between the value blocks (counts, padding, the point's time_from_start)
         self._fixed = [(12, enc._dbl[0]), (ends[0], enc._dbl[1]), (ends[1], enc._dbl[2]), (ends[2], len(self._tmpl))]
-        self._blocks = list(zip(enc._dbl, widths))
+        self._blocks = list(zip(enc._dbl, _WIDTHS))
 
     def decode(self, raw) -> Optional[Reference]:
         t = self._tmpl

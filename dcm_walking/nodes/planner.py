@@ -25,7 +25,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dcm_walking.estimation.imu_heading import ImuHeading
-from dcm_walking.messages.common import (NS, Throttled, cdr_header_stamp_ns, cdr_stamped_doubles, diag_cdr,
+from dcm_walking.messages.common import (NS, Throttled, cdr_stamped_doubles, diag_cdr,
                                          load_config, pub, run_main, stamp_to_ns, sub)
 from dcm_walking.messages.reference import CdrError, decode_reference_cdr, encode_reference_cdr, keep_reference_cdr
 from dcm_walking.nodes.planner_io import footsteps_message, read_config, reference_arrays
@@ -95,16 +95,25 @@ class PlannerNode:
             return
         self.tick.measured(m.t0_ns, xi)
 
-    def _on_imu(self, raw):
+    def _stamped(self, topic, raw, n):
+        """(stamp, the first n doubles) of a raw message, or None with a warning (another
+        encoding, short bytes); the values themselves are checked by the tick object."""
         try:
-            self.tick.imu(*cdr_stamped_doubles(raw, 4))     # (stamp, orientation x y z w)
-        except ValueError as e:     # bytes from another encoding (the quaternion itself is checked there)
-            self.throttle.warn('/imu/data: %s; sample skipped' % e, key='imu_cdr')
+            return cdr_stamped_doubles(raw, n)
+        except ValueError as e:
+            self.throttle.warn('%s: %s; message skipped' % (topic, e), key=topic)
+            return None
+
+    def _on_imu(self, raw):
+        r = self._stamped('/imu/data', raw, 4)           # (stamp, orientation x y z w)
+        if r is not None:
+            self.tick.imu(*r)
 
     def _on_tick(self, raw):
-        t_ns = cdr_header_stamp_ns(raw)
-        if not self.tick.tick(t_ns):
+        r = self._stamped('/joint_states', raw, 0)       # the stamp only
+        if r is None or not self.tick.tick(r[0]):
             return
+        t_ns = r[0]
         k = t_ns // self.c['dt_ns']
         if k % self.c['diag_every'] == 0:
             self._publish_diag(t_ns, full=True)
