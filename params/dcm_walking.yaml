@@ -57,6 +57,9 @@ sim_bridge:
                                     # (lockstep stays reproducible): the jitter of a real control path (0: none)
     tf_every_ticks: 2               # publish /tf every N ticks (50 Hz)
     diagnostics_every_ticks: 50     # full timing statistics every N ticks (0.5 s)
+    status_every_ticks: 10          # /diagnostics status every N ticks (10 Hz), and at once on the tick its state,
+                                    # level or a counter changes (a fall, a missed tick): every tick cost the graph
+                                    # 0.6-0.8 ms of CPU per tick (docs/performance.md)
     max_sim_time: 0.0               # [s] stop stepping after this (0 = no limit; walk.py ends runs)
     position_velocity_feedforward: true   # position mode: /joint_command.velocity is the PD's velocity reference
     physics_timestep: 0.002         # [s] MuJoCo step (docs/design.md, MuJoCo iCub model facts: 2 ms implicitfast stands)
@@ -218,6 +221,8 @@ wbc:
   ros__parameters:
     reference_wait_timeout_s: 5.0   # [s wall] lockstep: proceed without the scheduled reference after this
     diagnostics_every_ticks: 50
+    status_every_ticks: 10          # /diagnostics status every N ticks, and at once on a change of phase, QP status or
+                                    # a counter (fallback, rejected, failed tasks, reference timeouts)
     startup_wait_subscribers: 2     # /joint_command readers before the first command (sim_bridge, recorder)
     startup_timeout_s: 60.0         # [s wall] (= sim_bridge.startup_timeout_s)
     velocity_posture_gain: 10.0     # [1/s] velocity mode: posture feedback during prepare only
@@ -262,6 +267,8 @@ dcm_controller:
   ros__parameters:
     reference_wait_timeout_s: 5.0   # [s wall]
     diagnostics_every_ticks: 50
+    status_every_ticks: 10          # /diagnostics status every N ticks, and at once on a change of state, level, ZMP
+                                    # validity, MPC status or a counter (fallback, infeasible, slack, rejected inputs)
     startup_wait_subscribers: 2     # /walking/com_command readers before the first output (wbc, recorder)
     startup_timeout_s: 60.0         # [s wall] (= sim_bridge.startup_timeout_s)
     com_height: 0.52                # [m] LIPM height z0 (= posture.com_height); omega = sqrt(g / z0)

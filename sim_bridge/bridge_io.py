@@ -9,7 +9,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
-from dcm_walking.messages.common import NS, Params, read_posture, set_quat_xyzw, set_stamp, set_vec
+from dcm_walking.messages.common import NS, Params, StatusRate, read_posture, set_quat_xyzw, set_stamp, set_vec
 from dcm_walking.robot import icub
 
 from .model import CONES, GroupGains, ModelConfig
@@ -33,6 +33,7 @@ class BridgeConfig:
     realtime_factor: float
     tf_every: int
     diag_every: int
+    status_every: int
     max_sim_time: float
     velocity_ff: bool
     command_deadline: float
@@ -51,7 +52,8 @@ def read_config(P: Params) -> BridgeConfig:
                 startup_imu_subscribers=P.int('startup_wait_imu_subscribers'),
                 startup_timeout=P.float('startup_timeout_s'),
                 realtime_factor=P.float('realtime_factor'), tf_every=P.int('tf_every_ticks'),
-                diag_every=P.int('diagnostics_every_ticks'), max_sim_time=P.float('max_sim_time'),
+                diag_every=P.int('diagnostics_every_ticks'),
+                status_every=P.int('status_every_ticks'), max_sim_time=P.float('max_sim_time'),
                 velocity_ff=P.bool('position_velocity_feedforward'),
                 command_deadline=P.float('realtime_command_deadline_s'),
                 command_latency=P.float('command_latency_s'),
@@ -83,8 +85,7 @@ def read_config(P: Params) -> BridgeConfig:
     P.done()
     if dt_ns % int(round(model_cfg.timestep * NS)):
         raise ValueError('sim_bridge: control_period must be a multiple of physics_timestep')
-    if rest['diag_every'] < 1:
-        raise ValueError('sim_bridge: diagnostics_every_ticks must be >= 1')
+    StatusRate(rest['status_every'], rest['diag_every'])    # ValueError on a bad value
     if not 0.0 < rest['command_deadline'] < dt_ns / NS:
         raise ValueError('sim_bridge: realtime_command_deadline_s must be in (0, control_period), got %r'
                          % rest['command_deadline'])

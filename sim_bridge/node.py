@@ -31,7 +31,7 @@ from std_msgs.msg import String
 
 from dcm_walking import validation
 from dcm_walking.messages import tf
-from dcm_walking.messages.common import NS, Throttled, diag_cdr, load_config, pub, run_main, stamp_to_ns, sub
+from dcm_walking.messages.common import NS, StatusRate, Throttled, diag_cdr, load_config, pub, run_main, stamp_to_ns, sub
 from dcm_walking.robot import icub
 from dcm_walking.ros import Node, ok, spin_once
 from dcm_walking.timing import StageTimers
@@ -64,6 +64,7 @@ class SimBridge:
         self.mode = mode
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
+        self.status = StatusRate(c.status_every, c.diag_every)
         # publishers (contract QoS)
         self.p_clock = pub(n, Clock, '/clock')
         self.p_js = pub(n, JointState, '/joint_states')
@@ -192,8 +193,15 @@ class SimBridge:
     def _publish_tf(self, t_ns, q):
         self.p_tf.publish(self.tf_encoder.encode(t_ns, *self.robot.body_poses(q)))
 
-    def _publish_diag(self, t_ns, full: bool):
+    def _publish_diag(self, t_ns, final: bool = False):
+        """The status of tick t_ns when due (StatusRate), with the stage statistics on their
+        ticks; `final`: the run's last tick, always published, with the statistics."""
         state = 'fallen' if self.fall_time is not None else 'running'
+        k = t_ns // self.dt_ns
+        if not (self.status.due(k, (state, self.missed_ticks, self.deadline_misses, self.stale_commands,
+                                    self.rejected_commands)) or final):
+            return
+        full = final or self.status.full(k)
         pairs = [('sim_time_s', '%.3f' % (t_ns / NS)), ('missed_ticks', self.missed_ticks),
                  ('deadline_misses', self.deadline_misses), ('stale_commands', self.stale_commands),
                  ('rejected_commands', self.rejected_commands),
@@ -233,12 +241,20 @@ class SimBridge:
         max_k = -(-int(round(self.max_sim_time * NS)) // self.dt_ns) if self.max_sim_time > 0 else None
         while ok():       # a stop request (SIGTERM, Ctrl-C) ends the loop between ticks
             t_ns = self.k * self.dt_ns
+            last = max_k is not None and self.k >= max_k
             with self.timers.stage('publish'):
                 self._publish_state(t_ns)
-                self._publish_diag(t_ns, full=(self.k % self.diag_every == 0))
-            if max_k is not None and self.k >= max_k:
+                if not last:
+                    self._publish_diag(t_ns)
+            if last:
+                # the last tick's status goes out once its command is in (or after the lockstep
+                # timeout): walk.py waits for it, so the bag holds the controllers' last tick. Then
                 # stay alive (the orchestrator stops the graph); keep answering the graph, without
                 # publishing the state of this last tick again (consumers would see it twice)
+                deadline = time.monotonic() + self.lockstep_timeout
+                while self.cmd_stamp_ns != t_ns and ok() and time.monotonic() < deadline:
+                    spin_once(self.node, timeout_sec=min(0.1, max(deadline - time.monotonic(), 0.0)))
+                self._publish_diag(t_ns, final=True)
                 while ok():
                     spin_once(self.node, timeout_sec=0.1)
                 return

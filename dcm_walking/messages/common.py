@@ -163,6 +163,33 @@ class Throttled:
             self.logger.warn(reason + ('' if n == 1 else ' (%d times so far)' % n))
 
 
+class StatusRate:
+    """When a node publishes its /diagnostics status: every `every` ticks, on the ticks that carry
+    the full statistics (every `full_every`), and at once on the tick where the level, the state
+    or a watched value (a counter, a QP status) changes. So a fall, a fallback or a stale
+    reference is in the bag on the tick it happens, and the last status always holds the final
+    counts, while the ~2 deliveries per node and tick of a status nobody reads (0.6-0.8 ms of CPU
+    per tick for the graph, docs/performance.md) are cut by `every`."""
+
+    def __init__(self, every: int, full_every: int):
+        if int(every) < 1 or int(full_every) < 1:
+            raise ValueError('status_every_ticks and diagnostics_every_ticks must be >= 1, got %r and %r'
+                             % (every, full_every))
+        self.every, self.full_every = int(every), int(full_every)
+        self._last = None
+
+    def full(self, k: int) -> bool:
+        """Whether tick k carries the stage statistics."""
+        return k % self.full_every == 0
+
+    def due(self, k: int, watched: tuple) -> bool:
+        """Whether tick k publishes; `watched` holds the level, the state and the values whose
+        change must be seen at once."""
+        changed = watched != self._last
+        self._last = watched
+        return changed or k % self.every == 0 or self.full(k)
+
+
 def diag_msg(name: str, t_ns: int, state: str, level: int, pairs) -> DiagnosticArray:
     arr = DiagnosticArray()
     set_stamp(arr.header.stamp, t_ns)

@@ -24,7 +24,7 @@ from dcm_walking import validation
 from dcm_walking.control.config import pair_value
 from dcm_walking.control.pipeline import DcmControllerPipeline
 from dcm_walking.estimation.state_estimator import EstimatorInput
-from dcm_walking.messages.common import (NS, Throttled, cdr_stamped_doubles, diag_cdr, load_config, pub, quat_xyzw, run_main,
+from dcm_walking.messages.common import (NS, StatusRate, Throttled, cdr_stamped_doubles, diag_cdr, load_config, pub, quat_xyzw, run_main,
                                          stamp_to_ns, sub, wait_matched)
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_rows,
@@ -57,6 +57,7 @@ class DcmControllerNode:
                              self.c['reference_wait_timeout_s'])
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
+        self.status = StatusRate(self.c['status_every'], self.c['diag_every'])
         self.p_cmd = pub(n, MultiDOFJointTrajectory, '/walking/com_command')
         self.cmd_encoder, self.meas_encoder = PointEncoder(CMD_NAMES), PointEncoder(MEAS_NAMES)
         self.p_meas = pub(n, MultiDOFJointTrajectory, '/walking/measured')
@@ -190,10 +191,14 @@ class DcmControllerNode:
     def _diag(self, t_ns, out):
         k = t_ns // self.c['dt_ns']
         state = 'stale_reference' if out.stale_reference else ('walking' if out.walking else 'standing')
-        pairs = diag_pairs(out, self.c, self.pipe.zmp_com.planned_speed, self.gate.reference_timeouts)
-        if k % self.c['diag_every'] == 0:
-            pairs += self.timers.key_values()
         level = 1 if (out.stale_reference or out.mpc_fallback_used or not out.input_valid) else 0
+        if not self.status.due(k, (level, state, out.estimate.zmp.validity.value, out.mpc_status,
+                                   out.mpc_fallback_count, out.mpc_infeasible_count, out.mpc_slack_count,
+                                   out.rejected_inputs, self.gate.reference_timeouts)):
+            return
+        pairs = diag_pairs(out, self.c, self.pipe.zmp_com.planned_speed, self.gate.reference_timeouts)
+        if self.status.full(k):
+            pairs += self.timers.key_values()
         self.p_diag.publish(diag_cdr(NODE_NAME, t_ns, state, level, pairs))
 
 

@@ -10,7 +10,7 @@ from dcm_walking import contract
 from dcm_walking.control.config import pipeline_config
 from dcm_walking.control.pipeline import DcmReference
 from dcm_walking.estimation.zmp import ZmpValidity
-from dcm_walking.messages.common import NS, Params
+from dcm_walking.messages.common import NS, Params, StatusRate
 from dcm_walking.planning.geometry import quat_xyzw_to_yaw
 
 CMD_NAMES = contract.reference_joint_names('/walking/com_command')
@@ -23,10 +23,12 @@ def read_config(P: Params) -> dict:
     c = dict(control_period=pc.dt, lockstep=lockstep, reference_period=P.float('reference_period'),
              reference_wait_timeout_s=P.float('reference_wait_timeout_s'),
              robot_name=P.str('robot_name'), diag_every=P.int('diagnostics_every_ticks'),
+             status_every=P.int('status_every_ticks'),
              startup_wait_subscribers=P.int('startup_wait_subscribers'),
              startup_timeout_s=P.float('startup_timeout_s'),
              foot_width=P.float('posture.foot_width'))
     P.done()
+    StatusRate(c['status_every'], c['diag_every'])    # ValueError on a bad value
     c['pipeline'] = pc
     c['dt_ns'] = int(round(pc.dt * NS))
     c['reference_ns'] = int(round(c['reference_period'] * NS))

@@ -16,7 +16,7 @@ import sys
 import numpy as np
 
 from dcm_walking import contract, validation
-from dcm_walking.messages.common import (load_config, read_posture, NS, Params, Throttled, diag_cdr, pub,
+from dcm_walking.messages.common import (load_config, read_posture, NS, Params, StatusRate, Throttled, diag_cdr, pub,
                                          wait_matched, run_main, sub)
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.messages.reference import CdrError, PointDecoder, TickGate, decode_reference_cdr, take_reference
@@ -38,6 +38,7 @@ def read_config(P: Params) -> dict:
              reference_wait_timeout_s=P.float('reference_wait_timeout_s'),
              robot_name=P.str('robot_name'), prepare_duration=P.float('prepare_duration'),
              posture=read_posture(P), diag_every=P.int('diagnostics_every_ticks'),
+             status_every=P.int('status_every_ticks'),
              startup_wait_subscribers=P.int('startup_wait_subscribers'),
              startup_timeout_s=P.float('startup_timeout_s'),
              velocity_posture_gain=P.float('velocity_posture_gain'))
@@ -63,6 +64,7 @@ def read_config(P: Params) -> dict:
         command_delay_ticks=0.0 if c['lockstep'] else rt_delay)
     P.done()
     cfg.validate()
+    StatusRate(c['status_every'], c['diag_every'])    # ValueError on a bad value
     PrepareRobotConfig(c['prepare_duration']).validate()
     c['wbc'] = cfg
     c['dt_ns'] = int(round(c['control_period'] * NS))
@@ -82,6 +84,7 @@ class WbcNode:
         self.js = JointStateReader(self.robot)
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
+        self.status = StatusRate(c['status_every'], c['diag_every'])
         self.gate = TickGate(('js', 'cmd'), c['reference_ns'], c['lockstep'], c['reference_wait_timeout_s'])
         self.p_cmd = pub(n, JointState, '/joint_command')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
@@ -154,11 +157,15 @@ class WbcNode:
 
     def _diag(self, t_ns):
         k = t_ns // self.c['dt_ns']
+        o = self.tick.out
+        if not self.status.due(k, (self.tick.phase, self.gate.reference_timeouts) if o is None else
+                               (self.tick.phase, self.gate.reference_timeouts, o.status, o.fallback_count,
+                                o.rejected_count, o.failed_tasks)):
+            return
         pairs = [('phase', self.tick.phase), ('mode', self.mode)]
         st = self.timers.stats.get('ik')
         if st is not None and st.count:
             pairs.append(('ik.last_ms', '%.4f' % (st.last * 1e3)))
-        o = self.tick.out
         level = 0
         if o is not None:
             pairs += [('qp_status', o.status), ('qp_iterations', o.qp_iterations),
@@ -168,7 +175,7 @@ class WbcNode:
             pairs += [('residual.%s' % k2, '%.3g' % v) for k2, v in o.task_residuals.items()]
             level = 1 if o.status != 'solved' else 0
         pairs.append(('reference_timeouts', self.gate.reference_timeouts))
-        if k % self.c['diag_every'] == 0:
+        if self.status.full(k):
             pairs += self.timers.key_values()
         self.p_diag.publish(diag_cdr(NODE_NAME, t_ns, self.tick.phase, level, pairs))
 

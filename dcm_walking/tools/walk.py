@@ -457,14 +457,18 @@ def node_configs(files, ov):
 
 def last_tick_nodes(configs, t_end: float) -> tuple:
     """The nodes whose /diagnostics of the last tick (t_end) the run waits for before it stops
-    the graph: dcm_controller and wbc publish one every tick, the planner every
-    diagnostics_every_ticks (its last one would otherwise race the stop)."""
-    nodes = ('dcm_controller', 'wbc')
-    pc = configs.get('planner')
-    if pc is not None:
-        k = int(round(t_end * 1e9 / pc['dt_ns']))
-        if k % pc['diag_every'] == 0:
-            nodes += ('planner',)
+    the graph: sim_bridge, whose last status goes out once the command of that tick is in (so
+    after dcm_controller's and wbc's outputs), and every other node that publishes a status on
+    that tick (status_every_ticks, diagnostics_every_ticks; its last one would otherwise race
+    the stop)."""
+    nodes = ('sim_bridge',)
+    for n in ('dcm_controller', 'wbc', 'planner'):
+        c = configs.get(n)
+        if c is None:
+            continue
+        k = int(round(t_end * 1e9 / c['dt_ns']))
+        if any(k % c[e] == 0 for e in ('status_every', 'diag_every') if e in c):
+            nodes += (n,)
     return nodes
 
 

@@ -1,0 +1,35 @@
+"""StatusRate: when a node publishes its /diagnostics status (every N ticks, on the statistics
+ticks, and at once on a change)."""
+import pytest
+
+from dcm_walking.messages.common import StatusRate
+
+
+def test_every_n_ticks_and_on_the_statistics_ticks():
+    s = StatusRate(10, 25)
+    due = [k for k in range(0, 60) if s.due(k, ('running', 0))]
+    # tick 0 is a change (nothing published before), then every 10 and every 25
+    assert due == [0, 10, 20, 25, 30, 40, 50]
+    assert [k for k in range(60) if s.full(k)] == [0, 25, 50]
+
+
+def test_a_change_is_published_on_its_tick_and_only_once():
+    s = StatusRate(10, 50)
+    watched = {k: ('running', 0) for k in range(40)}
+    for k in range(13, 40):
+        watched[k] = ('running', 1)          # a counter steps at 13
+    for k in range(27, 40):
+        watched[k] = ('fallen', 1)           # the state changes at 27
+    due = [k for k in range(40) if s.due(k, watched[k])]
+    assert due == [0, 10, 13, 20, 27, 30]
+
+
+def test_every_one_is_every_tick():
+    s = StatusRate(1, 50)
+    assert all(s.due(k, ()) for k in range(100))
+
+
+@pytest.mark.parametrize('every, full', [(0, 50), (10, 0), (-1, 50)])
+def test_bad_values_are_refused(every, full):
+    with pytest.raises(ValueError, match='status_every_ticks'):
+        StatusRate(every, full)
