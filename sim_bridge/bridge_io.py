@@ -1,15 +1,12 @@
 """sim_bridge's parameters (params/dcm_walking.yaml, section `sim_bridge`) and the conversion of
-a simulator state into its messages (the node, sim_bridge/node.py, publishes them)."""
+a simulator state into its messages' bytes (the node, sim_bridge/node.py, publishes them)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
-
-from dcm_walking.messages.common import NS, Params, StatusRate, read_posture, set_quat_xyzw, set_stamp, set_vec
+from dcm_walking.messages.cdr_write import (JointStateEncoder, clock_template, imu_template, odometry_template,
+                                            wrench_stamped_template)
+from dcm_walking.messages.common import NS, Params, StatusRate, read_posture
 from dcm_walking.robot import icub
 
 from .model import CONES, GroupGains, ModelConfig
@@ -97,35 +94,31 @@ def read_config(P: Params) -> BridgeConfig:
     return BridgeConfig(dt_ns=dt_ns, lockstep=lockstep, mode=mode, sim=sim, **rest)
 
 
-def state_messages(st, t_ns: int):
-    """(Clock, JointState, {'l', 'r': WrenchStamped}, Imu, Odometry) of a SimState at t_ns."""
-    clk = Clock()
-    set_stamp(clk.clock, t_ns)
-    js = JointState()
-    set_stamp(js.header.stamp, t_ns)
-    js.name = list(st.joint_names)
-    js.position = st.joint_positions.tolist()
-    js.velocity = st.joint_velocities.tolist()
-    js.effort = st.joint_efforts.tolist()
-    ft = {}
-    for side in 'lr':
-        w = ft[side] = WrenchStamped()
-        set_stamp(w.header.stamp, t_ns)
-        w.header.frame_id = st.ft_frames[side]
-        set_vec(w.wrench.force, st.ft_wrench[side][:3])
-        set_vec(w.wrench.torque, st.ft_wrench[side][3:])
-    imu = Imu()
-    set_stamp(imu.header.stamp, t_ns)
-    imu.header.frame_id = icub.IMU
-    set_quat_xyzw(imu.orientation, st.imu_quat_xyzw)
-    set_vec(imu.angular_velocity, st.imu_gyro)
-    set_vec(imu.linear_acceleration, st.imu_acc)
-    od = Odometry()
-    set_stamp(od.header.stamp, t_ns)
-    od.header.frame_id = 'odom'
-    od.child_frame_id = icub.BASE
-    set_vec(od.pose.pose.position, st.base_pose[:3])
-    set_quat_xyzw(od.pose.pose.orientation, st.base_pose[3:])
-    set_vec(od.twist.twist.linear, st.base_twist_local[:3])
-    set_vec(od.twist.twist.angular, st.base_twist_local[3:])
-    return clk, js, ft, imu, od
+class StateEncoder:
+    """The state messages of a SimState at t_ns as CDR bytes, written without rclpy's message
+    objects (dcm_walking/messages/cdr_write.py; 0.2-0.3 ms of CPU per tick less for the bridge):
+    (Clock, JointState, {'l', 'r': WrenchStamped}, Imu, Odometry). The layouts are made from the
+    first state's joint names and sensor frames, and again if they change."""
+
+    def __init__(self):
+        self._key = None
+
+    def _layouts(self, st):
+        key = (tuple(st.joint_names), st.ft_frames['l'], st.ft_frames['r'])
+        if key != self._key:
+            self._key = key
+            self._clock = clock_template()
+            self._js = JointStateEncoder(key[0])
+            self._ft = {side: wrench_stamped_template(st.ft_frames[side]) for side in 'lr'}
+            self._imu = imu_template(icub.IMU)
+            self._odom = odometry_template('odom', icub.BASE)
+
+    def encode(self, st, t_ns: int):
+        self._layouts(st)
+        ft = {side: self._ft[side].encode(t_ns, st.ft_wrench[side]) for side in 'lr'}
+        pose, twist = st.base_pose, st.base_twist_local
+        return (self._clock.encode(t_ns),
+                self._js.encode(t_ns, st.joint_positions, st.joint_velocities, st.joint_efforts),
+                ft,
+                self._imu.encode(t_ns, st.imu_quat_xyzw, None, st.imu_gyro, None, st.imu_acc),
+                self._odom.encode(t_ns, pose[:3], pose[3:], None, twist[:3], twist[3:]))

@@ -32,11 +32,12 @@ from std_msgs.msg import String
 from dcm_walking import validation
 from dcm_walking.messages import tf
 from dcm_walking.messages.common import NS, StatusRate, Throttled, diag_cdr, load_config, pub, run_main, stamp_to_ns, sub
+from dcm_walking.messages.joint_states import JointStateCdr
 from dcm_walking.robot import icub
 from dcm_walking.ros import Node, ok, spin_once
 from dcm_walking.timing import StageTimers
 
-from .bridge_io import read_config, state_messages
+from .bridge_io import StateEncoder, read_config
 from .sim import IcubSim
 
 __all__ = ['NODE_NAME', 'SimBridge', 'read_config', 'main']
@@ -65,6 +66,7 @@ class SimBridge:
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
         self.status = StatusRate(c.status_every, c.diag_every)
+        self.state_encoder = StateEncoder()
         # publishers (contract QoS)
         self.p_clock = pub(n, Clock, '/clock')
         self.p_js = pub(n, JointState, '/joint_states')
@@ -81,7 +83,8 @@ class SimBridge:
             self.tf_encoder = tf.TfEncoder(self.robot.body_names())
         self.p_desc = pub(n, String, '/robot_description')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
-        sub(n, JointState, '/joint_command', self._on_command)
+        self.cmd_reader = JointStateCdr('/joint_command')
+        sub(n, JointState, '/joint_command', self._on_command, raw=True)   # raw: JointStateCdr reads it
         sub(n, WrenchStamped, '/sim/push', self._on_push)
         self.k = 0
         self.cmd_stamp_ns = None     # stamp of the last accepted command
@@ -105,23 +108,28 @@ class SimBridge:
                                'lockstep' if self.lockstep else 'real-time'))
 
     # -- inputs -------------------------------------------------------------------------------
-    def _on_command(self, msg):
-        t_ns = stamp_to_ns(msg.header.stamp)
-        values = list(msg.position) if self.mode == 'position' else list(msg.velocity)
+    def _on_command(self, raw):
+        try:
+            t_ns, names, position, velocity = self.cmd_reader.decode(raw)
+        except ValueError as e:           # no stamp to answer: the tick waits for a readable one
+            self.rejected_commands += 1
+            self.throttle.warn('%s; command dropped' % e)
+            return
+        values = position if self.mode == 'position' else velocity
         field = 'position' if self.mode == 'position' else 'velocity'
         reason = validation.first(
-            validation.length(values, len(msg.name), '/joint_command', field),
+            validation.length(values, len(names), '/joint_command', field),
             validation.finite(values, '/joint_command', field),
-            validation.known_names(msg.name, self.robot.joint_names, '/joint_command'))
+            validation.known_names(names, self.robot.joint_names, '/joint_command'))
         ff = None
-        if reason is None and self.mode == 'position' and self.velocity_ff and len(msg.velocity):
-            ff = list(msg.velocity)
+        if reason is None and self.mode == 'position' and self.velocity_ff and len(velocity):
+            ff = velocity
             reason = validation.first(
-                validation.length(ff, len(msg.name), '/joint_command', 'velocity'),
+                validation.length(ff, len(names), '/joint_command', 'velocity'),
                 validation.finite(ff, '/joint_command', 'velocity'))
         if reason is None:
             self._catch_up()
-            reason = self.sim.set_command(list(msg.name), values, ff)
+            reason = self.sim.set_command(names, values, ff)
             if reason is not None:
                 reason = '/joint_command: ' + reason + '; last valid command held'
         if reason is not None:
@@ -176,7 +184,7 @@ class SimBridge:
     # -- outputs ------------------------------------------------------------------------------
     def _publish_state(self, t_ns: int):
         st = self.sim.state(contacts=False)
-        clk, js, ft, imu, od = state_messages(st, t_ns)
+        clk, js, ft, imu, od = self.state_encoder.encode(st, t_ns)
         self.p_clock.publish(clk)
         self.p_js.publish(js)
         for side in 'lr':

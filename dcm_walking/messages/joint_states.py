@@ -63,12 +63,13 @@ class JointStateCdr:
     message costs one bytes compare and two numpy views. ValueError on other encodings and on
     malformed or short bytes; the reader then refuses the message as JointStateReader does."""
 
-    def __init__(self):
+    def __init__(self, topic: str = '/joint_states'):
+        self.topic = topic
         self._block = None
         self._names: list = []
 
     def decode(self, raw):
-        check_little_endian(raw, '/joint_states')
+        check_little_endian(raw, self.topic)
         mv = memoryview(raw)
         try:
             t_ns = cdr_header_stamp_ns(mv)
@@ -97,5 +98,5 @@ class JointStateCdr:
                 arrays.append(np.frombuffer(mv, '<f8', c, pos))
                 pos += 8 * c
         except (struct.error, UnicodeDecodeError) as e:
-            raise ValueError('/joint_states: malformed CDR (%s)' % e) from None
+            raise ValueError('%s: malformed CDR (%s)' % (self.topic, e)) from None
         return t_ns, self._names, arrays[0], arrays[1]

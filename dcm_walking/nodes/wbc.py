@@ -18,6 +18,7 @@ import numpy as np
 from dcm_walking import contract, validation
 from dcm_walking.messages.common import (load_config, read_posture, NS, Params, StatusRate, Throttled, diag_cdr, pub,
                                          wait_matched, run_main, sub)
+from dcm_walking.messages.cdr_write import JointStateEncoder
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.messages.reference import CdrError, PointDecoder, TickGate, decode_reference_cdr, take_reference
 from dcm_walking.robot.icub import IcubModel
@@ -87,6 +88,7 @@ class WbcNode:
         self.status = StatusRate(c['status_every'], c['diag_every'])
         self.gate = TickGate(('js', 'cmd'), c['reference_ns'], c['lockstep'], c['reference_wait_timeout_s'])
         self.p_cmd = pub(n, JointState, '/joint_command')
+        self.cmd_encoder = JointStateEncoder(self.ctrl)    # CDR without rclpy's message object
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
         sub(n, JointState, '/joint_states', self._on_js, raw=True)      # raw: read without rclpy's
         sub(n, MultiDOFJointTrajectory, '/walking/com_command', self._on_cmd, raw=True)   # objects
@@ -144,16 +146,10 @@ class WbcNode:
             wait_matched(self.node, self.p_cmd, self.c['startup_wait_subscribers'],
                          self.c['startup_timeout_s'], '/joint_command')
             self._matched = True
-        m = JointState()
-        m.header.stamp.sec, m.header.stamp.nanosec = int(t_ns // NS), int(t_ns % NS)
-        m.name = self.ctrl
-        if self.mode == 'position':
-            m.position = np.asarray(cmd, float).tolist()
-            if ff is not None:
-                m.velocity = np.asarray(ff, float).tolist()   # feed-forward of the joint PD
+        if self.mode == 'position':     # velocity: the feed-forward of the joint PD (or none)
+            self.p_cmd.publish(self.cmd_encoder.encode(t_ns, cmd, ff))
         else:
-            m.velocity = np.asarray(cmd, float).tolist()
-        self.p_cmd.publish(m)
+            self.p_cmd.publish(self.cmd_encoder.encode(t_ns, None, cmd))
 
     def _diag(self, t_ns):
         k = t_ns // self.c['dt_ns']
