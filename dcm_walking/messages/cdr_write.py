@@ -13,6 +13,17 @@ import numpy as np
 from dcm_walking.messages.cdr_read import NS, STAMP, U32, align
 
 
+def write_doubles(out: bytearray, blocks, values, who: str) -> None:
+    """Write each value block (None: leave it) over the bytes at its (offset, count) in out."""
+    for (off, n), v in zip(blocks, values):
+        if v is None:
+            continue
+        a = np.asarray(v, '<f8').reshape(-1)
+        if a.size != n:
+            raise ValueError('%s: a block of %d values, expected %d' % (who, a.size, n))
+        out[off:off + 8 * n] = a.tobytes()
+
+
 class CdrTemplate:
     """Build a layout field by field (`stamp`, `string`, `strings`, `doubles`), then `encode`.
     Each `doubles` call is one block that `encode` fills in the order of the calls."""
@@ -68,13 +79,7 @@ class CdrTemplate:
         out = bytearray(self._b)
         if self._stamp is not None:
             STAMP.pack_into(out, self._stamp, *divmod(int(t_ns), NS))
-        for (off, n), v in zip(self._blocks, blocks):
-            if v is None:
-                continue
-            a = np.asarray(v, '<f8').reshape(-1)
-            if a.size != n:
-                raise ValueError('CdrTemplate: a block of %d values, expected %d' % (a.size, n))
-            out[off:off + 8 * n] = a.tobytes()
+        write_doubles(out, self._blocks, blocks, 'CdrTemplate')
         return bytes(out)
 
 

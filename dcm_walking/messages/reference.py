@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dcm_walking.messages.common import NS
+from dcm_walking.messages.cdr_write import write_doubles
 
 
 @dataclass
@@ -188,12 +189,7 @@ class PointEncoder:
         angular] (zeros when None), rows in the order of `names`."""
         out = bytearray(self._tmpl)
         _STAMP.pack_into(out, 4, *divmod(int(t_ns), NS))
-        for off, size, blk in zip(self._dbl, self._sizes, (transforms, velocities, accelerations)):
-            if blk is not None:
-                a = np.asarray(blk, '<f8').reshape(-1)
-                if a.size != size:
-                    raise ValueError('PointEncoder: %d values, expected %d' % (a.size, size))
-                out[off:off + 8 * size] = a.tobytes()
+        write_doubles(out, zip(self._dbl, self._sizes), (transforms, velocities, accelerations), 'PointEncoder')
         return bytes(out)
 
 
