@@ -253,10 +253,11 @@ wbc:
     # velocity mode, real time only (lockstep: 0, the bridge waits for each command): ticks (a
     # fraction allowed) from the measured state to the moment the command solved on it acts. The
     # bridge applies a command from the physics step it arrives in (sim_bridge
-    # realtime_command_deadline_s), so this is the control path's latency rounded up to the 2 ms
-    # physics step: 0.6 (median 4 ms). The QP is evaluated on the measured state moved that far
-    # by the commands in flight (docs/design.md, real time: a command acts from its arrival)
-    realtime_command_delay_ticks: 0.6
+    # realtime_command_deadline_s). The QP is evaluated on the measured state moved that far by
+    # the commands in flight (docs/design.md, real time: a command acts from its arrival). 0: with
+    # the control path at 1.5-3 ms (2026-12-23) no compensation tracks best: 20 s real-time walks,
+    # 2 each, DCM RMS predictive/velocity 0.0125 (0), 0.014 (0.2), 0.017 (0.4), 0.019 and a fall (0.6)
+    realtime_command_delay_ticks: 0.0
     osqp:
       eps_abs: 1.0e-5
       eps_rel: 1.0e-5
