@@ -19,6 +19,8 @@ from helpers_graph import PY, WALK, graph_env
     (['--wall-timeout', 'nan'], "--wall-timeout: 'nan' is not finite"),
     (['--rt-priority', '120'], "--rt-priority: '120' is not auto or an integer in 0-99"),
     (['--rt-priority', 'high'], "--rt-priority: 'high' is not auto or an integer in 0-99"),
+    (['--cpu-dma-latency=-1'], "--cpu-dma-latency: '-1' is not auto, off or an integer number of microseconds"),
+    (['--cpu-dma-latency', 'low'], "--cpu-dma-latency: 'low' is not auto, off or an integer"),
 ])
 def test_bad_values_exit_2_with_the_reason(tmp_path, args, reason):
     p = subprocess.run([PY, WALK, '--out', str(tmp_path)] + args, env=graph_env(), capture_output=True,

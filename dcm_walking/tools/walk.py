@@ -99,6 +99,13 @@ def build_parser() -> argparse.ArgumentParser:
                          'loop runs, and of the planner 10 below it; 0: the normal scheduler; auto '
                          '(default): 50 where this user may (root, CAP_SYS_NICE or an rtprio limit), '
                          'else 0 with a note')
+    ap.add_argument('--cpu-dma-latency', type=_cpu_latency, default='auto', metavar='auto|off|US',
+                    help='hold the kernel CPU latency request /dev/cpu_dma_latency at US microseconds '
+                         'for the run, so idle CPUs stay out of deep idle states and a node woken by a '
+                         'message starts at once (as cyclictest does). auto (default): 0 where the file '
+                         'is writable (root), else a note; off: the kernel\'s setting. Here it cut the '
+                         'CPU per tick by 15-25 %% and raised the lockstep RTF by 20 %% '
+                         '(docs/performance.md); the cost: idle CPUs spin')
     ap.add_argument('--video', action='store_true', help='render RUN/video.mp4 from the bag afterwards')
     ap.add_argument('--seed', type=int, default=None, help='sensor noise seed (default: params file)')
     ap.add_argument('--stop-on-fall', type=_number(0.0, 3600.0), default=0.5, metavar='S',
@@ -116,6 +123,14 @@ def build_parser() -> argparse.ArgumentParser:
                          '"ip netns exec robot" (the two-host test), "taskset -c 1", "nice -n 5". '
                          'Nodes: %s. Repeatable' % ', '.join(NODES))
     return ap
+
+
+def _cpu_latency(text: str):
+    from dcm_walking.tools import pm_qos
+    try:
+        return pm_qos.parse(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def parse_rt_priority(text: str):
@@ -203,10 +218,8 @@ def node_argv(name, files, overrides):
 
 
 def run(a) -> int:
-    from dcm_walking import ros
-    from dcm_walking.nodes.preflight import check_sections
+    from dcm_walking.tools import pm_qos
     from dcm_walking.tools import scenario as scmod
-    from dcm_walking.tools.supervisor import Supervisor, rt_priority_of
 
     try:
         scen = _scenario(a)
@@ -215,6 +228,26 @@ def run(a) -> int:
     except (scmod.ScenarioError, ValueError) as e:
         print('error: %s' % e, file=sys.stderr)
         return 2
+    try:
+        cpu_latency, cpu_latency_line = pm_qos.hold(a.cpu_dma_latency)
+    except ValueError as e:
+        print('error: %s' % e, file=sys.stderr)
+        return 2
+    try:
+        return _run(a, scen, prefixes, prio, cpu_latency_line,
+                    cpu_latency.us if cpu_latency is not None else None)
+    finally:
+        if cpu_latency is not None:
+            cpu_latency.close()
+
+
+def _run(a, scen, prefixes, prio, cpu_latency_line, cpu_latency_us) -> int:
+    """The run itself, with the checked scenario, node prefixes, FIFO priority and CPU latency
+    request (held by run() until this returns)."""
+    from dcm_walking import ros
+    from dcm_walking.nodes.preflight import check_sections
+    from dcm_walking.tools import scenario as scmod
+    from dcm_walking.tools.supervisor import Supervisor, rt_priority_of
     files = [os.path.join(params_dir(), 'dcm_walking.yaml'), _variant_file(a.controller, a.mode)]
     for f in files[1:2] + a.params:
         if not os.path.isfile(f):
@@ -281,6 +314,9 @@ def run(a) -> int:
     print('run %s: domain id %d (send goals with: scripts/send_goal.py --domain %d ...)'
           % (name, domain, domain), flush=True)
     print(scmod.describe(scen), flush=True)
+    if cpu_latency_line:
+        print(cpu_latency_line, file=sys.stderr if cpu_latency_line.startswith('note') else sys.stdout,
+              flush=True)
     if prio:
         print('real time: %s on SCHED_FIFO priority %d' % (
             'the composed process' if a.composed else 'sim_bridge, dcm_controller, wbc', prio)
@@ -333,7 +369,7 @@ def run(a) -> int:
     finally:
         t_stop = time.monotonic()
         codes = sup.stop(order=STOP_ORDER, timeout_s=1.5)
-        phases = {'stop_s': time.monotonic() - t_stop, 'rt_priority': prio}
+        phases = {'stop_s': time.monotonic() - t_stop, 'rt_priority': prio, 'cpu_dma_latency_us': cpu_latency_us}
         if monitor is not None and monitor.started_at is not None:
             phases['graph_up_s'] = monitor.started_at - wall0
         if monitor is not None:
@@ -388,7 +424,7 @@ def summarize(a, scen, bag, wall, monitor, codes, run_dir, status='ok', phases=N
          'speed_cmd': a.speed if not a.scenario else None,
          'yaw_rate_cmd': a.yaw_rate if not a.scenario else None,
          'duration_s': scen.duration, 'realtime': bool(a.realtime),
-         'rt_priority': 0, 'sensors': a.sensors or 'params',
+         'rt_priority': 0, 'cpu_dma_latency_us': None, 'sensors': a.sensors or 'params',
          'wall_time_s': wall, 'exit_codes': codes, 'bag': bag}
     s.update(phases or {})
     try:
