@@ -253,6 +253,16 @@ def quat_xyzw(q) -> np.ndarray:
     return np.array([q.x, q.y, q.z, q.w])
 
 
+def freeze_startup_objects() -> None:
+    """Move every object alive after a node's start-up (modules, models, the robot's pinocchio
+    data: ~75 000 objects) out of the cyclic garbage collector's reach (gc.freeze). A full
+    collection scanned them all: 27 ms, now and then on a control tick. The collections that
+    remain scan only what was made since."""
+    import gc
+    gc.collect()
+    gc.freeze()
+
+
 def run_main(make, run, args=None) -> int:
     """Standard node main: init the graph layer, `make()` the node (a ConfigError -- bad params
     file, unknown key, wrong type, gains outside the paper's bounds -- prints one line and
@@ -275,6 +285,7 @@ def run_main(make, run, args=None) -> int:
         except ConfigError as e:
             print('error: %s' % e, file=sys.stderr)
             return 2
+        freeze_startup_objects()
         try:
             run(obj)
         except KeyboardInterrupt:

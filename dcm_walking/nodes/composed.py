@@ -53,6 +53,7 @@ def parse_groups(argv) -> dict:
 
 def main(argv=None) -> int:
     from dcm_walking import ros
+    from dcm_walking.messages.common import freeze_startup_objects
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         groups = parse_groups(argv)
@@ -77,6 +78,7 @@ def main(argv=None) -> int:
         except ConfigError as e:
             print('error: %s' % e, file=sys.stderr)
             return 2
+        freeze_startup_objects()
         try:
             driver = dict(objs).get('sim_bridge')
             if driver is not None:

@@ -1,5 +1,6 @@
-"""StatusRate: when a node publishes its /diagnostics status (every N ticks, on the statistics
-ticks, and at once on a change)."""
+"""Helpers every node runs with (dcm_walking/messages/common.py): StatusRate, when a node publishes
+its /diagnostics status (every N ticks, on the statistics ticks, and at once on a change), and
+the start-up objects frozen out of the garbage collector."""
 import pytest
 
 from dcm_walking.messages.common import StatusRate
@@ -33,3 +34,17 @@ def test_every_one_is_every_tick():
 def test_bad_values_are_refused(every, full):
     with pytest.raises(ValueError, match='status_every_ticks'):
         StatusRate(every, full)
+
+
+def test_the_startup_objects_are_frozen_out_of_the_collector():
+    """run_main freezes what a node's start-up made: a full collection no longer scans it."""
+    import gc
+    from dcm_walking.messages.common import freeze_startup_objects
+    keep = [{'i': i} for i in range(20000)]           # long-lived containers, as a node's model
+    try:
+        freeze_startup_objects()
+        assert gc.get_freeze_count() >= len(keep)
+        tracked = len(gc.get_objects())
+        assert tracked < gc.get_freeze_count()        # the collector now sees the few made since
+    finally:
+        gc.unfreeze()
