@@ -178,13 +178,14 @@ def timing(a) -> int:
                        (['--sensors', a.sensors] if a.sensors else []) + \
                        (['--composed'] if a.composed else []) + \
                        (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else []) + \
-                       (['--rt-priority', str(a.rt_priority)] if rt else [])
+                       (['--rt-priority', str(a.rt_priority)] if rt else []) + \
+                       ['--cpu-dma-latency', str(a.cpu_dma_latency)]
                 code, s, _ = report.run_walk(args, out, name)
                 rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'repeat': rep,
                              'exit': code, 'rtf': s.get('rtf'), 'fell': s.get('fell'),
                              'sim_time_s': s.get('sim_time_s'), 'graph_up_s': s.get('graph_up_s'),
                              'stop_s': s.get('stop_s'), 'wall_time_s': s.get('wall_time_s'),
-                             'rt_priority': s.get('rt_priority'),
+                             'rt_priority': s.get('rt_priority'), 'cpu_dma_latency_us': s.get('cpu_dma_latency_us'),
                              'missed_ticks': s.get('missed_ticks'), 'deadline_misses': s.get('deadline_misses'),
                              'stale_commands': s.get('stale_commands'), 'distance_m': s.get('distance_m'),
                              'rms_dcm_m': s.get('rms_dcm_m'), 'compute_ms': s.get('compute_ms') or {}})
@@ -218,6 +219,8 @@ def timing_markdown(rows, a) -> str:
     prios = sorted({r.get('rt_priority') or 0 for r in rows if r.get('realtime')})
     fifo = '' if not prios else '; real-time runs with SCHED_FIFO %s' % '/'.join(
         'off' if p == 0 else str(p) for p in prios)
+    lat = sorted({str(r.get('cpu_dma_latency_us')) for r in rows})
+    fifo += '; /dev/cpu_dma_latency %s' % '/'.join('the kernel\'s' if v == 'None' else v + ' us' for v in lat)
     out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs%s%s%s; budget = share of the %.0f ms '
            'control period (date %s, commit %s, %s)'
            % (a.speed, a.duration, ', composed' if a.composed else '', med, fifo, period_ms,
@@ -324,6 +327,10 @@ def main(argv=None) -> int:
     tm.add_argument('--rt-priority', type=parse_rt_priority, default='auto', metavar='auto|0-99',
                     help='walk.py --rt-priority for the real-time runs: SCHED_FIFO for the control path '
                          '(default auto: 50 where allowed)')
+    from dcm_walking.tools.walk import parse_cpu_latency
+    tm.add_argument('--cpu-dma-latency', type=parse_cpu_latency, default='auto', metavar='auto|off|US',
+                    help='walk.py --cpu-dma-latency for every run (default auto: 0 us where allowed; '
+                         'off: the kernel\'s idle states, for an A/B)')
     tm.add_argument('--duration', type=float, default=20.0,
                     help='sim seconds per run (default 20: the real-time goal of issue 13)')
     tm.add_argument('--repeats', type=int, default=1,

@@ -99,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
                          'loop runs, and of the planner 10 below it; 0: the normal scheduler; auto '
                          '(default): 50 where this user may (root, CAP_SYS_NICE or an rtprio limit), '
                          'else 0 with a note')
-    ap.add_argument('--cpu-dma-latency', type=_cpu_latency, default='auto', metavar='auto|off|US',
+    ap.add_argument('--cpu-dma-latency', type=parse_cpu_latency, default='auto', metavar='auto|off|US',
                     help='hold the kernel CPU latency request /dev/cpu_dma_latency at US microseconds '
                          'for the run, so idle CPUs stay out of deep idle states and a node woken by a '
                          'message starts at once (as cyclictest does). auto (default): 0 where the file '
@@ -125,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _cpu_latency(text: str):
+def parse_cpu_latency(text: str):
     from dcm_walking.tools import pm_qos
     try:
         return pm_qos.parse(text)
