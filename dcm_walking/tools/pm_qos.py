@@ -5,7 +5,7 @@ governor keeps every CPU out of the idle states whose exit latency exceeds that 
 microseconds; at 0 an idle CPU polls. That is what cyclictest and the real-time guides for
 ros2_control do. Here the nodes wake on every message, about 20 times per 10 ms tick; on this
 KVM guest (cpuidle driver haltpoll) each wake from halt costs a VM exit and entry, and the same
-lockstep walk took 15-25 % more CPU per tick without the request (docs/performance.md). The cost
+lockstep walk took 17-29 % more CPU per tick without the request (docs/performance.md). The cost
 is an idle CPU spinning instead of halting: power and heat on a robot's computer, a busy vCPU
 for the host. The request ends when the file is closed (or the process exits).
 """

@@ -104,7 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
                          'for the run, so idle CPUs stay out of deep idle states and a node woken by a '
                          'message starts at once (as cyclictest does). auto (default): 0 where the file '
                          'is writable (root), else a note; off: the kernel\'s setting. Here it cut the '
-                         'CPU per tick by 15-25 %% and raised the lockstep RTF by 20 %% '
+                         'CPU per tick by 12-27 %% and raised the lockstep RTF by 5-25 %% '
                          '(docs/performance.md); the cost: idle CPUs spin')
     ap.add_argument('--video', action='store_true', help='render RUN/video.mp4 from the bag afterwards')
     ap.add_argument('--seed', type=int, default=None, help='sensor noise seed (default: params file)')
