@@ -58,3 +58,17 @@ def test_readers_refuses_bad_arguments(args):
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2, (p.returncode, p.stderr)
     assert 'must be' in p.stderr
+
+
+def test_steal_time_is_read_from_proc_stat(tmp_path):
+    """benchmark.py timing records the hypervisor's steal time over each walk (10 ms stalls on a
+    busy host): the 8th value of /proc/stat's cpu line, in seconds."""
+    import os
+    from dcm_walking.tools.benchmark_walk import steal_s
+    f = tmp_path / 'stat'
+    f.write_text('cpu  304130 0 56435 560548 1419 0 626 371 0 0\ncpu0 1 2 3 4 5 6 7 8 0 0\n')
+    assert steal_s(str(f)) == 371 / os.sysconf('SC_CLK_TCK')
+    f.write_text('intr 1 2 3\n')
+    assert steal_s(str(f)) is None
+    assert steal_s(str(tmp_path / 'absent')) is None
+    assert steal_s() is None or steal_s() >= 0.0

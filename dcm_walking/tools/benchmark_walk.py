@@ -180,8 +180,11 @@ def timing(a) -> int:
                        (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else []) + \
                        (['--rt-priority', str(a.rt_priority)] if rt else []) + \
                        ['--cpu-dma-latency', str(a.cpu_dma_latency)]
+                st0 = steal_s()
                 code, s, _ = report.run_walk(args, out, name)
+                st1 = steal_s()
                 rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'repeat': rep,
+                             'steal_s': None if st0 is None or st1 is None else round(st1 - st0, 3),
                              'exit': code, 'rtf': s.get('rtf'), 'fell': s.get('fell'),
                              'sim_time_s': s.get('sim_time_s'), 'graph_up_s': s.get('graph_up_s'),
                              'stop_s': s.get('stop_s'), 'wall_time_s': s.get('wall_time_s'),
@@ -274,6 +277,17 @@ def _share(runs, key) -> str:
               for r in runs if r.get(key) is not None]
     return '-' if not shares else '%.1f%%' % _median(shares) + (
         ' (%.1f-%.1f%%)' % (min(shares), max(shares)) if len(shares) > 1 else '')
+
+
+def steal_s(path: str = '/proc/stat'):
+    """CPU time the hypervisor took from this (virtual) machine since boot, all CPUs [s] (the
+    8th value of /proc/stat's cpu line), or None where it is not readable."""
+    try:
+        with open(path) as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf('SC_CLK_TCK') if fields[0] == 'cpu' else None
+    except (OSError, IndexError, ValueError):
+        return None
 
 
 def _machine() -> str:
