@@ -31,6 +31,7 @@ class BridgeConfig:
     tf_every: int
     diag_every: int
     status_every: int
+    status: StatusRate           #: when the bridge publishes its /diagnostics status
     max_sim_time: float
     velocity_ff: bool
     command_deadline: float
@@ -82,7 +83,7 @@ def read_config(P: Params) -> BridgeConfig:
     P.done()
     if dt_ns % int(round(model_cfg.timestep * NS)):
         raise ValueError('sim_bridge: control_period must be a multiple of physics_timestep')
-    StatusRate(rest['status_every'], rest['diag_every'])    # ValueError on a bad value
+    rest['status'] = StatusRate(rest['status_every'], rest['diag_every'])    # ValueError on a bad value
     if not 0.0 < rest['command_deadline'] < dt_ns / NS:
         raise ValueError('sim_bridge: realtime_command_deadline_s must be in (0, control_period), got %r'
                          % rest['command_deadline'])

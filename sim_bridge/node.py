@@ -31,7 +31,7 @@ from std_msgs.msg import String
 
 from dcm_walking import validation
 from dcm_walking.messages import tf
-from dcm_walking.messages.common import NS, StatusRate, Throttled, diag_cdr, load_config, pub, run_main, stamp_to_ns, sub
+from dcm_walking.messages.common import NS, Throttled, diag_cdr, load_config, pub, run_main, stamp_to_ns, sub
 from dcm_walking.messages.joint_states import JointStateCdr
 from dcm_walking.robot import icub
 from dcm_walking.ros import Node, ok, spin_once
@@ -53,7 +53,7 @@ class SimBridge:
         self.lockstep_timeout, self.startup_subscribers = c.lockstep_timeout, c.startup_subscribers
         self.startup_imu_subscribers = c.startup_imu_subscribers
         self.startup_timeout, self.realtime_factor = c.startup_timeout, c.realtime_factor
-        self.tf_every, self.diag_every, self.max_sim_time = c.tf_every, c.diag_every, c.max_sim_time
+        self.tf_every, self.max_sim_time = c.tf_every, c.max_sim_time
         self.velocity_ff = c.velocity_ff
         self.command_deadline, self.command_latency = c.command_deadline, c.command_latency
         self.latency_jitter = c.command_latency_jitter
@@ -65,7 +65,7 @@ class SimBridge:
         self.mode = mode
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
-        self.status = StatusRate(c.status_every, c.diag_every)
+        self.status = c.status
         self.state_encoder = StateEncoder()
         # publishers (contract QoS)
         self.p_clock = pub(n, Clock, '/clock')

@@ -24,7 +24,7 @@ from dcm_walking import validation
 from dcm_walking.control.config import pair_value
 from dcm_walking.control.pipeline import DcmControllerPipeline
 from dcm_walking.estimation.state_estimator import EstimatorInput
-from dcm_walking.messages.common import (NS, StatusRate, Throttled, cdr_stamped_doubles, diag_cdr, load_config, pub, quat_xyzw, run_main,
+from dcm_walking.messages.common import (NS, Throttled, cdr_stamped_doubles, diag_cdr, load_config, pub, quat_xyzw, run_main,
                                          stamp_to_ns, sub, wait_matched)
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_rows,
@@ -57,7 +57,7 @@ class DcmControllerNode:
                              self.c['reference_wait_timeout_s'])
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
-        self.status = StatusRate(self.c['status_every'], self.c['diag_every'])
+        self.status = self.c['status']
         self.p_cmd = pub(n, MultiDOFJointTrajectory, '/walking/com_command')
         self.cmd_encoder, self.meas_encoder = PointEncoder(CMD_NAMES), PointEncoder(MEAS_NAMES)
         self.p_meas = pub(n, MultiDOFJointTrajectory, '/walking/measured')

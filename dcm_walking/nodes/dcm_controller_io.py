@@ -28,7 +28,7 @@ def read_config(P: Params) -> dict:
              startup_timeout_s=P.float('startup_timeout_s'),
              foot_width=P.float('posture.foot_width'))
     P.done()
-    StatusRate(c['status_every'], c['diag_every'])    # ValueError on a bad value
+    c['status'] = StatusRate(c['status_every'], c['diag_every'])    # ValueError on a bad value
     c['pipeline'] = pc
     c['dt_ns'] = int(round(pc.dt * NS))
     c['reference_ns'] = int(round(c['reference_period'] * NS))

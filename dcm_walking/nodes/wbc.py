@@ -65,7 +65,7 @@ def read_config(P: Params) -> dict:
         command_delay_ticks=0.0 if c['lockstep'] else rt_delay)
     P.done()
     cfg.validate()
-    StatusRate(c['status_every'], c['diag_every'])    # ValueError on a bad value
+    c['status'] = StatusRate(c['status_every'], c['diag_every'])    # ValueError on a bad value
     PrepareRobotConfig(c['prepare_duration']).validate()
     c['wbc'] = cfg
     c['dt_ns'] = int(round(c['control_period'] * NS))
@@ -85,7 +85,7 @@ class WbcNode:
         self.js = JointStateReader(self.robot)
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
-        self.status = StatusRate(c['status_every'], c['diag_every'])
+        self.status = c['status']
         self.gate = TickGate(('js', 'cmd'), c['reference_ns'], c['lockstep'], c['reference_wait_timeout_s'])
         self.p_cmd = pub(n, JointState, '/joint_command')
         self.cmd_encoder = JointStateEncoder(self.ctrl)    # CDR without rclpy's message object
