@@ -59,9 +59,11 @@ print('STATE ' + (got[0] if got else 'none'), flush=True)
 
 def test_goal_pose_reached_and_malformed_ones_refused(tmp_path):
     scen = tmp_path / 'stand.yaml'
-    # long enough for the goal to be reached however late it arrives (it goes out 5-10 s of wall
-    # time after the start, and the graph runs at up to 1.2x real time in lockstep here)
-    scen.write_text('name: stand\nduration: 40.0\nevents: []\n')
+    # long enough for the goal to be reached however late it arrives: it goes out 5-12 s of wall
+    # time after the start, and a standing lockstep graph runs at up to 3x real time here (since
+    # 2026-12-23; a clean-clone CI run accepted the goal at t = 31 s and stopped at 40 s before
+    # the robot arrived)
+    scen.write_text('name: stand\nduration: 80.0\nevents: []\n')
     env = graph_env()
     walk = subprocess.Popen([PY, WALK, '--scenario', str(scen), '--sensors', 'ideal', '--quiet',
                              '--out', str(tmp_path), '--name', 'run'],
