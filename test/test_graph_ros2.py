@@ -97,7 +97,10 @@ NODES = ('planner', 'dcm_controller', 'wbc', 'sim_bridge', 'recorder')
 
 def test_plain_rclpy_client_sees_the_graph_and_tunes_a_gain(tmp_path):
     env = graph_env()
-    walk = subprocess.Popen([PY, WALK, '--speed', '0.2', '--duration', '30', '--quiet',
+    # 60 s of sim time: the peer's checks and the goal take 5-12 s of wall time, and the lockstep
+    # graph runs at 2-3x real time here since 2026-12-23 (a goal sent as late reached a 40 s run
+    # after its end once, test_graph_goal_pose)
+    walk = subprocess.Popen([PY, WALK, '--speed', '0.2', '--duration', '60', '--quiet',
                              '--out', str(tmp_path), '--name', 'run'],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
