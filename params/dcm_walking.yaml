@@ -302,7 +302,10 @@ dcm_controller:
                                     # so runs stay deterministic); then the instantaneous law is used
       eps_abs: 1.0e-5
       eps_rel: 1.0e-5
-      polishing: true
+      polishing: false              # OSQP's polish step cost 30 % of the solve (0.13 ms median of 0.45, synthetic
+                                    # walk; in the graph the MPC stage median 0.63 -> 0.49 ms predictive/velocity,
+                                    # 0.64 -> 0.36 predictive/position) for a ZMP exact to ~eps_abs (1e-5 m) instead
+                                    # of to rounding: 20 s walks at 0.3 m/s moved < 2 cm, DCM RMS within 0.4 mm
       warm_starting: true
       accept_inaccurate: false
       slack_weight: 1.0e+3          # [1/m^2] rho_2: quadratic weight of the ZMP-constraint slack (softened

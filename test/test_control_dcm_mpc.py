@@ -147,6 +147,49 @@ def test_no_false_infeasibility_on_a_disturbed_walk():
     assert o.slack_count >= 1          # the kicks did push the DCM where (10) cannot hold
 
 
+def test_preloaded_ticks_give_the_same_bits_as_full_ones():
+    """preload() of the next tick's knots (the pipeline's look-ahead) leaves OSQP with the data a
+    full load gives: a disturbed walk with ~1 in 4 ticks changing A gives identical outputs.
+    Knots preloaded but not used (a replan) are loaded in full at the tick; that costs OSQP an
+    extra matrix update (its rescaling rounds), so the solution is the same to the tolerance only
+    (the node looks ahead only at the reference the tick will use, dcm_controller.py)."""
+    W = walk()
+    cfg = presets.mpc(time_limit=0.0)
+    p = knot_builder(cfg)
+    ref = W.reference()
+
+    def run(preload, miss_every=0):
+        m = DcmMpcController(cfg, presets.instantaneous())
+        assert not m.preload(*p.sample(ref, 0))     # nothing to load before the first tick
+        m.reset(W.zmp[0])
+        rng = np.random.default_rng(3)
+        x, xi = W.com[0].copy(), W.xi[0].copy()
+        out, used, changed = [], 0, 0
+        for k in range(400):
+            xk, A, b = p.sample(ref, k)
+            used += m._is_preloaded(np.asarray(xk), A, b)
+            m.set_input(xi, xk, W.xi_dot[k], A, b)
+            m.advance()
+            o = m.output()
+            assert o.solved
+            out.append(np.concatenate([o.r_zmp_ref, o.xi_pred[-1], [o.iterations]]))
+            changed += o.matrix_updated
+            if preload:
+                miss = miss_every and k % miss_every == 3    # knots the next tick will not get
+                assert m.preload(*p.sample(ref, k + (2 if miss else 1)))
+            x, _, xi = lipm_step(x, xi, o.r_zmp_ref, m.omega, W.dt)
+            xi = xi + rng.normal(0, 0.003, 2)
+        return np.array(out), used, changed
+
+    full, used0, changed = run(False)
+    pre, used, _ = run(True)
+    assert used0 == 0 and used == 399 and 40 < changed < 300
+    np.testing.assert_array_equal(pre, full)
+    missed, used, _ = run(True, miss_every=7)
+    assert 330 < used < 399
+    assert np.abs(missed[:, :2] - full[:, :2]).max() < 1e-3       # [m] of ZMP
+
+
 def walk():
     return straight_walk(n_steps=10, step_length=0.1, step_width=0.14, step_time=0.85,
                          ds_time=0.2, dt=presets.DT, com_height=presets.COM_HEIGHT,

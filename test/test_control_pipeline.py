@@ -157,6 +157,42 @@ def test_predictive_pipeline_follows_walk_reference(robot, q0, knot_dt):
     np.testing.assert_allclose(o.xi_ref, W.xi[4])
 
 
+def test_look_ahead_moves_the_knots_off_the_tick_and_changes_no_output(robot, q0):
+    """look_ahead(t + dt) after each tick (the node's order): the tick then finds its knots
+    sampled and preloaded, and its outputs equal those of a pipeline without look-ahead, across a
+    new reference arriving mid-run (looked at before its t0, used after it)."""
+    W = straight_walk(n_steps=4, step_length=0.1, step_width=0.14, step_time=0.85, ds_time=0.2,
+                      dt=presets.DT, com_height=presets.COM_HEIGHT, gravity=G, t_start=1.0,
+                      t_end=1.0)
+    inp = standing_input(robot, q0)
+
+    def run(look):
+        p = make(robot, q0, dcm_controller='predictive', mpc=presets.mpc(time_limit=0.0))
+        assert p.look_ahead(0.0) is None                 # no tick solved yet
+        assert p.set_reference(W.reference(0, 300)) == ''
+        outs, ahead = [], 0
+        for k in range(150):
+            if k == 60:                                   # a replan, taking over at t = 0.8 s
+                assert p.set_reference(W.reference(80, 300)) == ''
+            p.set_input(k * presets.DT, inp)
+            p.advance()
+            o = p.output()
+            outs.append(np.concatenate([o.r_zmp_ref, o.com_star, o.xi_ref]))
+            if look:
+                ahead += p.look_ahead((k + 1) * presets.DT) is not None
+        return np.array(outs), ahead
+
+    plain, _ = run(False)
+    looked, ahead = run(True)
+    assert ahead == 150
+    np.testing.assert_array_equal(looked, plain)
+    p = make(robot, q0, dcm_controller='instantaneous')
+    p.set_reference(W.reference())
+    p.set_input(0.0, inp)
+    p.advance()
+    assert p.look_ahead(presets.DT) is None              # eq. (7) has nothing to look ahead at
+
+
 def test_config_consistency_checks():
     with pytest.raises(ValueError, match='zmp_com.dt'):
         presets.pipeline(zmp_com=presets.zmp_com(dt=0.02))

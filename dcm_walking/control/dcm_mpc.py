@@ -185,9 +185,11 @@ class DcmMpcController:
         self._ir = 2 * (N + 1)        # offset of r_0 in w
         self._is = 4 * N + 2          # offset of s_0 in w
         self._build()
+        self._W = np.vstack([np.tile(self._Q, (N, 1)), self._QN[None, :]])   # (11a), (11c) weights
         self._r_prev = None
         self._inp = None
         self._out = None
+        self._preloaded = None
 
     # -- QP assembly ------------------------------------------------------------------------
     def hessian_dense(self) -> np.ndarray:
@@ -284,19 +286,14 @@ class DcmMpcController:
         self._r_prev = as_vec2('r_prev', r_prev)
         self.fallback.reset()
         self._out = None
+        self._preloaded = None
 
     @property
     def r_prev(self) -> Optional[np.ndarray]:
         return None if self._r_prev is None else self._r_prev.copy()
 
-    def set_input(self, xi: np.ndarray, xi_ref_knots: np.ndarray, xi_dot_ref: np.ndarray,
-                  A_knots: np.ndarray, b_knots: np.ndarray) -> None:
-        """xi: measured DCM (2); xi_ref_knots: planned DCM at the N+1 knots t, t+T, ..., t+NT
-        ((N+1, 2)); xi_dot_ref: planned DCM velocity now (for the fallback law);
-        A_knots (N, E, 2), b_knots (N, E): ZMP constraints per knot (see polygons_to_halfspaces).
-        """
+    def _checked_knots(self, xi_ref_knots, A_knots, b_knots):
         N, E = self.N, self.E
-        xi = as_vec2('xi', xi)
         xr = np.asarray(xi_ref_knots, dtype=float)
         if xr.shape != (N + 1, 2) or not np.isfinite(xr).all():
             raise ValueError('xi_ref_knots must be finite with shape (%d, 2), got %s'
@@ -308,7 +305,61 @@ class DcmMpcController:
                              % (N, E, N, E, Ak.shape, bk.shape))
         if not np.isfinite(Ak).all() or np.any(np.isnan(bk)) or np.any(bk == -np.inf):
             raise ValueError('A_knots must be finite and b_knots finite or +inf')
+        return xr, Ak, bk
+
+    def set_input(self, xi: np.ndarray, xi_ref_knots: np.ndarray, xi_dot_ref: np.ndarray,
+                  A_knots: np.ndarray, b_knots: np.ndarray) -> None:
+        """xi: measured DCM (2); xi_ref_knots: planned DCM at the N+1 knots t, t+T, ..., t+NT
+        ((N+1, 2)); xi_dot_ref: planned DCM velocity now (for the fallback law);
+        A_knots (N, E, 2), b_knots (N, E): ZMP constraints per knot (see polygons_to_halfspaces).
+        """
+        xi = as_vec2('xi', xi)
+        xr, Ak, bk = self._checked_knots(xi_ref_knots, A_knots, b_knots)
         self._inp = (xi, xr, as_vec2('xi_dot_ref', xi_dot_ref), Ak, bk)
+
+    def preload(self, xi_ref_knots: np.ndarray, A_knots: np.ndarray, b_knots: np.ndarray) -> bool:
+        """Load the next tick's QP data that needs no measurement into OSQP ahead of that tick,
+        off the control path: the linear term of (11a)-(11c), with r_{-1} the ZMP of the tick
+        just solved, and the ZMP constraints (10) (a changed A refactorizes the KKT system here).
+        An advance() whose set_input has the same knots then only sets the initial condition
+        (12); any other input is loaded in full there. Either way OSQP ends with the same data,
+        so the solution is the same. Returns False (nothing loaded) before the first advance()."""
+        if self._r_prev is None or self._out is None:
+            return False
+        xr, Ak, bk = self._checked_knots(xi_ref_knots, A_knots, b_knots)
+        matrix_updated = self._load(xr, Ak, bk, None)
+        self._preloaded = (xr.copy(), Ak.copy(), bk.copy(), self._r_prev.copy(), matrix_updated)
+        return True
+
+    def _load(self, xr, Ak, bk, xi) -> bool:
+        """q of (11a)-(11c), the bounds of (10) and, with xi, of (12), and A into OSQP.
+        Returns whether A changed."""
+        N = self.N
+        ir = self._ir
+        # linear term of (11a), (11c), and the r_{-1} part of (11b)
+        q = self._q
+        q[:ir] = (-2.0 * self._W * xr).reshape(-1)
+        q[ir:self._is] = 0.0
+        q[ir:ir + 2] = -2.0 * self._R * self._r_prev
+        if xi is not None:
+            self._l[0:2] = xi
+            self._u[0:2] = xi
+        self._u[self.n_eq:self.n_eq + N * self.E] = bk.reshape(-1)
+        Ax = Ak.reshape(-1)
+        matrix_updated = self._Ax_current is None or not np.array_equal(Ax, self._Ax_current)
+        if matrix_updated:
+            # A first: OSQP re-derives its data scaling from a new A and rescales the vectors it
+            # holds; vectors given after it are scaled once, by the final scaling, so loading them
+            # in one call or in two (preload, then (12) at the tick) gives the same bits
+            self._Ax_current = Ax.copy()
+            self._solver.update(Ax=self._Ax_current, Ax_idx=self._Ax_idx)
+        self._solver.update(q=q, l=self._l, u=self._u)   # without xi: (12) as last tick's
+        return matrix_updated
+
+    def _is_preloaded(self, xr, Ak, bk) -> bool:
+        p = self._preloaded
+        return (p is not None and np.array_equal(p[3], self._r_prev) and np.array_equal(p[0], xr)
+                and np.array_equal(p[1], Ak) and np.array_equal(p[2], bk))
 
     def advance(self) -> bool:
         if self._inp is None:
@@ -318,23 +369,14 @@ class DcmMpcController:
             self._r_prev = xi.copy()
         N = self.N
         ir = self._ir
-        # linear term of (11a), (11c), and the r_{-1} part of (11b)
-        q = self._q
-        W = np.vstack([np.tile(self._Q, (N, 1)), self._QN[None, :]])
-        q[:ir] = (-2.0 * W * xr).reshape(-1)
-        q[ir:self._is] = 0.0
-        q[ir:ir + 2] = -2.0 * self._R * self._r_prev
-        self._l[0:2] = xi
-        self._u[0:2] = xi
-        self._u[self.n_eq:self.n_eq + N * self.E] = bk.reshape(-1)
-        Ax = Ak.reshape(-1)
-        matrix_updated = self._Ax_current is None or not np.array_equal(Ax, self._Ax_current)
-        if matrix_updated:
-            self._Ax_current = Ax.copy()
-            self._solver.update(q=q, l=self._l, u=self._u, Ax=self._Ax_current,
-                                Ax_idx=self._Ax_idx)
+        if self._is_preloaded(xr, Ak, bk):
+            matrix_updated = self._preloaded[4]     # q, (10) and A are in OSQP: only (12) now
+            self._l[0:2] = xi
+            self._u[0:2] = xi
+            self._solver.update(l=self._l, u=self._u)
         else:
-            self._solver.update(q=q, l=self._l, u=self._u)
+            matrix_updated = self._load(xr, Ak, bk, xi)
+        self._preloaded = None
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         ok = res.info.status_val == 1 or (self.config.accept_inaccurate

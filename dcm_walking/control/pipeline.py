@@ -189,6 +189,7 @@ class DcmControllerPipeline:
         self._initialized = False
         self._inp = None
         self._out = None
+        self._look_ahead = None
         self.last_reason = ''   #: reason of the last rejected sensor input ('' if accepted)
 
     # -- initialization ---------------------------------------------------------------------
@@ -215,6 +216,7 @@ class DcmControllerPipeline:
         self._out = None
         self._A = None              # estimate -> plan transform (feedback_frame plan_stance_foot)
         self._A_switches = None     # the estimator's stance_switches when _A was computed
+        self._look_ahead = None     # (reference, index, knots) sampled ahead by look_ahead()
 
     # -- inputs -----------------------------------------------------------------------------
     def set_reference(self, ref: DcmReference) -> str:
@@ -239,12 +241,15 @@ class DcmControllerPipeline:
         self._inp = (float(t), inp)
 
     # -- helpers ----------------------------------------------------------------------------
-    def _current_reference(self, t: float):
-        """(reference, index of t) or (None, None) if stale."""
+    def _current_reference(self, t: float, consume: bool = True):
+        """(reference, index of t) or (None, None) if stale. consume: a pending reference that
+        covers t becomes the current one (else it is only looked at)."""
         dt = self.config.dt
-        if self._pending is not None and t >= self._pending.t0 - 0.5 * dt:
-            self._ref, self._pending = self._pending, None
         ref = self._ref
+        if self._pending is not None and t >= self._pending.t0 - 0.5 * dt:
+            ref = self._pending
+            if consume:
+                self._ref, self._pending = self._pending, None
         if ref is None:
             return None, None
         M = len(ref.xi)
@@ -256,6 +261,29 @@ class DcmControllerPipeline:
                 return None, None
             k = M - 1
         return ref, k
+
+    def look_ahead(self, t_next: float) -> Optional[float]:
+        """The part of the tick at t_next that needs no measurement, done ahead of it (after the
+        previous tick's command is out, or when a new reference arrives), so that it leaves the
+        control path: the MPC's knots (control/knots.py) and their QP data
+        (DcmMpcController.preload, where a changed ZMP constraint matrix is factorized).
+        advance() at t_next uses it if the reference is still the one looked at; the output is
+        the same either way. Returns its duration [s], or None when there is nothing to do
+        (eq. (7), no tick solved yet, or no reference covering t_next)."""
+        if self.mpc is None or not self._initialized:
+            return None
+        t0 = time.perf_counter()
+        ref, k = self._current_reference(float(t_next), consume=False)
+        if ref is None:
+            return None
+        la = self._look_ahead
+        if la is not None and la[0] is ref and la[1] == k:
+            return None                         # already done for this reference
+        knots = self.knots.sample(ref, k)
+        if not self.mpc.preload(*knots):
+            return None
+        self._look_ahead = (ref, k, knots)
+        return time.perf_counter() - t0
 
     def knot_constraints(self, ref: DcmReference, k: int):
         """The MPC's knot inputs at reference index k (control/knots.py)."""
@@ -337,10 +365,14 @@ class DcmControllerPipeline:
             self.inst.advance()
             r_zmp_ref = self.inst.output().r_zmp_ref
         else:
+            la = self._look_ahead
             if stale:
                 xi_knots, A, b = self.knots.constant(xi_ref, polygon_now)
+            elif la is not None and la[0] is ref and la[1] == k:
+                xi_knots, A, b = la[2]          # sampled (and preloaded) by look_ahead()
             else:
                 xi_knots, A, b = self.knots.sample(ref, k)
+            self._look_ahead = None
             timing['mpc_assembly'] = time.perf_counter() - t0
             self.mpc.set_input(xi, xi_knots, xi_dot_ref, A, b)
             self.mpc.advance()

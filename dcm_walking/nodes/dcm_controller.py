@@ -74,6 +74,7 @@ class DcmControllerNode:
         self.js = JointStateReader(self.robot)
         self.started = False
         self._matched = False
+        self._next_ns = None    # the next tick's stamp, for the look-ahead (pipeline.look_ahead)
         self.ref = None
         self.out = None
         n.get_logger().info('dcm_controller ready: %s DCM law, base from %s'
@@ -144,6 +145,7 @@ class DcmControllerNode:
             take_reference(data, ('dcm', 'com', 'zmp', 'l_sole', 'r_sole', 'contact'), self.gate,
                            self.throttle.warn, lambda ref: self.pipe.set_reference(dcm_reference(ref)))
         self._run()
+        self._look_ahead()      # the new reference's knots for the next tick, off its control path
 
     # -- tick ---------------------------------------------------------------------------------
     def _run(self):
@@ -179,6 +181,20 @@ class DcmControllerNode:
                                % (out.mpc_status, out.mpc_fallback_count), key='mpc')
         self._publish(t_ns, out, ref)
         self._diag(t_ns, out)
+        self._next_ns = t_ns + self.c['dt_ns']
+        self._look_ahead()
+
+    def _look_ahead(self):
+        """The next tick's measurement-free work now, off its control path (pipeline.look_ahead).
+        In lockstep only once that tick's reference is certain (the gate's scheduled one): looking
+        ahead at a reference the tick then does not use costs OSQP an extra matrix update, whose
+        rounding would make the numbers depend on when the planner's message came."""
+        t = self._next_ns
+        if t is None or (self.c['lockstep'] and not self.gate.reference_for(t)[1]):
+            return
+        sec = self.pipe.look_ahead(t / NS)
+        if sec is not None:
+            self.timers.add('mpc_look_ahead', sec)
 
     def _publish(self, t_ns, out, ref):
         if not self._matched:
