@@ -146,6 +146,57 @@ def run_walk(robot, ik, ref, q_robot0, T, actuator_gain=None):
     return e, limits_ok, statuses
 
 
+@pytest.mark.parametrize('mode', ['position', 'velocity'])
+def test_look_ahead_changes_no_command(robot, q_stand, mode):
+    """look_ahead() of the next tick's references (the node's order: after each command) leaves
+    every command bit-identical to ticks without it, the CoM reference being read at the tick
+    (here offset from the one looked at). Every 9th tick gets equal but new reference objects:
+    it evaluates in full, with the same numbers."""
+    ref = walking_reference(WholeBodyIK(robot, make_cfg(mode)), q_stand)
+
+    def run(look):
+        ik = WholeBodyIK(robot, make_cfg(mode))
+        ik.reset(q_stand)
+        q = q_stand.copy()
+        nus, nxt = [], None
+        for k in range(250):
+            r = nxt if nxt is not None else ref.sample(k * DT)
+            if look and k % 9 == 4:
+                r = ref.sample(k * DT)            # not the objects looked at
+            r = dataclasses.replace(r, p_world_com=r.p_world_com + [0.002, -0.001, 0.0])
+            assert ik.set_input(r, None if mode == 'position' else q) is None
+            ik.advance()
+            out = ik.output()
+            assert out.status == 'solved'
+            nus.append(out.nu.copy())
+            if mode == 'velocity':
+                q = pin.integrate(robot.model, q, ik.kin.nu_to_v(q, out.nu) * DT)
+            nxt = ref.sample((k + 1) * DT)
+            if look:
+                assert ik.look_ahead(dataclasses.replace(nxt, p_world_com=None,
+                                                         v_world_com=None)) is None
+        assert ik.look_ahead_hits == (221 if look else 0)     # 249 looked at, 28 of them missed
+        return np.array(nus)
+
+    np.testing.assert_array_equal(run(True), run(False))
+
+
+def test_look_ahead_refuses_what_the_tick_refuses(robot, q_stand):
+    ik = WholeBodyIK(robot, make_cfg('position'))
+    with pytest.raises(RuntimeError):
+        ik.look_ahead(None)
+    ik.reset(q_stand)
+    r = walking_reference(ik, q_stand).sample(0.0)
+    bad = dataclasses.replace(r, v_world_rsole=np.full(6, np.nan))
+    assert 'v_world_rsole is not finite' in ik.look_ahead(bad)
+    assert 'v_world_rsole is not finite' in ik.set_input(bad)
+    assert 'must be a WbcReferences' in ik.look_ahead('x')
+    assert ik.look_ahead(r) is None
+    assert ik.set_input(r) is None
+    ik.advance()
+    assert ik.output().status == 'solved'
+
+
 def hard_max(e, k0=0):
     return max(np.max(e[key][k0:]) for key in ('com', 'l_pos', 'r_pos'))
 

@@ -95,6 +95,7 @@ class WbcNode:
         self.cmd_decoder = PointDecoder(contract.reference_joint_names('/walking/com_command'))
         sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref, raw=True)
         self._matched = False
+        self._next_ns = None    # the next tick's stamp, for the look-ahead
         n.get_logger().info('wbc ready: %s mode, %d controlled joints' % (self.mode, len(self.ctrl)))
 
     # -- messages -> calls ------------------------------------------------------------------
@@ -130,6 +131,7 @@ class WbcNode:
         with self.timers.stage('reference'):    # decode + checks + hand-over (a replan's cost)
             take_reference(data, ('l_sole', 'r_sole', 'torso'), self.gate, self.throttle.warn)
         self._run()
+        self._look_ahead()      # the next tick's feet / torso references may have changed
 
     def _run(self):
         for t_ns, inputs, ref in self.gate.ready():
@@ -138,6 +140,16 @@ class WbcNode:
                 self.throttle.warn(text, key=key)
             self._publish(t_ns, o.command, o.feed_forward)
             self._diag(t_ns)
+            self._next_ns = t_ns + self.c['dt_ns']
+            self._look_ahead()
+
+    def _look_ahead(self):
+        """The next tick's IK work that needs neither its CoM command nor its measured state,
+        now, off its control path (WbcTick.look_ahead; the numbers are the same either way)."""
+        if self._next_ns is None:
+            return
+        with self.timers.stage('look_ahead'):    # a refused reference: the tick says so
+            self.tick.look_ahead(self._next_ns, self.gate.reference_for(self._next_ns)[0])
 
     def _publish(self, t_ns, cmd, ff=None):
         if cmd is None:

@@ -222,19 +222,14 @@ class JointVelocityBounds:
         return lb, ub
 
 
-def assemble_qp(rows: list, n: int):
-    """H, g of eq. (14) from the soft rows (in list order) and A_c, b_c of eq. (16) from the
-    hard rows (stacked in list order). Returns (H, g, J_hard, b_hard)."""
+def assemble_soft(rows: list, n: int):
+    """H, g of eq. (14) from the soft rows of `rows` (in list order; hard rows are skipped)."""
     H = np.zeros((n, n))
     g = np.zeros(n)
-    J_hard, b_hard = [], []
     for r in rows:
         if r.hard:
-            if r.J is None or r.cols != slice(0, n):
-                raise ValueError('hard task %r must give a full-width Jacobian' % r.name)
-            J_hard.append(r.J)
-            b_hard.append(r.v_des)
-        elif r.J is None:
+            continue
+        if r.J is None:
             idx = np.arange(r.cols.start, r.cols.stop)
             H[idx, idx] += r.weight
             g[r.cols] -= r.weight * r.v_des
@@ -242,4 +237,22 @@ def assemble_qp(rows: list, n: int):
             JtW = r.J.T * r.weight
             H[r.cols, r.cols] += JtW @ r.J
             g[r.cols] -= JtW @ r.v_des
-    return H, g, np.vstack(J_hard), np.concatenate(b_hard)
+    return H, g
+
+
+def assemble_hard(rows: list, n: int):
+    """A_c, b_c of eq. (16): the hard rows of `rows`, stacked in list order."""
+    J_hard, b_hard = [], []
+    for r in rows:
+        if r.hard:
+            if r.J is None or r.cols != slice(0, n):
+                raise ValueError('hard task %r must give a full-width Jacobian' % r.name)
+            J_hard.append(r.J)
+            b_hard.append(r.v_des)
+    return np.vstack(J_hard), np.concatenate(b_hard)
+
+
+def assemble_qp(rows: list, n: int):
+    """H, g of eq. (14) from the soft rows (in list order) and A_c, b_c of eq. (16) from the
+    hard rows (stacked in list order). Returns (H, g, J_hard, b_hard)."""
+    return (*assemble_soft(rows, n), *assemble_hard(rows, n))

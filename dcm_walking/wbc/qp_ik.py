@@ -39,11 +39,31 @@ import pinocchio as pin
 import scipy.sparse as sp
 
 from .ik_tasks import (BaseDampingTask, BaseOrientationTask, ComTask, FootPoseTask,
-                       JointVelocityBounds, PostureTask, TorsoOrientationTask, assemble_qp)
+                       JointVelocityBounds, PostureTask, TorsoOrientationTask, assemble_hard,
+                       assemble_soft)
 from .tasks import TaskJacobians, TaskKinematics
 
 MODES = ('position', 'velocity')
 HARD_TASKS = ('com', 'l_foot', 'r_foot')   #: names of the hard tasks of WholeBodyIK.tasks
+#: the references look_ahead() checks ahead of the tick: all but the CoM's (the dcm_controller's
+#: command of that tick)
+AHEAD_FIELDS = ('T_world_lsole', 'v_world_lsole', 'T_world_rsole', 'v_world_rsole',
+                'R_world_torso', 'R_world_base')
+
+
+@dataclass
+class _Partial:
+    """The part of a tick that needs neither the CoM reference nor (velocity mode) the measured
+    state: computed by look_ahead() before the tick, or by advance() itself."""
+    src: dict                        #: the reference objects it was computed from, by field
+    clean: dict                      #: their checked copies
+    q: Optional[np.ndarray] = None   #: the state evaluated (position mode), else None
+    K: Optional[TaskJacobians] = None
+    rows: Optional[list] = None      #: TaskRows of every task but the CoM's, in task order
+    H: Optional[np.ndarray] = None   #: soft part of eq. (14) (the CoM task is hard)
+    g: Optional[np.ndarray] = None
+    lb: Optional[np.ndarray] = None  #: eq. (18)
+    ub: Optional[np.ndarray] = None
 
 
 # ------------------------------------------------------------------------------------------
@@ -223,6 +243,20 @@ def _check_se3(name, T):
     return pin.SE3(R, p), ''
 
 
+_ZERO3 = np.zeros(3)
+
+
+def _check_field(name: str, x):
+    """(checked copy, '') of one WbcReferences field, or (None, reason)."""
+    if name == 'R_world_base' and x is None:
+        return None, ''
+    if name.startswith('T_'):
+        return _check_se3(name, x)
+    if name.startswith('R_'):
+        return _check_rot(name, x)
+    return _check_vec(name, x, 6 if 'sole' in name else 3)
+
+
 # ------------------------------------------------------------------------------------------
 # dense-pattern sparse helpers
 # ------------------------------------------------------------------------------------------
@@ -350,6 +384,9 @@ class WholeBodyIK:
         for task in self.tasks:
             task.reset()
         self._refs: Optional[WbcReferences] = None
+        self._ahead: Optional[_Partial] = None
+        self._ahead_matched: Optional[_Partial] = None
+        self.look_ahead_hits = 0    #: ticks that found their references checked by look_ahead()
         self._rejected_reason = ''
         self._fallbacks = 0
         self._rejected = 0
@@ -372,7 +409,44 @@ class WholeBodyIK:
         if s is None:
             return why
         self.posture.set_reference(s[self.jidx])
+        self._ahead = None
         return None
+
+    def look_ahead(self, refs: WbcReferences) -> Optional[str]:
+        """The next tick's work that needs neither its CoM reference nor (velocity mode) its
+        measured state, done now, off the control path: the other references are checked
+        (refs.p_world_com and v_world_com are not read), and in position mode the kinematics of
+        the integrated state that tick evaluates, the rows of every task but the CoM's, the soft
+        part of eq. (14) and the bounds (18) are computed. A set_input() with these same, unchanged
+        reference objects then checks only the CoM's and the measured state, and advance()
+        completes the QP from the rest; the numbers are those of a tick without look-ahead.
+        Returns None, or the reason the references are refused (the tick refuses them too)."""
+        if self._q0 is None:
+            raise RuntimeError('WholeBodyIK.reset(q0) must be called first')
+        self._ahead = None
+        if not isinstance(refs, WbcReferences):
+            return 'references must be a WbcReferences'
+        src, clean = {}, {}
+        for name in AHEAD_FIELDS:
+            x = src[name] = getattr(refs, name)
+            a, why = _check_field(name, x)
+            if why:
+                return 'rejected reference: ' + why
+            clean[name] = a
+        pre = _Partial(src, clean)
+        if self.cfg.mode == 'position':
+            self._evaluate(pre, self._q, WbcReferences(p_world_com=_ZERO3, v_world_com=_ZERO3,
+                                                       **clean))
+        self._ahead = pre
+        return None
+
+    def _evaluate(self, pre: _Partial, q: np.ndarray, refs: WbcReferences) -> _Partial:
+        pre.q, pre.K = q, self.kin.compute(q)
+        pre.rows = [r for r in (task.rows(pre.K, q, refs) for task in self.tasks[1:])
+                    if r is not None]
+        pre.H, pre.g = assemble_soft(pre.rows, self.n)                     # eq. (14)
+        pre.lb, pre.ub = self.bounds.bounds(q[7:][self.jidx])              # eq. (18)
+        return pre
 
     def set_input(self, refs: WbcReferences, q_measured: Optional[np.ndarray] = None
                   ) -> Optional[str]:
@@ -405,18 +479,16 @@ class WholeBodyIK:
         if not isinstance(refs, WbcReferences):
             return 'references must be a WbcReferences'
         out = {}
+        ahead = self._ahead_matched = self._ahead
         for f in fields(WbcReferences):
             x = getattr(refs, f.name)
-            if f.name == 'R_world_base' and x is None:
-                out[f.name] = None
-                continue
-            if f.name.startswith('T_'):
-                a, why = _check_se3(f.name, x)
-            elif f.name.startswith('R_'):
-                a, why = _check_rot(f.name, x)
-            else:
-                a, why = _check_vec(f.name, x, 6 if 'sole' in f.name else 3)
-            if a is None:
+            if ahead is not None and f.name in ahead.src:
+                if x is ahead.src[f.name]:
+                    out[f.name] = ahead.clean[f.name]       # checked by look_ahead()
+                    continue
+                self._ahead_matched = None
+            a, why = _check_field(f.name, x)
+            if why:
                 return 'rejected reference: ' + why
             out[f.name] = a
         self._clean = WbcReferences(**out)
@@ -441,6 +513,8 @@ class WholeBodyIK:
         t_start = time.perf_counter()
         if self._q0 is None:
             raise RuntimeError('WholeBodyIK.reset(q0) must be called first')
+        pre = self._ahead_matched          # the look_ahead() set_input() found for this tick
+        self._ahead, self._ahead_matched = None, None
         if self._rejected_reason or self._refs is None:
             if self._rejected_reason:
                 reason = self._rejected_reason
@@ -453,10 +527,13 @@ class WholeBodyIK:
                                      'solve_time': time.perf_counter() - t_start})
             return
         cfg, refs, q = self.cfg, self._refs, self._q
-        K = self.kin.compute(q)
-        rows = [r for r in (task.rows(K, q, refs) for task in self.tasks) if r is not None]
-        lb, ub = self.bounds.bounds(q[7:][self.jidx])                               # eq. (18)
-        H, g, J_hard, b_hard = assemble_qp(rows, self.n)                       # eq. (14), (16)
+        if pre is not None:
+            self.look_ahead_hits += 1
+        if pre is None or pre.K is None or pre.q is not q:
+            pre = self._evaluate(_Partial({}, {}), q, refs)
+        rows = [self.tasks[0].rows(pre.K, q, refs)] + pre.rows      # the CoM task is tasks[0]
+        H, g, lb, ub = pre.H, pre.g, pre.lb, pre.ub                  # eq. (14), (18)
+        J_hard, b_hard = assemble_hard(rows, self.n)                 # eq. (16)
         n = self.n
         qp = self._qp
         status, reason = 'solved', ''

@@ -56,6 +56,7 @@ class WbcTick:
         self.phase = 'waiting'
         self.t_prepare0 = None
         self.last_command = None
+        self._memo = None        # (reference, sample, task references) of _task_references
         self.out = None                 # the IK's last output
         # velocity mode with a command delay: the references of the tick the command acts at
         # (the IK evaluates the state predicted for it, qp_ik.WbcConfig.command_delay_ticks)
@@ -89,15 +90,9 @@ class WbcTick:
         if ref is None:
             return self._out(self.last_command, None,
                              [('noref', 'wbc: no reference yet; last command held')])
-        k = ref.index(t_ns + self.lead_ns)
         refs = WbcReferences(
             p_world_com=np.asarray(com_p, float) + self.lead_s * np.asarray(com_v, float), v_world_com=com_v,
-            T_world_lsole=se3(ref.pos['l_sole'][k], ref.quat['l_sole'][k]),
-            v_world_lsole=np.concatenate([ref.lin['l_sole'][k], ref.ang['l_sole'][k]]),
-            T_world_rsole=se3(ref.pos['r_sole'][k], ref.quat['r_sole'][k]),
-            v_world_rsole=np.concatenate([ref.lin['r_sole'][k], ref.ang['r_sole'][k]]),
-            R_world_torso=se3((0, 0, 0), ref.quat['torso'][k]).rotation @ self.R_torso_upright,
-            R_world_base=pin.utils.rpyToMatrix(0.0, 0.0, float(quat_xyzw_to_yaw(ref.quat['torso'][k]))) @ self.R_base_walk)
+            **self._task_references(ref, t_ns))
         with timers.stage('ik', cpu=True):
             reason = self.ik.set_input(refs, self._q_measured(s, base_p, base_q))
             self.ik.advance()
@@ -116,6 +111,34 @@ class WbcTick:
             warnings.append(('nan', 'wbc: non-finite command; last command held'))
             cmd, ff = self.last_command, None
         return self._out(cmd, ff, warnings)
+
+    def _task_references(self, ref, t_ns) -> dict:
+        """The feet, torso and base references of the planner's reference at t_ns (the same
+        objects for the same reference and sample, so that a look-ahead's checks hold)."""
+        k = ref.index(t_ns + self.lead_ns)
+        memo = self._memo
+        if memo is not None and memo[0] is ref and memo[1] == k:
+            return memo[2]
+        yaw = float(quat_xyzw_to_yaw(ref.quat['torso'][k]))
+        parts = dict(
+            T_world_lsole=se3(ref.pos['l_sole'][k], ref.quat['l_sole'][k]),
+            v_world_lsole=np.concatenate([ref.lin['l_sole'][k], ref.ang['l_sole'][k]]),
+            T_world_rsole=se3(ref.pos['r_sole'][k], ref.quat['r_sole'][k]),
+            v_world_rsole=np.concatenate([ref.lin['r_sole'][k], ref.ang['r_sole'][k]]),
+            R_world_torso=se3((0, 0, 0), ref.quat['torso'][k]).rotation @ self.R_torso_upright,
+            R_world_base=pin.utils.rpyToMatrix(0.0, 0.0, yaw) @ self.R_base_walk)
+        self._memo = (ref, k, parts)
+        return parts
+
+    def look_ahead(self, t_ns: int, ref) -> Optional[str]:
+        """Ahead of the walking tick at t_ns (after the previous command is out), the part of
+        the IK that does not need that tick's CoM command nor its measured state
+        (WholeBodyIK.look_ahead); that tick then only completes it. Returns a refusal reason
+        or None; nothing is done before walking or without a reference."""
+        if self.phase != 'walking' or ref is None:
+            return None
+        return self.ik.look_ahead(WbcReferences(p_world_com=None, v_world_com=None,
+                                                **self._task_references(ref, t_ns)))
 
     def _out(self, cmd, ff, warnings) -> WbcTickOutput:
         if cmd is not None:
