@@ -88,6 +88,7 @@ class SimBridge:
         sub(n, WrenchStamped, '/sim/push', self._on_push)
         self.k = 0
         self.cmd_stamp_ns = None     # stamp of the last accepted command
+        self._js_wall = (None, 0.0)  # (stamp, perf_counter) of the last state published
         self.missed_ticks = 0
         self.deadline_misses = 0     # real-time mode: ticks whose step started after its deadline
         self.stale_commands = 0      # real-time mode: ticks whose command came after the deadline
@@ -109,12 +110,15 @@ class SimBridge:
 
     # -- inputs -------------------------------------------------------------------------------
     def _on_command(self, raw):
+        t_in = time.perf_counter()
         try:
             t_ns, names, position, velocity = self.cmd_reader.decode(raw)
         except ValueError as e:           # no stamp to answer: the tick waits for a readable one
             self.rejected_commands += 1
             self.throttle.warn('%s; command dropped' % e)
             return
+        if self._js_wall[0] == t_ns:    # the control path as the robot waits for it: from the
+            self.timers.add('control_path', t_in - self._js_wall[1])    # state of t_k to its command
         values = position if self.mode == 'position' else velocity
         field = 'position' if self.mode == 'position' else 'velocity'
         reason = validation.first(
@@ -185,6 +189,7 @@ class SimBridge:
     def _publish_state(self, t_ns: int):
         st = self.sim.state(contacts=False)
         clk, js, ft, imu, od = self.state_encoder.encode(st, t_ns)
+        self._js_wall = (t_ns, time.perf_counter())     # the control path starts here
         self.p_clock.publish(clk)
         self.p_js.publish(js)
         for side in 'lr':

@@ -46,10 +46,10 @@ def test_timing_tables_give_medians_over_repeats_and_count_falls():
     line = [x for x in md.splitlines() if x.startswith('| instantaneous/velocity | 0.80')][0]
     cells = [c.strip() for c in line.split('|')[1:-1]]
     assert cells[2] == '5.0'                          # graph up: median of 4, 5, 6 s
-    assert cells[5] == '0.60' and cells[7] == '1 of 3'
-    assert cells[6] == '- / - / -'                    # no control path in these runs
-    assert cells[8] == '2.0% (1.0-10.0%)'             # late commands of 2000 ticks: 20, 40, 200
-    assert cells[9] == '0.2% (0.1-1.0%)'              # bridge overruns: 2, 4, 20
+    assert cells[5] == '0.60' and cells[8] == '1 of 3'
+    assert cells[6] == cells[7] == '- / - / -'        # no control path (recorder, bridge) in these runs
+    assert cells[9] == '2.0% (1.0-10.0%)'             # late commands of 2000 ticks: 20, 40, 200
+    assert cells[10] == '0.2% (0.1-1.0%)'             # bridge overruns: 2, 4, 20
 
 
 @pytest.mark.parametrize('args', [['--n', '0'], ['--repeats', '0'], ['--period-ms', 'nan']])

@@ -261,6 +261,9 @@ def test_every_tick_published_once_and_recorded(run_a):
     assert sorted(run_a.js) == list(range(k_end + 1))
     assert run_a.duplicates == [], 'ticks published more than once: %s' % run_a.duplicates[:5]
     assert run_a.diag[k_end]['missed_ticks'] == '0'
+    # every tick's command timed from its state (the control path as the bridge waits for it)
+    assert int(run_a.diag[k_end]['control_path.count']) == k_end + 1
+    assert 0 < float(run_a.diag[k_end]['control_path.median_ms']) < 1000
     rep = bag_is_complete(run_a.bag)
     ts = typestore()
     stamps = [stamp_ns(ts.deserialize_cdr(d, typ).header.stamp) // DT_NS

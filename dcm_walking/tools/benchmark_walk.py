@@ -247,24 +247,31 @@ def timing_markdown(rows, a) -> str:
             '(every thread of the process); the real-time runs: falls, late commands (the ticks whose '
             '/joint_command came after the bridge\'s realtime_command_deadline_s: the controllers\' deadline '
             'misses), the bridge\'s own overruns (a tick\'s step done after its period), distance and DCM RMS '
-            'against the lockstep run.' % med, '',
+            'against the lockstep run. The real-time control path twice: as the recorder receives the two '
+            'messages (a third, unprioritized reader: its receipt waits for a free core) and as the bridge '
+            'sees it (from its publish of /joint_states(t_k) to its receipt of /joint_command(t_k): what the '
+            'robot waits).' % med, '',
             '| architecture | lockstep RTF (steady) | graph up s | control path ms | CPU/tick ms: bridge, planner, '
-            'dcm_controller, wbc | real-time RTF | real-time control path ms | real-time falls | late commands | '
+            'dcm_controller, wbc | real-time RTF | real-time control path ms (recorder) | real-time control '
+            'path ms (bridge) | real-time falls | late commands | '
             'bridge overruns | distance m: lockstep / real-time | DCM RMS m: lockstep / real-time |',
-            '|---|---|---|---|---|---|---|---|---|---|---|---|']
+            '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     for (c, m), d in by.items():
         ls, rt = d.get(False, []), d.get(True, [])
         cpu = ', '.join(_f(_stat(ls, n, 'cpu_per_tick', 'mean'), '%.1f')
                         for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc'))
         falls = '%d of %d' % (sum(1 for r in rt if r.get('fell')), len(rt))
-        out.append('| %s/%s | %s (%s) | %s | %s / %s / %s | %s | %s | %s / %s / %s | %s | %s | %s | %s / %s | %s / %s |' % (
+        out.append('| %s/%s | %s (%s) | %s | %s / %s / %s | %s | %s | %s / %s / %s | %s / %s / %s | %s | %s | %s | %s / %s | %s / %s |' % (
             c, m, _f(_median([r.get('rtf') for r in ls]), '%.2f'), _f(_stat(ls, 'graph', 'rtf_steady', 'mean'), '%.2f'),
             _f(_median([r.get('graph_up_s') for r in ls]), '%.1f'),
             _f(_stat(ls, 'graph', 'control_path', 'median'), '%.1f'), _f(_stat(ls, 'graph', 'control_path', 'p99'), '%.1f'),
             _f(_stat(ls, 'graph', 'control_path', 'max'), '%.1f'), cpu,
             _f(_median([r.get('rtf') for r in rt]), '%.2f'),
             _f(_stat(rt, 'graph', 'control_path', 'median'), '%.1f'), _f(_stat(rt, 'graph', 'control_path', 'p99'), '%.1f'),
-            _f(_stat(rt, 'graph', 'control_path', 'max'), '%.1f'), falls, _share(rt, 'stale_commands'),
+            _f(_stat(rt, 'graph', 'control_path', 'max'), '%.1f'),
+            _f(_stat(rt, 'sim_bridge', 'control_path', 'median'), '%.1f'),
+            _f(_stat(rt, 'sim_bridge', 'control_path', 'p99'), '%.1f'),
+            _f(_stat(rt, 'sim_bridge', 'control_path', 'max'), '%.1f'), falls, _share(rt, 'stale_commands'),
             _share(rt, 'deadline_misses'),
             _f(_median([r.get('distance_m') for r in ls]), '%.2f'), _f(_median([r.get('distance_m') for r in rt]), '%.2f'),
             _f(_median([r.get('rms_dcm_m') for r in ls]), '%.4f'), _f(_median([r.get('rms_dcm_m') for r in rt]), '%.4f')))
