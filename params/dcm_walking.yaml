@@ -298,6 +298,9 @@ dcm_controller:
       q_terminal: [100.0, 100.0]    # terminal weight (11c)
       max_polygon_edges: 8
       max_iter: 4000
+      check_termination: 10         # OSQP tests convergence every N iterations. 25 (OSQP's default) -> 10: the
+                                    # solve stops at 20 iterations median instead of 25 (it had converged by then;
+                                    # synthetic walk, ZMP within 0.2 mm of the 25 one)
       time_limit: 0.005             # [s] OSQP time limit, real-time mode only (lockstep: max_iter only,
                                     # so runs stay deterministic); then the instantaneous law is used
       eps_abs: 1.0e-5

@@ -56,6 +56,7 @@ def pipeline_config(P, lockstep: bool) -> PipelineConfig:
     mpc = DcmMpcConfig(horizon=P.float('mpc.horizon'), knot_dt=P.float('mpc.knot_dt'),
                        q=_pair(P, 'mpc.q'), r=_pair(P, 'mpc.r'), q_terminal=_pair(P, 'mpc.q_terminal'),
                        max_polygon_edges=P.int('mpc.max_polygon_edges'), max_iter=P.int('mpc.max_iter'),
+                       check_termination=P.int('mpc.check_termination'),
                        # lockstep runs must not depend on the wall clock: only max_iter limits OSQP
                        time_limit=0.0 if lockstep else mpc_time_limit,
                        eps_abs=P.float('mpc.eps_abs'),

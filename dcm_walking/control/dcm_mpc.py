@@ -49,7 +49,7 @@ class DcmMpcConfig:
     Suggested: dt 0.01, com_height 0.53, gravity 9.81, horizon 2.0 (paper), knot_dt 0.01 (paper;
     0.02-0.05 is much cheaper), q (10, 10), r (0.1, 0.1) per 10 ms knot (scale r with knot_dt^-1
     to keep the same ZMP-rate penalty), q_terminal (100, 100), max_polygon_edges 8,
-    max_iter 4000, time_limit 0.005, eps_abs 1e-5, eps_rel 1e-5, polishing True,
+    max_iter 4000, check_termination 10, time_limit 0.005, eps_abs 1e-5, eps_rel 1e-5, polishing False,
     warm_starting True, accept_inaccurate False, slack_weight 1e3, slack_linear_weight 10.
     """
     dt: float                        #: control period [s] (the fallback's integration step)
@@ -62,6 +62,7 @@ class DcmMpcConfig:
     q_terminal: Tuple[float, float]  #: Q_N diagonal, terminal DCM (11c) [1/m^2]
     max_polygon_edges: int           #: ZMP constraint rows per knot (>= edges of any polygon)
     max_iter: int                    #: OSQP iteration limit
+    check_termination: int           #: OSQP tests convergence every this many iterations
     time_limit: float                #: OSQP time limit [s]; 0 = none
     eps_abs: float                   #: OSQP absolute tolerance
     eps_rel: float                   #: OSQP relative tolerance
@@ -101,6 +102,8 @@ def validate_mpc(c: DcmMpcConfig) -> None:
         raise ValueError('max_polygon_edges must be an int >= 3, got %r' % (c.max_polygon_edges,))
     if not (isinstance(c.max_iter, (int, np.integer)) and c.max_iter >= 1):
         raise ValueError('max_iter must be an int >= 1, got %r' % (c.max_iter,))
+    if not (isinstance(c.check_termination, (int, np.integer)) and c.check_termination >= 1):
+        raise ValueError('check_termination must be an int >= 1, got %r' % (c.check_termination,))
     if not (np.isfinite(c.slack_linear_weight) and c.slack_linear_weight >= 0):
         raise ValueError('slack_linear_weight must be >= 0, got %r' % (c.slack_linear_weight,))
     if not (np.isfinite(c.time_limit) and c.time_limit >= 0):
@@ -269,7 +272,8 @@ class DcmMpcController:
         self._solver = osqp.OSQP()
         self._solver.setup(Pu, self._q, A, self._l, self._u, verbose=False,
                            polishing=bool(c.polishing), warm_starting=bool(c.warm_starting),
-                           max_iter=int(c.max_iter), eps_abs=float(c.eps_abs),
+                           max_iter=int(c.max_iter), check_termination=int(c.check_termination),
+                           eps_abs=float(c.eps_abs),
                            eps_rel=float(c.eps_rel),
                            time_limit=float(c.time_limit) if c.time_limit > 0 else 1e10)
 
