@@ -193,6 +193,59 @@ def test_look_ahead_moves_the_knots_off_the_tick_and_changes_no_output(robot, q0
     assert p.look_ahead(presets.DT) is None              # eq. (7) has nothing to look ahead at
 
 
+def test_estimator_prepare_ahead_of_the_wrenches_changes_no_estimate(robot, q0):
+    """StateEstimator.prepare() on the joint state alone (the node: on /joint_states, before the
+    F/T wrenches come) then update(): the same estimates, bit for bit, as update() alone, through
+    stance switches (the weight moves from foot to foot), joint noise and the joint-velocity
+    filter. An update() with other joint-state objects than the prepared ones computes in full."""
+    from dcm_walking.estimation.state_estimator import StateEstimator
+    rng = np.random.default_rng(5)
+    robot.forward(q0)
+    com = robot.com(q0)
+    yl, yr = robot.T_world(icub.L_SOLE).translation[1], robot.T_world(icub.R_SOLE).translation[1]
+    W = robot.mass * G
+    inputs = []
+    for k in range(240):
+        share = 0.5 + 0.45 * np.sign(np.sin(2 * np.pi * k / 80))      # left share of the weight
+        q = q0.copy()
+        q[7:] += rng.normal(0, 1e-3, robot.nj)
+        wl = static_wrench(robot, q0, icub.L_FOOT_FT, np.array([com[0], yl, 0.0]), share * W)
+        wr = static_wrench(robot, q0, icub.R_FOOT_FT, np.array([com[0], yr, 0.0]), (1 - share) * W)
+        inputs.append(EstimatorInput(s=q[7:], sdot=rng.normal(0, 0.05, robot.nj), wrench_left=wl,
+                                     wrench_right=wr))
+
+    def run(prepare):
+        est = StateEstimator(presets.estimator(), robot)
+        est.reset_from_base(q0[7:], pin.XYZQUATToSE3(q0[:7]), 'left')
+        out, prepared = [], 0
+        for k, inp in enumerate(inputs):
+            if prepare:
+                js_only = EstimatorInput(s=inp.s, sdot=inp.sdot, wrench_left=None, wrench_right=None)
+                if k % 11 == 5:      # prepared on other objects (equal values): not used
+                    js_only = EstimatorInput(s=inp.s.copy(), sdot=inp.sdot.copy(), wrench_left=None,
+                                             wrench_right=None)
+                prepared += est.prepare(js_only)
+            assert est.update(inp) == ''
+            o = est.output()
+            out.append(np.concatenate([o.xi, o.p_world_com, o.v_world_com, o.base.q, o.zmp.p_world_zmp,
+                                       [o.base.stance_switches]]))
+        assert est.prepared_used == (217 if prepare else 0)     # 22 of them on other objects
+        return np.array(out), prepared
+
+    plain, _ = run(False)
+    ahead, prepared = run(True)
+    assert prepared == 239                   # every tick but the first (no estimate before it)
+    assert plain[-1, -1] >= 4                 # the stance switched
+    np.testing.assert_array_equal(ahead, plain)
+    est = StateEstimator(presets.estimator(), robot)
+    est.reset_from_base(q0[7:], pin.XYZQUATToSE3(q0[:7]), 'left')
+    assert not est.prepare(inputs[0])          # no estimate yet
+    est.update(inputs[0])
+    bad = EstimatorInput(s=np.full(robot.nj, np.nan), sdot=inputs[1].sdot, wrench_left=None,
+                         wrench_right=None)
+    assert not est.prepare(bad)                # refused: update() gives the reason
+
+
 def test_config_consistency_checks():
     with pytest.raises(ValueError, match='zmp_com.dt'):
         presets.pipeline(zmp_com=presets.zmp_com(dt=0.02))

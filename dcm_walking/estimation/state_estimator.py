@@ -91,6 +91,26 @@ class StateEstimate:
     sdot_used: np.ndarray         #: joint velocities after the optional filter
 
 
+@dataclass
+class _Kinematics:
+    """The joint-state part of one update() (StateEstimator.prepare / _kinematics)."""
+    inputs: tuple                 #: the input objects it was computed from
+    sdot_f: Optional[np.ndarray]  #: the joint-velocity filter's state after this tick
+    sdot: np.ndarray              #: joint velocities used
+    T_world_base: pin.SE3         #: base from the odometry, before this tick's stance update
+    T_world_ls: pin.SE3           #: left F/T sensor
+    T_world_rs: pin.SE3
+    T_world_lsole: pin.SE3
+    T_world_rsole: pin.SE3
+    J_com: np.ndarray             #: CoM Jacobian, base at the identity
+    com_base: np.ndarray          #: CoM in the base frame
+
+    def holds(self, inp: EstimatorInput) -> bool:
+        return all(a is b for a, b in zip(self.inputs, (inp.s, inp.sdot, inp.R_world_imu,
+                                                        inp.gyro_imu, inp.T_world_base_gt,
+                                                        inp.v_base_gt)))
+
+
 def _finite(a, shape) -> bool:
     a = np.asarray(a)
     return a.shape == shape and a.dtype.kind in 'fiu' and bool(np.isfinite(a).all())
@@ -112,6 +132,8 @@ class StateEstimator:
         self.fid_r = robot.frame_id(icub.R_SOLE)
         self._alpha = 1.0 - np.exp(-2.0 * np.pi * config.joint_velocity_cutoff_hz * config.dt)
         self._sdot_f = None
+        self._prepared = None
+        self.prepared_used = 0    #: updates that started from prepare()'s kinematics
         self._out = None
         self.rejected_count = 0
         self.com_filter = None if config.com_filter is None else LipmComFilter(config.com_filter)
@@ -129,6 +151,7 @@ class StateEstimator:
         if self.com_filter is not None:
             self.com_filter.reset()
         self._sdot_f = None
+        self._prepared = None
         self._out = None
         self.zmp.reset()
         self.rejected_count = 0
@@ -172,38 +195,66 @@ class StateEstimator:
                 return 'planned_contact rejected: need (left, right)'
         return ''
 
+    def prepare(self, inp: EstimatorInput) -> bool:
+        """The joint-state part of the next update(), ahead of the tick's other inputs (the F/T
+        wrenches, which may be None here): the joint-velocity filter, the legged odometry (the
+        base from the stance foot of the last tick), the CoM Jacobian and the sensor and sole
+        frames. An update() whose input holds these same s, sdot (and IMU / ground-truth)
+        objects starts from it; the estimate is the same either way. Returns False (nothing
+        prepared) before the first estimate, or when the joint state would be refused or the
+        odometry lacks an input."""
+        self._prepared = None
+        n = self.nj
+        if self._out is None or not (_finite(inp.s, (n,)) and _finite(inp.sdot, (n,))):
+            return False        # before the first estimate (no stance foot yet) or refused
+        try:
+            self._prepared = self._kinematics(inp)
+        except ValueError:      # e.g. the IMU the odometry uses is not in yet: update() says so
+            return False
+        return True
+
+    def _kinematics(self, inp: EstimatorInput) -> '_Kinematics':
+        c = self.config
+        sdot = np.asarray(inp.sdot, float)
+        sdot_f = self._sdot_f
+        if c.filter_joint_velocities:
+            sdot_f = sdot.copy() if sdot_f is None else sdot_f + self._alpha * (sdot - sdot_f)
+            sdot = sdot_f.copy()
+        odo = self.odometry
+        odo.set_input(np.asarray(inp.s, float), sdot, inp.R_world_imu, inp.T_world_base_gt,
+                      inp.v_base_gt, inp.gyro_imu)
+        odo.advance()
+        T_wb = odo.output().T_world_base
+        # CoM from the relative kinematics (base at identity), then one rigid transform
+        Jcom = pin.jacobianCenterOfMass(self.robot.model, odo.data, odo._q_rel, False).copy()
+        return _Kinematics(
+            (inp.s, inp.sdot, inp.R_world_imu, inp.gyro_imu, inp.T_world_base_gt, inp.v_base_gt),
+            sdot_f, sdot, T_wb, T_wb * odo.T_base(self.fid_ls), T_wb * odo.T_base(self.fid_rs),
+            T_wb * odo.T_base(self.fid_l), T_wb * odo.T_base(self.fid_r), Jcom,
+            odo.data.com[0].copy())
+
     def update(self, inp: EstimatorInput) -> str:
         reason = self.validate(inp)
         if reason:
             self.rejected_count += 1
             return reason
-        c = self.config
-        s = np.asarray(inp.s, float)
-        sdot = np.asarray(inp.sdot, float)
-        if c.filter_joint_velocities:
-            if self._sdot_f is None:
-                self._sdot_f = sdot.copy()
-            else:
-                self._sdot_f = self._sdot_f + self._alpha * (sdot - self._sdot_f)
-            sdot = self._sdot_f.copy()
+        kin, self._prepared = self._prepared, None
+        if kin is not None and kin.holds(inp):
+            self.prepared_used += 1
+        else:
+            kin = self._kinematics(inp)
+        self._sdot_f = kin.sdot_f
         odo = self.odometry
-        odo.set_input(s, sdot, inp.R_world_imu, inp.T_world_base_gt, inp.v_base_gt, inp.gyro_imu)
-        odo.advance()
-        T_wb = odo.output().T_world_base
-        Tls, Trs = T_wb * odo.T_base(self.fid_ls), T_wb * odo.T_base(self.fid_rs)
-        Tl, Tr = T_wb * odo.T_base(self.fid_l), T_wb * odo.T_base(self.fid_r)
-        self.zmp.set_input(inp.wrench_left, inp.wrench_right, Tls, Trs, Tl, Tr)
+        self.zmp.set_input(inp.wrench_left, inp.wrench_right, kin.T_world_ls, kin.T_world_rs,
+                           kin.T_world_lsole, kin.T_world_rsole)
         self.zmp.advance()
         z = self.zmp.output()
         odo.update_stance(z.fz_left, z.fz_right, inp.planned_contact)
         base = odo.output()
-        # CoM from the relative kinematics (base at identity), then one rigid transform
-        q_rel = odo._q_rel
         v = base.v
-        Jcom = pin.jacobianCenterOfMass(self.robot.model, odo.data, q_rel, False)
-        com_b = odo.data.com[0]
-        p_com = T_wb.act(com_b)
-        v_com = T_wb.rotation @ (Jcom @ v)
+        T_wb = kin.T_world_base
+        p_com = T_wb.act(kin.com_base)
+        v_com = T_wb.rotation @ (kin.J_com @ v)
         if self.com_filter is not None:
             r = z.p_world_zmp[:2] if z.validity == ZmpValidity.OK else None
             self.com_filter.set_input(p_com[:2], v_com[:2], r)
@@ -213,7 +264,8 @@ class StateEstimator:
             v_com = np.array([v_xy[0], v_xy[1], v_com[2]])
         xi = p_com[:2] + v_com[:2] / self.omega
         self._out = StateEstimate(base=base, p_world_com=p_com, v_world_com=v_com, xi=xi,
-                                  zmp=z, T_world_lsole=Tl, T_world_rsole=Tr, sdot_used=sdot)
+                                  zmp=z, T_world_lsole=kin.T_world_lsole,
+                                  T_world_rsole=kin.T_world_rsole, sdot_used=kin.sdot)
         return ''
 
     def output(self) -> StateEstimate:

@@ -103,6 +103,12 @@ class DcmControllerNode:
             self.throttle.warn(r + '; last valid estimate kept')
             return
         self.gate.put('js', *r)
+        if self.started and not (self.use_imu or self.use_gt):
+            # the joint-state part of the estimate while the bridge still sends the wrenches
+            with self.timers.stage('kinematics_ahead'):
+                s, sd = r[1]
+                self.pipe.estimator.prepare(EstimatorInput(s=s, sdot=sd, wrench_left=None,
+                                                           wrench_right=None))
         self._run()
 
     def _on_wrench(self, key, topic, raw):
