@@ -294,6 +294,9 @@ def run_main(make, run, args=None) -> int:
             close = getattr(obj, 'close', None)
             if close is not None:
                 close()
+            node = getattr(obj, 'node', None)
+            if node is not None:
+                ros.destroy_node(node)
         return 0
     finally:
         try:

@@ -31,7 +31,7 @@ from ._common import (MAX_DOMAIN_ID, PROFILES, QoSProfile, as_qos, fast_acks_def
 from ._params import (ParameterError, ParameterNotDeclaredError, ParameterStore, ParameterType,
                       RosArgs, check_value, parse_ros_args)
 
-__all__ = ['init', 'shutdown', 'request_shutdown', 'ok', 'spin', 'spin_once', 'Node',
+__all__ = ['init', 'shutdown', 'destroy_node', 'request_shutdown', 'ok', 'spin', 'spin_once', 'Node',
            'SingleThreadedExecutor', 'QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES',
            'to_rclpy_qos', 'from_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
@@ -73,6 +73,20 @@ def init(args=None, domain_id=None) -> None:
     except RuntimeError as e:   # rcl's argument / params-file parser (RCLError is a RuntimeError)
         raise ParameterError('command line: rcl refused the ROS arguments: %s'
                              % ' '.join(str(e).split())) from None
+
+
+def destroy_node(node) -> None:
+    """Tear a node down while the interpreter is whole: its own executor shut down first (no
+    event is then delivered to an entity being destroyed), then the node's DDS entities.
+    Without it they went at the interpreter's exit, after rclpy's shutdown, and a planner
+    process once died there with SIGSEGV (rclpy's EventsExecutor and entity destruction race:
+    ros2/rclpy#1644). A shared executor (a composed process) is left to its owner."""
+    ex = node.__dict__.get('_dw_executor')
+    if ex is not None and ex is not _state.get('shared_executor'):
+        ex.remove_node(node)
+        ex.shutdown()
+        node._dw_executor = None
+    node.destroy_node()
 
 
 def shutdown() -> None:
