@@ -276,14 +276,18 @@ class DcmControllerPipeline:
         ref, k = self._current_reference(float(t_next), consume=False)
         if ref is None:
             return None
-        la = self._look_ahead
-        if la is not None and la[0] is ref and la[1] == k:
+        if self._looked_at(ref, k) is not None:
             return None                         # already done for this reference
         knots = self.knots.sample(ref, k)
         if not self.mpc.preload(*knots):
             return None
         self._look_ahead = (ref, k, knots)
         return time.perf_counter() - t0
+
+    def _looked_at(self, ref, k):
+        """The knots look_ahead() sampled and preloaded for (ref, k), else None."""
+        la = self._look_ahead
+        return la[2] if la is not None and la[0] is ref and la[1] == k else None
 
     def knot_constraints(self, ref: DcmReference, k: int):
         """The MPC's knot inputs at reference index k (control/knots.py)."""
@@ -365,11 +369,11 @@ class DcmControllerPipeline:
             self.inst.advance()
             r_zmp_ref = self.inst.output().r_zmp_ref
         else:
-            la = self._look_ahead
+            ahead = None if stale else self._looked_at(ref, k)
             if stale:
                 xi_knots, A, b = self.knots.constant(xi_ref, polygon_now)
-            elif la is not None and la[0] is ref and la[1] == k:
-                xi_knots, A, b = la[2]          # sampled (and preloaded) by look_ahead()
+            elif ahead is not None:
+                xi_knots, A, b = ahead          # sampled (and preloaded) by look_ahead()
             else:
                 xi_knots, A, b = self.knots.sample(ref, k)
             self._look_ahead = None

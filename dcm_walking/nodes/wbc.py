@@ -146,8 +146,8 @@ class WbcNode:
     def _look_ahead(self):
         """The next tick's IK work that needs neither its CoM command nor its measured state,
         now, off its control path (WbcTick.look_ahead; the numbers are the same either way)."""
-        if self._next_ns is None:
-            return
+        if self._next_ns is None or self.tick.phase != 'walking':
+            return                              # nothing to look ahead at before walking
         with self.timers.stage('look_ahead'):    # a refused reference: the tick says so
             self.tick.look_ahead(self._next_ns, self.gate.reference_for(self._next_ns)[0])
 
