@@ -236,9 +236,9 @@ wbc:
     foot_ki: [100.0, 100.0, 100.0]
     foot_k_rot: [50.0, 50.0, 50.0]  # [1/s] eq. (17) orientation gain
     torso_k_rot: [10.0, 10.0, 10.0] # [1/s] K_wT (eq. 14)
-    torso_weight: [100.0, 100.0, 100.0]   # K_T
+    torso_weight: [100.0, 100.0, 100.0]   # K_T; velocity mode: the same on the 3 axes (its QP is in the base frame)
     base_k_rot: [10.0, 10.0, 10.0]  # [1/s] soft root_link (pelvis) orientation task (our addition, see params/README)
-    base_weight: [100.0, 100.0, 100.0]    # without it the IK rolls/pitches the pelvis by +-0.2 rad while walking
+    base_weight: [100.0, 100.0, 100.0]    # without it the IK rolls/pitches the pelvis by +-0.2 rad while walking; velocity mode: the same on the 3 axes
     postural_gain: 5.0              # [1/s] K_s (eq. 15)
     # Lambda (eq. 14), one per controlled joint: legs 1, torso 10, arms 100. Heavier torso/arm weights
     # keep the upper body still, so the CoM task is met with the legs (arms swinging to move the

@@ -12,7 +12,7 @@ from dcm_walking.robot.icub import (ARM_JOINTS, LEG_JOINTS, TORSO_JOINTS, IcubMo
                                     StandingPostureConfig, standing_posture)
 from dcm_walking.wbc import (MinJerkJointInterpolator, PrepareRobotConfig, SyntheticWalkConfig,
                              SyntheticWalkingReference, WbcConfig, WbcReferences, WholeBodyIK,
-                             rotation_angle)
+                             assemble_qp, rotation_angle)
 
 DT = 0.01
 CONTROLLED = tuple(LEG_JOINTS + TORSO_JOINTS + ARM_JOINTS)
@@ -163,6 +163,8 @@ def test_look_ahead_changes_no_command(robot, q_stand, mode):
             r = nxt if nxt is not None else ref.sample(k * DT)
             if look and k % 9 == 4:
                 r = ref.sample(k * DT)            # not the objects looked at
+            if look and mode == 'velocity':      # velocity: the joint state's part ahead too
+                assert ik.prepare_measured(q[7:] + (1e-6 if k % 7 == 3 else 0.0)) is None
             r = dataclasses.replace(r, p_world_com=r.p_world_com + [0.002, -0.001, 0.0])
             assert ik.set_input(r, None if mode == 'position' else q) is None
             ik.advance()
@@ -176,9 +178,70 @@ def test_look_ahead_changes_no_command(robot, q_stand, mode):
                 assert ik.look_ahead(dataclasses.replace(nxt, p_world_com=None,
                                                          v_world_com=None)) is None
         assert ik.look_ahead_hits == (221 if look else 0)     # 249 looked at, 28 of them missed
+        # velocity: 250 joint states prepared, 36 of them not the tick's, and the first one
+        # before any look-ahead says the base task is off (these references have none)
+        assert ik.measured_hits == (213 if look and mode == 'velocity' else 0)
         return np.array(nus)
 
     np.testing.assert_array_equal(run(True), run(False))
+
+
+def test_velocity_mode_base_frame_qp_is_the_world_qp(robot, q_stand):
+    """The velocity mode solves eq. (19) in the base frame (qp_ik's doc): at base poses far
+    from the identity (roll, pitch, yaw up to 0.6 rad, and off the origin) its nu is the
+    optimum of the same QP written in the world frame (the task rows on the world Jacobians,
+    solved from their KKT system here), and it meets the world hard tasks, to rounding."""
+    rng = np.random.default_rng(3)
+    ik = WholeBodyIK(robot, make_cfg('velocity'))
+    ref = walking_reference(ik, q_stand)
+    for trial in range(6):
+        R = pin.rpy.rpyToMatrix(*rng.uniform(-0.6, 0.6, 3))
+        T = pin.SE3(R, rng.uniform(-1.0, 1.0, 3))
+        q = robot.make_q(T.translation, R, q_stand[7:] + rng.normal(0.0, 0.003, robot.nj))
+        T_world_base0 = pin.XYZQUATToSE3(q_stand[:7])
+        moved = lambda M: T * T_world_base0.inverse() * M      # the references moved with it
+        r = ref.sample(0.01 * trial)
+        r = WbcReferences(
+            p_world_com=moved(pin.SE3(np.eye(3), r.p_world_com)).translation + [0.01, 0, 0],
+            v_world_com=R @ r.v_world_com, T_world_lsole=moved(r.T_world_lsole),
+            v_world_lsole=np.concatenate([R @ r.v_world_lsole[:3], R @ r.v_world_lsole[3:]]),
+            T_world_rsole=moved(r.T_world_rsole),
+            v_world_rsole=np.concatenate([R @ r.v_world_rsole[:3], R @ r.v_world_rsole[3:]]),
+            R_world_torso=moved(pin.SE3(r.R_world_torso, np.zeros(3))).rotation,
+            R_world_base=pin.rpy.rpyToMatrix(0.0, 0.0, 0.3))
+        ik.reset(q_stand)
+        assert ik.set_input(r, q) is None
+        Kw = ik.kin.compute(ik.q)                                # world Jacobians
+        rows = [row for row in (t.rows(Kw, ik.q, r) for t in ik.tasks) if row is not None]
+        H, g, J, b = assemble_qp(rows, ik.n)
+        n, m = ik.n, J.shape[0]
+        kkt = np.block([[H, J.T], [J, np.zeros((m, m))]])
+        nu_world = np.linalg.solve(kkt, np.concatenate([-g, b]))[:n]
+        ik.advance()
+        out = ik.output()
+        assert out.status == 'solved' and out.solver_status == 'solved (equality KKT)'
+        np.testing.assert_allclose(out.nu, nu_world, rtol=0, atol=1e-9 * np.abs(nu_world).max())
+        np.testing.assert_allclose(J @ out.nu, b, rtol=0, atol=1e-9)
+        assert np.abs(nu_world[:6]).max() > 0.05       # the base moves: the rotation matters
+
+
+def test_velocity_mode_needs_axis_free_weights_and_prepares_only_joint_states(robot, q_stand):
+    """A world-axis weight does not carry over to the base frame: velocity mode refuses one
+    that differs between the axes, naming it. prepare_measured refuses what the tick would."""
+    for name in ('torso_weight', 'base_weight'):
+        with pytest.raises(ValueError, match=name + '.*base frame'):
+            make_cfg('velocity', **{name: (100.0, 100.0, 50.0)}).validate()
+        make_cfg('position', **{name: (100.0, 100.0, 50.0)}).validate()
+    ik = WholeBodyIK(robot, make_cfg('velocity'))
+    with pytest.raises(RuntimeError):
+        ik.prepare_measured(q_stand[7:])
+    ik.reset(q_stand)
+    assert 'not finite' in ik.prepare_measured(np.full(robot.nj, np.nan))
+    assert 'expected (%d,)' % robot.nj in ik.prepare_measured(q_stand[8:])
+    assert ik.prepare_measured(q_stand[7:]) is None
+    pos = WholeBodyIK(robot, make_cfg('position'))
+    pos.reset(q_stand)
+    assert 'velocity mode' in pos.prepare_measured(q_stand[7:])
 
 
 def test_look_ahead_refuses_what_the_tick_refuses(robot, q_stand):
@@ -358,7 +421,7 @@ def test_equality_kkt_solution_is_the_bounded_qps_optimum(robot):
     fast = WholeBodyIK(robot, make_cfg('velocity'))
     ref_ik = WholeBodyIK(robot, make_cfg('velocity', osqp_eps_abs=1e-7, osqp_eps_rel=1e-7,
                                          osqp_max_iter=100000, osqp_polishing=False))
-    ref_ik._solve_equality_qp = lambda *a: (None, None)     # OSQP on every tick
+    ref_ik._equality_solution = lambda *a: (None, None)     # OSQP on every tick
     fast.reset(q0)
     ref_ik.reset(q0)
     ref = walking_reference(fast, q0, n_steps=3)

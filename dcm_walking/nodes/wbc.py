@@ -1,7 +1,7 @@
 """wbc node: whole-body QP IK (dcm_walking.wbc, eq. 14-19) driving /joint_command.
 
 Tick t_k (lockstep): needs /joint_states(t_k), /walking/com_command(t_k) and the planner's
-reference for t_k; publishes /joint_command stamped t_k: joint positions (mode position: the IK
+reference for t_k (velocity mode: the QP's joint-state part is built on /joint_states); publishes /joint_command stamped t_k: joint positions (mode position: the IK
 integrates nu and evaluates the * quantities on its integrated state) or joint velocities (mode
 velocity: * quantities from the measured joints and the estimated base sent by dcm_controller).
 
@@ -105,6 +105,10 @@ class WbcNode:
             self.throttle.warn(r)
             return
         self.gate.put('js', *r)
+        if self.mode == 'velocity' and self.tick.phase == 'walking':
+            # the IK's part that needs only the joints, while dcm_controller estimates the base
+            with self.timers.stage('kinematics_ahead'):
+                self.tick.prepare_measured(r[1][0])
         self._run()
 
     def _on_cmd(self, raw):
@@ -179,6 +183,8 @@ class WbcNode:
             pairs += [('qp_status', o.status), ('qp_iterations', o.qp_iterations),
                       ('fallback_count', o.fallback_count), ('rejected_count', o.rejected_count),
                       ('qp_equality_solves', self.tick.ik.equality_solves),
+                      ('look_ahead_hits', self.tick.ik.look_ahead_hits),
+                      ('measured_hits', self.tick.ik.measured_hits),
                       ('failed_tasks', ','.join(o.failed_tasks))]
             pairs += [('residual.%s' % k2, '%.3g' % v) for k2, v in o.task_residuals.items()]
             level = 1 if o.status != 'solved' else 0

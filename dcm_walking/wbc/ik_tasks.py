@@ -51,10 +51,20 @@ class IkTask:
     """A task of the QP: `rows` gives its rows at the evaluated state (None: off this tick).
     `hard` says whether the rows are equalities (eq. (16)) or cost terms (eq. (14)); a hard
     task also gives `dim`, its number of rows (the constraint pattern is fixed at setup).
-    `reset` and `commit` do nothing unless the task keeps state (an error integral)."""
+    `reset` and `commit` do nothing unless the task keeps state (an error integral).
+
+    `rows` is `jacobian` (the Jacobian block, from K's Jacobians only) with `target` (v* and
+    the errors, from K's placements, q and the references). The velocity mode's QP takes the
+    two apart: it has the Jacobian blocks from the joint positions alone, in the base frame,
+    before the tick, and the targets at the tick (WholeBodyIK). `world_rows`: the rows are
+    world 3-vectors (linear, angular velocities), which that QP rotates into the base frame;
+    False: joint space."""
     name = ''
     hard = False
     dim = 0
+    world_rows = True
+    residual_reported = False
+    weight: Optional[np.ndarray] = None     #: cost weight per row of a soft task; hard: None
 
     def reset(self) -> None:
         """Clear the task's state (WholeBodyIK.reset)."""
@@ -62,8 +72,26 @@ class IkTask:
     def commit(self) -> None:
         """Keep the state computed by this tick's `rows` (the tick's command is committed)."""
 
-    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> Optional[TaskRows]:
+    def cols(self, n: int) -> slice:
+        """The columns of nu (n of them) the task acts on."""
+        return slice(0, n)
+
+    def jacobian(self, K: TaskJacobians) -> Optional[np.ndarray]:
+        """The task's Jacobian block over cols(); None: the identity (a selector)."""
+        return None
+
+    def target(self, K: TaskJacobians, q: np.ndarray, refs):
+        """(v*, errors) at the evaluated state, or None: the task is off this tick."""
         raise NotImplementedError
+
+    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> Optional[TaskRows]:
+        t = self.target(K, q, refs)
+        if t is None:
+            return None
+        J = self.jacobian(K)
+        n = K.J_com.shape[1]
+        return TaskRows(self.name, self.cols(n), J, t[0], self.weight, t[1],
+                        self.residual_reported)
 
 
 class _IntegralTask(IkTask):
@@ -94,13 +122,16 @@ class ComTask(_IntegralTask):
     v_C* = xdot* - K_C^p (x - x*) - K_C^i int(x - x*) dt (the equation after eq. (17))."""
     name = 'com'
     dim = 3
+    residual_reported = True
 
-    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
+    def jacobian(self, K: TaskJacobians) -> np.ndarray:
+        return K.J_com
+
+    def target(self, K: TaskJacobians, q: np.ndarray, refs):
         e = K.p_world_com - refs.p_world_com
         integral = self._integrate(e)
         v = refs.v_world_com - self.kp * e - self.ki * integral
-        return TaskRows(self.name, slice(0, K.J_com.shape[1]), K.J_com, v, None,
-                        {'com': float(np.linalg.norm(e))}, True)
+        return v, {'com': float(np.linalg.norm(e))}
 
 
 class FootPoseTask(_IntegralTask):
@@ -108,6 +139,7 @@ class FootPoseTask(_IntegralTask):
     v_#F* = [p_dot*; omega*] - [K^p e^p + K^i int e^p dt;  K_w sk(R R*^T)^vee].
     `side` is 'l' or 'r': the task reads T_world_<side>sole and J_<side>sole."""
     dim = 6
+    residual_reported = True
 
     def __init__(self, side: str, kp, ki, k_rot, dt: float, integral_limit: float):
         if side not in ('l', 'r'):
@@ -117,13 +149,16 @@ class FootPoseTask(_IntegralTask):
         self.k_rot = np.asarray(k_rot, float)
         super().__init__(kp, ki, dt, integral_limit)
 
-    def _frames(self, K: TaskJacobians, refs):
-        if self.side == 'l':
-            return K.T_world_lsole, K.J_lsole, refs.T_world_lsole, refs.v_world_lsole
-        return K.T_world_rsole, K.J_rsole, refs.T_world_rsole, refs.v_world_rsole
+    def jacobian(self, K: TaskJacobians) -> np.ndarray:
+        return K.J_lsole if self.side == 'l' else K.J_rsole
 
-    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
-        T_world_sole, J_sole, T_world_sole_des, v_world_sole_des = self._frames(K, refs)
+    def target(self, K: TaskJacobians, q: np.ndarray, refs):
+        if self.side == 'l':
+            T_world_sole, T_world_sole_des, v_world_sole_des = (
+                K.T_world_lsole, refs.T_world_lsole, refs.v_world_lsole)
+        else:
+            T_world_sole, T_world_sole_des, v_world_sole_des = (
+                K.T_world_rsole, refs.T_world_rsole, refs.v_world_rsole)
         e = T_world_sole.translation - T_world_sole_des.translation
         integral = self._integrate(e)
         e_rot = rotation_error(T_world_sole.rotation, T_world_sole_des.rotation)
@@ -132,22 +167,24 @@ class FootPoseTask(_IntegralTask):
         errors = {self.name + '_pos': float(np.linalg.norm(e)),
                   self.name + '_rot': rotation_angle(T_world_sole.rotation,
                                                      T_world_sole_des.rotation)}
-        return TaskRows(self.name, slice(0, J_sole.shape[1]), J_sole, v, None, errors, True)
+        return v, errors
 
 
 class TorsoOrientationTask(IkTask):
     """Soft torso orientation task, eq. (14): weight K_T, v_T* = -K_wT sk(R_T R_T*^T)^vee."""
     name = 'torso'
     hard = False
+    residual_reported = True
 
     def __init__(self, k_rot, weight):
         self.k_rot, self.weight = np.asarray(k_rot, float), np.asarray(weight, float)
 
-    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
+    def jacobian(self, K: TaskJacobians) -> np.ndarray:
+        return K.J_torso
+
+    def target(self, K: TaskJacobians, q: np.ndarray, refs):
         v = -self.k_rot * rotation_error(K.R_world_torso, refs.R_world_torso)
-        errors = {'torso_rot': rotation_angle(K.R_world_torso, refs.R_world_torso)}
-        return TaskRows(self.name, slice(0, K.J_torso.shape[1]), K.J_torso, v, self.weight,
-                        errors, True)
+        return v, {'torso_rot': rotation_angle(K.R_world_torso, refs.R_world_torso)}
 
 
 class PostureTask(IkTask):
@@ -155,20 +192,23 @@ class PostureTask(IkTask):
     The posture s^d is set with `set_reference` (controlled joints only)."""
     name = 'posture'
     hard = False
+    world_rows = False
 
     def __init__(self, gain: float, weights, controlled_v_idx: np.ndarray):
         self.gain, self.weights = gain, np.asarray(weights, float)
+        self.weight = self.weights
         self.jidx = np.asarray(controlled_v_idx, dtype=int)   # index in s of each variable
         self.s_des: Optional[np.ndarray] = None
 
     def set_reference(self, s_des_controlled: np.ndarray) -> None:
         self.s_des = np.asarray(s_des_controlled, dtype=float).copy()
 
-    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
+    def cols(self, n: int) -> slice:
+        return slice(6, 6 + len(self.jidx))
+
+    def target(self, K: TaskJacobians, q: np.ndarray, refs):
         s = q[7:][self.jidx]
-        sdot_des = -self.gain * (s - self.s_des)
-        return TaskRows(self.name, slice(6, 6 + len(self.jidx)), None, sdot_des, self.weights,
-                        {}, False)
+        return -self.gain * (s - self.s_des), {}
 
 
 class BaseDampingTask(IkTask):
@@ -181,8 +221,11 @@ class BaseDampingTask(IkTask):
         self.weight = np.full(6, float(weight))
         self._zero = np.zeros(6)
 
-    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> TaskRows:
-        return TaskRows(self.name, slice(0, 6), None, self._zero, self.weight, {}, False)
+    def cols(self, n: int) -> slice:
+        return slice(0, 6)
+
+    def target(self, K: TaskJacobians, q: np.ndarray, refs):
+        return self._zero, {}
 
 
 class BaseOrientationTask(IkTask):
@@ -197,12 +240,14 @@ class BaseOrientationTask(IkTask):
     def __init__(self, k_rot, weight):
         self.k_rot, self.weight = np.asarray(k_rot, float), np.asarray(weight, float)
 
-    def rows(self, K: TaskJacobians, q: np.ndarray, refs) -> Optional[TaskRows]:
+    def cols(self, n: int) -> slice:
+        return slice(3, 6)
+
+    def target(self, K: TaskJacobians, q: np.ndarray, refs):
         if refs.R_world_base is None:
             return None
         R_world_base = pin.Quaternion(q[3:7]).toRotationMatrix()
-        v = -self.k_rot * rotation_error(R_world_base, refs.R_world_base)
-        return TaskRows(self.name, slice(3, 6), None, v, self.weight, {}, False)
+        return -self.k_rot * rotation_error(R_world_base, refs.R_world_base), {}
 
 
 class JointVelocityBounds:
@@ -222,22 +267,36 @@ class JointVelocityBounds:
         return lb, ub
 
 
-def assemble_soft(rows: list, n: int):
-    """H, g of eq. (14) from the soft rows of `rows` (in list order; hard rows are skipped)."""
+def soft_hessian(rows: list, n: int) -> np.ndarray:
+    """H of eq. (14) from the soft rows of `rows` (in list order; hard rows are skipped)."""
     H = np.zeros((n, n))
-    g = np.zeros(n)
     for r in rows:
         if r.hard:
             continue
         if r.J is None:
             idx = np.arange(r.cols.start, r.cols.stop)
             H[idx, idx] += r.weight
+        else:
+            H[r.cols, r.cols] += (r.J.T * r.weight) @ r.J
+    return H
+
+
+def soft_gradient(rows: list, n: int) -> np.ndarray:
+    """g of eq. (14) from the soft rows of `rows` (in list order; hard rows are skipped)."""
+    g = np.zeros(n)
+    for r in rows:
+        if r.hard:
+            continue
+        if r.J is None:
             g[r.cols] -= r.weight * r.v_des
         else:
-            JtW = r.J.T * r.weight
-            H[r.cols, r.cols] += JtW @ r.J
-            g[r.cols] -= JtW @ r.v_des
-    return H, g
+            g[r.cols] -= (r.J.T * r.weight) @ r.v_des
+    return g
+
+
+def assemble_soft(rows: list, n: int):
+    """H, g of eq. (14) from the soft rows of `rows` (in list order; hard rows are skipped)."""
+    return soft_hessian(rows, n), soft_gradient(rows, n)
 
 
 def assemble_hard(rows: list, n: int):

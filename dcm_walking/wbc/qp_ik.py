@@ -23,6 +23,12 @@ Modes (Sec. III-C.1):
     the integrated (desired) state; output joint positions (+ velocity as feed-forward).
   * velocity: the * quantities are evaluated on the measured state (joint encoders + the base
     pose estimated by the estimation layer, passed as q_measured); output joint velocities.
+    The QP is solved in the base frame (root_link's axes): there its H, its hard-task Jacobian
+    and so its KKT matrix depend on the joint positions only, not on the base pose (the weights
+    of the world-vector soft tasks are the same on the three axes, WbcConfig.validate), so
+    `prepare_measured(s)` can build and factorize them when the joint state arrives, before
+    the base estimate; the tick rotates the task targets into that frame and solves. The
+    optimum is the world frame's, rotated (test_velocity_mode_base_frame_qp_is_the_world_qp).
 The base twist of the measured state is not needed: eq. (19) is first order.
 """
 from __future__ import annotations
@@ -37,10 +43,11 @@ import numpy as np
 import osqp
 import pinocchio as pin
 import scipy.sparse as sp
+from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 
 from .ik_tasks import (BaseDampingTask, BaseOrientationTask, ComTask, FootPoseTask,
-                       JointVelocityBounds, PostureTask, TorsoOrientationTask, assemble_hard,
-                       assemble_soft)
+                       JointVelocityBounds, PostureTask, TaskRows, TorsoOrientationTask,
+                       assemble_hard, assemble_soft, soft_gradient, soft_hessian)
 from .tasks import TaskJacobians, TaskKinematics
 
 MODES = ('position', 'velocity')
@@ -64,6 +71,24 @@ class _Partial:
     g: Optional[np.ndarray] = None
     lb: Optional[np.ndarray] = None  #: eq. (18)
     ub: Optional[np.ndarray] = None
+
+
+@dataclass
+class _Measured:
+    """Velocity mode: the part of a tick that needs only the measured joint positions `s` (and
+    whether the base orientation task is on), in the base frame: the kinematics at the base
+    frame, each task's Jacobian block, H of eq. (14), the hard rows of eq. (16), the LU of the
+    KKT matrix (None: singular) and the bounds (18). Built by prepare_measured() when the joint
+    state arrives, or by the tick itself; the numbers are the same."""
+    s: np.ndarray
+    base_on: bool
+    K: TaskJacobians
+    J: list
+    H: np.ndarray
+    J_hard: np.ndarray
+    lu: Optional[tuple]
+    lb: np.ndarray
+    ub: np.ndarray
 
 
 # ------------------------------------------------------------------------------------------
@@ -157,6 +182,13 @@ class WbcConfig:
         for name in ('com_kp', 'foot_kp', 'foot_k_rot'):
             if np.max(getattr(self, name)) * self.dt >= 2.0:
                 fail(name, 'gain * dt >= 2 makes the discrete loop unstable')
+        if self.mode == 'velocity':
+            for name in ('torso_weight', 'base_weight'):
+                v = getattr(self, name)
+                if len(set(float(x) for x in v)) != 1:
+                    fail(name, 'velocity mode solves the QP in the base frame, where a weight '
+                         'of a world-axis task holds only if it is the same on the three axes; '
+                         'got %r' % (v,))
 
 
 # ------------------------------------------------------------------------------------------
@@ -387,6 +419,8 @@ class WholeBodyIK:
         self._ahead: Optional[_Partial] = None
         self._ahead_matched: Optional[_Partial] = None
         self.look_ahead_hits = 0    #: ticks that found their references checked by look_ahead()
+        self._measured: Optional[_Measured] = None
+        self.measured_hits = 0      #: velocity ticks that found their QP built by prepare_measured()
         self._rejected_reason = ''
         self._fallbacks = 0
         self._rejected = 0
@@ -439,6 +473,73 @@ class WholeBodyIK:
                                                        **clean))
         self._ahead = pre
         return None
+
+    def prepare_measured(self, s_full: np.ndarray) -> Optional[str]:
+        """Velocity mode: the next tick's QP from its measured joint positions `s_full` (all
+        joints, pinocchio order), before its base estimate and CoM reference arrive: the
+        kinematics, H, the hard rows and the KKT factorization in the base frame, and the
+        bounds (18) (class doc). A tick whose measured state has these same joint positions
+        only adds the targets and solves; the numbers are those of a tick without it. Returns
+        None, or why nothing was prepared (the tick then judges its own input)."""
+        if self._q0 is None:
+            raise RuntimeError('WholeBodyIK.reset(q0) must be called first')
+        self._measured = None
+        if self.cfg.mode != 'velocity':
+            return 'prepare_measured is for the velocity mode'
+        s, why = _check_vec('s', s_full, self.nj)
+        if s is None:
+            return why
+        ahead = self._ahead
+        base_on = ahead is None or ahead.clean['R_world_base'] is not None
+        self._measured = self._measure(s.copy(), base_on)
+        return None
+
+    def _measure(self, s: np.ndarray, base_on: bool) -> _Measured:
+        q_b = np.concatenate([np.zeros(6), [1.0], s])       # the base frame: root_link at I
+        K = self.kin.compute(q_b)
+        n = self.n
+        J = [task.jacobian(K) for task in self.tasks]
+        rows = [TaskRows(t.name, t.cols(n), Jt, None, t.weight, {}, False)
+                for t, Jt in zip(self.tasks, J) if base_on or t is not self.tasks[-1]]
+        H = soft_hessian(rows, n)                                       # eq. (14)
+        J_hard = np.vstack([Jt for t, Jt in zip(self.tasks, J) if t.hard])   # eq. (16)
+        nh = self._nh
+        Kkt = np.zeros((n + nh, n + nh))
+        Kkt[:n, :n] = H
+        Kkt[:n, n:] = J_hard.T
+        Kkt[n:, :n] = J_hard
+        lu, piv, info = _getrf(Kkt)         # LAPACK's LU (what np.linalg.solve runs, in parts)
+        lu = (lu, piv) if info == 0 else None      # info > 0: singular
+        lb, ub = self.bounds.bounds(s[self.jidx])                        # eq. (18)
+        return _Measured(s, base_on, K, J, H, J_hard, lu, lb, ub)
+
+    def _evaluate_base_frame(self, q: np.ndarray, refs: WbcReferences):
+        """Velocity mode: the rows of eq. (14)-(16) in the base frame at the measured state q
+        (the prepared _Measured if its joint positions are q's). Returns (rows, R_world_base,
+        _Measured, g)."""
+        base_on = refs.R_world_base is not None
+        m = self._measured
+        self._measured = None
+        if m is not None and m.base_on == base_on and np.array_equal(m.s, q[7:]):
+            self.measured_hits += 1
+        else:
+            m = self._measure(q[7:].copy(), base_on)
+        R = pin.Quaternion(q[3:7]).toRotationMatrix()
+        T_world_base = pin.SE3(R, q[:3])
+        Kb = m.K
+        Kw = TaskJacobians(                           # the world placements; no Jacobian
+            p_world_com=q[:3] + R @ Kb.p_world_com, T_world_lsole=T_world_base * Kb.T_world_lsole,
+            T_world_rsole=T_world_base * Kb.T_world_rsole, R_world_torso=R @ Kb.R_world_torso,
+            J_com=None, J_lsole=None, J_rsole=None, J_torso=None)
+        rows, n = [], self.n
+        for task, J in zip(self.tasks, m.J):
+            t = task.target(Kw, q, refs)
+            if t is None:
+                continue
+            v = (t[0].reshape(-1, 3) @ R).ravel() if task.world_rows else t[0]   # R^T v
+            rows.append(TaskRows(task.name, task.cols(n), J, v, task.weight, t[1],
+                                 task.residual_reported))
+        return rows, R, m, soft_gradient(rows, n)
 
     def _evaluate(self, pre: _Partial, q: np.ndarray, refs: WbcReferences) -> _Partial:
         pre.q, pre.K = q, self.kin.compute(q)
@@ -529,15 +630,24 @@ class WholeBodyIK:
         cfg, refs, q = self.cfg, self._refs, self._q
         if pre is not None:
             self.look_ahead_hits += 1
-        if pre is None or pre.K is None or pre.q is not q:
-            pre = self._evaluate(_Partial({}, {}), q, refs)
-        rows = [self.tasks[0].rows(pre.K, q, refs)] + pre.rows      # the CoM task is tasks[0]
-        H, g, lb, ub = pre.H, pre.g, pre.lb, pre.ub                  # eq. (14), (18)
-        J_hard, b_hard = assemble_hard(rows, self.n)                 # eq. (16)
+        R_base = None                  # velocity mode: the QP is in the base frame (class doc)
+        if cfg.mode == 'velocity':
+            rows, R_base, m, g = self._evaluate_base_frame(q, refs)
+            H, J_hard, lb, ub = m.H, m.J_hard, m.lb, m.ub
+            b_hard = np.concatenate([r.v_des for r in rows if r.hard])
+            x, lam = self._equality_solution(
+                None if m.lu is None else _getrs(*m.lu, np.concatenate([-g, b_hard]))[0],
+                J_hard, b_hard, lb, ub)
+        else:
+            if pre is None or pre.K is None or pre.q is not q:
+                pre = self._evaluate(_Partial({}, {}), q, refs)
+            rows = [self.tasks[0].rows(pre.K, q, refs)] + pre.rows      # the CoM task is tasks[0]
+            H, g, lb, ub = pre.H, pre.g, pre.lb, pre.ub                  # eq. (14), (18)
+            J_hard, b_hard = assemble_hard(rows, self.n)                 # eq. (16)
+            x, lam = self._solve_equality_qp(H, g, J_hard, b_hard, lb, ub)
         n = self.n
         qp = self._qp
         status, reason = 'solved', ''
-        x, lam = self._solve_equality_qp(H, g, J_hard, b_hard, lb, ub)
         if x is not None:
             # the bounds are inactive: this is the QP's exact optimum (no OSQP call); keep OSQP
             # warm for the ticks where a bound becomes active
@@ -578,7 +688,8 @@ class WholeBodyIK:
             qp.warm_start(x=x, y=np.zeros(self._nh + self.nc))
         x = x.copy()
         x[6:] = np.clip(x[6:], lb, ub)        # bounded command, also within OSQP tolerance
-        x[:6] = np.clip(x[:6], -1e3, 1e3)
+        if R_base is None:
+            x[:6] = np.clip(x[:6], -1e3, 1e3)
         residuals = {r.name: r.residual(x) for r in rows if r.residual_reported}
         failed = tuple(sorted((r.name for r in rows
                                if r.hard and residuals[r.name] > cfg.residual_tolerance),
@@ -595,9 +706,20 @@ class WholeBodyIK:
         # ---- commit ---------------------------------------------------------------------
         for task in self.tasks:
             task.commit()
+        if R_base is not None:
+            # base frame -> the mixed representation; pinocchio's free-flyer velocity is the
+            # base-frame twist itself
+            v = np.zeros(self.nv)
+            v[self.kin.cols] = x
+            x[0:3] = R_base @ x[0:3]
+            x[3:6] = R_base @ x[3:6]
+            if np.abs(x[:6]).max() > 1e3:
+                x[:6] = np.clip(x[:6], -1e3, 1e3)
+                v = self.kin.nu_to_v(q, x)
+        else:
+            v = self.kin.nu_to_v(q, x)
         sdot_full = np.zeros(self.nj)
         sdot_full[self.jidx] = x[6:]
-        v = self.kin.nu_to_v(q, x)
         q_next = pin.integrate(self.model, q, v * cfg.dt)
         if cfg.mode == 'position':
             self._q = q_next
@@ -627,7 +749,7 @@ class WholeBodyIK:
         and contains it). Returns (nu, lambda), or (None, None) when a bound is violated or the
         system is singular or ill-conditioned (the caller then solves the bounded QP with OSQP).
         """
-        n, nh = self.n, self._nh
+        n = self.n
         K = self._kkt
         K[:n, :n] = H
         K[:n, n:] = J_hard.T
@@ -637,9 +759,15 @@ class WholeBodyIK:
             sol = np.linalg.solve(K, rhs)
         except np.linalg.LinAlgError:
             return None, None
-        x = sol[:n]
-        if not np.isfinite(sol).all():
+        return self._equality_solution(sol, J_hard, b_hard, lb, ub)
+
+    def _equality_solution(self, sol, J_hard, b_hard, lb, ub):
+        """(nu, lambda) of a KKT solution `sol` if it is trusted and within the bounds, else
+        (None, None) (also for sol None: a singular system)."""
+        n = self.n
+        if sol is None or not np.isfinite(sol).all():
             return None, None
+        x = sol[:n]
         # a near-singular J gives a solution that misses its own equations: not trusted
         if np.max(np.abs(J_hard @ x - b_hard)) > 1e-9 * (1.0 + np.max(np.abs(b_hard))):
             return None, None

@@ -140,6 +140,15 @@ class WbcTick:
         return self.ik.look_ahead(WbcReferences(p_world_com=None, v_world_com=None,
                                                 **self._task_references(ref, t_ns)))
 
+    def prepare_measured(self, s) -> Optional[str]:
+        """Velocity mode, walking: the IK's part that needs only the joint positions s of the
+        next tick (WholeBodyIK.prepare_measured), when its joint state arrives, before its base
+        estimate and CoM command; that tick then only completes it. Returns a refusal reason or
+        None; nothing is done in position mode (its look_ahead does more) or before walking."""
+        if self.phase != 'walking' or self.mode != 'velocity':
+            return None
+        return self.ik.prepare_measured(s)
+
     def _out(self, cmd, ff, warnings) -> WbcTickOutput:
         if cmd is not None:
             self.last_command = np.asarray(cmd, float)
