@@ -1,9 +1,10 @@
 """wbc node: whole-body QP IK (dcm_walking.wbc, eq. 14-19) driving /joint_command.
 
 Tick t_k (lockstep): needs /joint_states(t_k), /walking/com_command(t_k) and the planner's
-reference for t_k (velocity mode: the QP's joint-state part is built on /joint_states); publishes /joint_command stamped t_k: joint positions (mode position: the IK
+reference for t_k; publishes /joint_command stamped t_k: joint positions (mode position: the IK
 integrates nu and evaluates the * quantities on its integrated state) or joint velocities (mode
-velocity: * quantities from the measured joints and the estimated base sent by dcm_controller).
+velocity: * quantities from the measured joints and the estimated base sent by dcm_controller;
+the QP's joint-state part is built on /joint_states, before the base arrives).
 
 Before walking, "prepare robot": a min-jerk joint move from the measured posture to the walking
 posture (standing_posture of posture.*) over prepare_duration; the IK starts at its end. The

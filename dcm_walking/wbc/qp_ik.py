@@ -420,7 +420,7 @@ class WholeBodyIK:
         self._ahead_matched: Optional[_Partial] = None
         self.look_ahead_hits = 0    #: ticks that found their references checked by look_ahead()
         self._measured: Optional[_Measured] = None
-        self.measured_hits = 0      #: velocity ticks that found their QP built by prepare_measured()
+        self.measured_hits = 0      #: velocity ticks whose QP prepare_measured() had built
         self._rejected_reason = ''
         self._fallbacks = 0
         self._rejected = 0
@@ -499,8 +499,9 @@ class WholeBodyIK:
         K = self.kin.compute(q_b)
         n = self.n
         J = [task.jacobian(K) for task in self.tasks]
+        on = [base_on or not isinstance(t, BaseOrientationTask) for t in self.tasks]
         rows = [TaskRows(t.name, t.cols(n), Jt, None, t.weight, {}, False)
-                for t, Jt in zip(self.tasks, J) if base_on or t is not self.tasks[-1]]
+                for t, Jt, o in zip(self.tasks, J, on) if o]
         H = soft_hessian(rows, n)                                       # eq. (14)
         J_hard = np.vstack([Jt for t, Jt in zip(self.tasks, J) if t.hard])   # eq. (16)
         nh = self._nh
