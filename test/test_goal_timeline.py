@@ -33,10 +33,12 @@ def test_timelines_stay_within_the_planner_limits_and_are_reproducible():
 
 
 def test_architecture_limits_layer_the_variant_over_the_base_file():
-    """walk.py layers params/variants/<c>_<m>.yaml over params/dcm_walking.yaml; three variants
-    lower the forward speed to what they walk (Table I), and a timeline follows them."""
+    """walk.py layers params/variants/<c>_<m>.yaml over params/dcm_walking.yaml; the position
+    variants lower the forward speed to what they walk (their goal timelines), and a timeline
+    follows them."""
     assert GoalLimits.for_architecture('instantaneous', 'velocity') == LIMITS
-    for c, m in (('instantaneous', 'position'), ('predictive', 'position'), ('predictive', 'velocity')):
+    assert GoalLimits.for_architecture('predictive', 'velocity') == LIMITS
+    for c, m in (('instantaneous', 'position'), ('predictive', 'position')):
         lim = GoalLimits.for_architecture(c, m)
         assert lim.max_forward_speed < LIMITS.max_forward_speed
         assert (lim.max_backward_speed, lim.max_lateral_speed, lim.max_yaw_rate) == (

@@ -15,9 +15,10 @@ planner:
   ros__parameters:
     plan:
       footsteps:
-        # the speed this architecture walks (Table I with the goal ramp, 2026-12-18: 0.40 m/s over seeds 0 1 2, 0.425 fell on seed 0); faster goals
-        # are saturated with a warning. benchmark.py table1 lifts it (params/table1.yaml)
-        max_forward_speed: 0.40
+        # the speed this architecture walks: its 20 random goal timelines at 0.425 (2026-12-24, 688f867; Table I
+        # 0.45 over seeds 0 1 2, 0.475 fell on seed 0); faster goals are saturated with a warning.
+        # benchmark.py table1 lifts it (params/table1.yaml)
+        max_forward_speed: 0.425
     goal_ramp:
       # the one variant without the ramp's hold in a start: Table I over seeds 0 1 2 (2026-12-21, a760f64)
       # walked 0.40 m/s with it (0.425 and 0.45 fell on seed 2 at 9.6 and 13.8 s, in steady walking) and 0.45

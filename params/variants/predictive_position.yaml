@@ -10,6 +10,7 @@ planner:
   ros__parameters:
     plan:
       footsteps:
-        # the speed this architecture walks (Table I with the goal ramp, 2026-12-18: 0.275 m/s over seeds 0 1 2, 0.30 fell on seed 2); faster goals
-        # are saturated with a warning. benchmark.py table1 lifts it (params/table1.yaml)
-        max_forward_speed: 0.275
+        # the speed this architecture walks: its 20 random goal timelines at 0.40 (2026-12-24, 688f867; Table I
+        # 0.45 over seeds 0 1 2, 0.475 fell on seed 0); faster goals are saturated with a warning.
+        # benchmark.py table1 lifts it (params/table1.yaml)
+        max_forward_speed: 0.40

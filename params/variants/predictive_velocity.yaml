@@ -6,11 +6,5 @@
 dcm_controller:
   ros__parameters:
     controller: predictive
-planner:
-  ros__parameters:
-    plan:
-      footsteps:
-        # the speed this architecture walks (Table I with the goal ramp, 2026-12-18: 0.55 m/s over
-        # seeds 0 1 2, 0.60 fell on seed 0); faster goals are saturated with a warning.
-        # benchmark.py table1 lifts it (params/table1.yaml)
-        max_forward_speed: 0.55
+# Its forward speed limit is the base file's 0.65 m/s: its 20 random goal timelines walk at it
+# (2026-12-24, 688f867; Table I 0.70 over seeds 0 1 2).
