@@ -64,11 +64,14 @@ sim_bridge:
     position_velocity_feedforward: true   # position mode: /joint_command.velocity is the PD's velocity reference
     physics_timestep: 0.002         # [s] MuJoCo step (docs/design.md, MuJoCo iCub model facts: 2 ms implicitfast stands)
     integrator: implicitfast
-    # Stiff joint position control (the paper's iCub runs stiff position loops). Measured: legs at 1000
-    # lag 10-20 mrad in swing and the stance ankle yields; the torso at 100 sags under the
-    # upper-body weight and swings the CoM. 3000 / 2000 walk 10 s at 0.2 m/s without falling.
-    position_kp: {legs: 3000.0, torso: 2000.0, arms: 300.0, head: 100.0}  # [N m/rad]
-    position_kv: {legs: 30.0, torso: 20.0, arms: 5.0, head: 5.0}          # [N m s/rad]
+    # Joint position servos of the simulated robot. Measured: legs at 1000 lag 10-20 mrad in swing and
+    # the stance ankle yields; the torso at 100 sags under the upper-body weight and swings the CoM.
+    # Legs 3000 / 30 (before 2026-12-24) held the position rows of Table I to 0.45 m/s: the stiff legs
+    # pass each impact on, the stance sole rocks onto its edge and the MPC asks for slack (91 slack
+    # ticks at 0.5 m/s); at 1500 / 15 both position rows walk 0.5 m/s on seeds 0 1 2 with no slack
+    # tick (docs/results.md, 2026-12-24). Velocity mode does not use these.
+    position_kp: {legs: 1500.0, torso: 2000.0, arms: 300.0, head: 100.0}  # [N m/rad]
+    position_kv: {legs: 15.0, torso: 20.0, arms: 5.0, head: 5.0}          # [N m s/rad]
     velocity_kv: {legs: 50.0, torso: 50.0, arms: 20.0, head: 20.0}        # [N m s/rad] velocity actuators
     armature: 0.02                  # [kg m^2] reflected rotor inertia
     damping: 0.0                    # [N m s/rad]
