@@ -68,10 +68,11 @@ sim_bridge:
     # the stance ankle yields; the torso at 100 sags under the upper-body weight and swings the CoM.
     # Legs 3000 / 30 (before 2026-12-24) held the position rows of Table I to 0.45 m/s: the stiff legs
     # pass each impact on, the stance sole rocks onto its edge and the MPC asks for slack (91 slack
-    # ticks at 0.5 m/s); at 1500 / 15 both position rows walk 0.5 m/s on seeds 0 1 2 with no slack
-    # tick (docs/results.md, 2026-12-24). Velocity mode does not use these.
-    position_kp: {legs: 1500.0, torso: 2000.0, arms: 300.0, head: 100.0}  # [N m/rad]
-    position_kv: {legs: 15.0, torso: 20.0, arms: 5.0, head: 5.0}          # [N m s/rad]
+    # ticks at 0.5 m/s). At 1500 / 15 both position rows walked 0.5 m/s on seeds 0 1 2 with no slack
+    # tick, but instantaneous/position fell in goal timeline 0 (slow backward steps after a turn);
+    # 1750 / 17.5 walks that timeline (docs/results.md, 2026-12-24). Velocity mode does not use these.
+    position_kp: {legs: 1750.0, torso: 2000.0, arms: 300.0, head: 100.0}  # [N m/rad]
+    position_kv: {legs: 17.5, torso: 20.0, arms: 5.0, head: 5.0}          # [N m s/rad]
     velocity_kv: {legs: 50.0, torso: 50.0, arms: 20.0, head: 20.0}        # [N m s/rad] velocity actuators
     armature: 0.02                  # [kg m^2] reflected rotor inertia
     damping: 0.0                    # [N m s/rad]
