@@ -504,11 +504,7 @@ class WholeBodyIK:
                 for t, Jt, o in zip(self.tasks, J, on) if o]
         H = soft_hessian(rows, n)                                       # eq. (14)
         J_hard = np.vstack([Jt for t, Jt in zip(self.tasks, J) if t.hard])   # eq. (16)
-        nh = self._nh
-        Kkt = np.zeros((n + nh, n + nh))
-        Kkt[:n, :n] = H
-        Kkt[:n, n:] = J_hard.T
-        Kkt[n:, :n] = J_hard
+        Kkt = self._kkt_matrix(H, J_hard, np.zeros_like(self._kkt))
         lu, piv, info = _getrf(Kkt)         # LAPACK's LU (what np.linalg.solve runs, in parts)
         lu = (lu, piv) if info == 0 else None      # info > 0: singular
         lb, ub = self.bounds.bounds(s[self.jidx])                        # eq. (18)
@@ -750,17 +746,21 @@ class WholeBodyIK:
         and contains it). Returns (nu, lambda), or (None, None) when a bound is violated or the
         system is singular or ill-conditioned (the caller then solves the bounded QP with OSQP).
         """
-        n = self.n
-        K = self._kkt
-        K[:n, :n] = H
-        K[:n, n:] = J_hard.T
-        K[n:, :n] = J_hard
+        K = self._kkt_matrix(H, J_hard, self._kkt)
         rhs = np.concatenate([-g, b_hard])
         try:
             sol = np.linalg.solve(K, rhs)
         except np.linalg.LinAlgError:
             return None, None
         return self._equality_solution(sol, J_hard, b_hard, lb, ub)
+
+    def _kkt_matrix(self, H, J_hard, K):
+        """[[H, J^T], [J, 0]] of eq. (19)'s equality part, written into K (its zero block kept)."""
+        n = self.n
+        K[:n, :n] = H
+        K[:n, n:] = J_hard.T
+        K[n:, :n] = J_hard
+        return K
 
     def _equality_solution(self, sol, J_hard, b_hard, lb, ub):
         """(nu, lambda) of a KKT solution `sol` if it is trusted and within the bounds, else
