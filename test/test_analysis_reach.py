@@ -52,6 +52,17 @@ def test_paper_preset_puts_the_ankle_on_its_stop(robot):
     assert r.worst_time['l_ankle_pitch'] > 1.0
 
 
+def test_a_velocity_mode_variant_is_walked_kinematically(robot):
+    """The reach is the IK integrating its own command (position mode) whatever the variant's mode:
+    the velocity variants (their own step bounds: instantaneous/velocity's 0.18 m steps) too."""
+    iv = os.path.join(ROOT, 'params', 'variants', 'instantaneous_velocity.yaml')
+    r = _walk(robot, 0.6, iv, duration=3.0)
+    assert r.relaxed_ticks == 0 and r.max_foot_error < 0.006
+    assert r.com_distance > 0.6 * (3.0 - 1.0) * 0.5
+    for j in r.margins:
+        assert r.min_margin(j) > ON_STOP, (j, r.margins[j])
+
+
 def test_gait_reach_cli(tmp_path):
     out = tmp_path / 'reach.json'
     p = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'gait_reach.py'), '--speeds', '0.2',

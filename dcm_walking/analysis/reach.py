@@ -10,7 +10,7 @@ every architecture fell from about 0.22 m/s).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -46,8 +46,9 @@ def _rz(yaw: float) -> np.ndarray:
 def kinematic_walk(robot: IcubModel, wbc_cfg, posture, planner_cfg, foot_width: float,
                    com_x_offset: float, speed: float, duration: float = 8.0,
                    start: float = 1.0, joints=DEFAULT_JOINTS) -> ReachResult:
-    """Walk straight at `speed` (goal applied at `start`) for `duration` s, kinematically."""
-    ik = WholeBodyIK(robot, wbc_cfg)
+    """Walk straight at `speed` (goal applied at `start`) for `duration` s, kinematically (the IK
+    integrates its own command: position mode, whatever mode wbc_cfg is for)."""
+    ik = WholeBodyIK(robot, replace(wbc_cfg, mode='position'))
     q0 = standing_posture(robot, posture)
     ik.reset(q0)
     planner = WalkingPlanner(planner_cfg)
