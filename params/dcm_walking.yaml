@@ -201,9 +201,9 @@ planner:
         first_step_side: auto       # left | right | auto (turn side, else lateral side, else left)
         max_forward_speed: 0.65     # [m/s] goals beyond are saturated (warning). The step bounds above reach
                                     # max_step_length / min_step_duration = 0.777 m/s (what Table I measures:
-                                    # params/table1.yaml); 0.65 is the speed the velocity rows' random goal
+                                    # params/table1.yaml); 0.65 is the speed predictive/velocity's random goal
                                     # timelines walked (stops and reversals from top speed; 2026-12-24, 688f867;
-                                    # Table I 0.70). The position variants lower it to what they walk (params/variants/)
+                                    # Table I 0.70). The other variants set what they walk (params/variants/)
         max_backward_speed: 0.10
         max_lateral_speed: 0.05
         max_yaw_rate: 0.35          # [rad/s]

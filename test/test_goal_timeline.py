@@ -34,13 +34,13 @@ def test_timelines_stay_within_the_planner_limits_and_are_reproducible():
 
 def test_architecture_limits_layer_the_variant_over_the_base_file():
     """walk.py layers params/variants/<c>_<m>.yaml over params/dcm_walking.yaml; the position
-    variants lower the forward speed to what they walk (their goal timelines), and a timeline
-    follows them."""
-    assert GoalLimits.for_architecture('instantaneous', 'velocity') == LIMITS
+    variants set the forward speed to what they walk (their goal timelines: lower for the position
+    rows, higher for instantaneous/velocity's longer steps), and a timeline follows them."""
     assert GoalLimits.for_architecture('predictive', 'velocity') == LIMITS
-    for c, m in (('instantaneous', 'position'), ('predictive', 'position')):
+    for c, m, lower in (('instantaneous', 'position', True), ('predictive', 'position', True),
+                        ('instantaneous', 'velocity', False)):
         lim = GoalLimits.for_architecture(c, m)
-        assert lim.max_forward_speed < LIMITS.max_forward_speed
+        assert (lim.max_forward_speed < LIMITS.max_forward_speed) == lower
         assert (lim.max_backward_speed, lim.max_lateral_speed, lim.max_yaw_rate) == (
             LIMITS.max_backward_speed, LIMITS.max_lateral_speed, LIMITS.max_yaw_rate)
         for seed in range(20):

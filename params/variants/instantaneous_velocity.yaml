@@ -15,6 +15,10 @@ planner:
         # 0.75-0.79 m/s by ground truth); 0.16 m steps with that ramp fell at 6.4 s (seed 0), 0.18 m steps with
         # the base ramp at 4.5 s (seed 1) (2026-12-24, docs/results.md). Below 0.36 m/s the steps are the same
         max_step_length: 0.18
+        # the speed this architecture walks: its 20 random goal timelines at 0.75 (2026-12-24, 007e7eb + this
+        # limit; stops and reversals from top speed; Table I 0.77+ over seeds 0 1 2); faster goals are saturated
+        # with a warning. benchmark.py table1 lifts it (params/table1.yaml)
+        max_forward_speed: 0.75
     goal_ramp:
       # forward acceleration 0.25 m/s^2 (0.4 in the base file): the 0.75 m/s goal is reached over 3 s instead of 1.9
       max_acceleration: [0.25, 0.1, 0.5]
