@@ -33,9 +33,9 @@ def test_timelines_stay_within_the_planner_limits_and_are_reproducible():
 
 
 def test_architecture_limits_layer_the_variant_over_the_base_file():
-    """walk.py layers params/variants/<c>_<m>.yaml over params/dcm_walking.yaml; the position
-    variants set the forward speed to what they walk (their goal timelines: lower for the position
-    rows, higher for instantaneous/velocity's longer steps), and a timeline follows them."""
+    """walk.py layers params/variants/<c>_<m>.yaml over params/dcm_walking.yaml; the variants set
+    the forward speed to what they walk (their goal timelines: lower for the position rows, higher
+    for instantaneous/velocity's longer steps), and a timeline follows them."""
     assert GoalLimits.for_architecture('predictive', 'velocity') == LIMITS
     for c, m, lower in (('instantaneous', 'position', True), ('predictive', 'position', True),
                         ('instantaneous', 'velocity', False)):
