@@ -151,8 +151,11 @@ planner:
       # swing, the landing (and every later footstep) moves by the DCM error predicted at the end of the
       # step, from /walking/measured. Off: the paper's planner (what Table I measured)
       enabled: false
-      deadband: 0.06                # [m] smaller DCM errors are left to the DCM law, larger ones are stepped out beyond
-                                    # it (normal walking: DCM RMS 2-3 cm; 0.03 stepped on tracking errors and fell)
+      deadband: 0.0                 # [m] smaller DCM errors are left to the DCM law, larger ones are stepped out beyond
+                                    # it. 0: every error is stepped out from the first reference tick of a push. With
+                                    # 0.06 (until 2026-12-24) a 60 N push left the filtered error under it until the
+                                    # swing was too late to move; at the issue's forces 20 of 36 push cells were walked
+                                    # out with 0, 12 with 0.015 and 3 of 15 with 0.03 (docs/results.md#pushes)
       filter_time_constant: 0.05    # [s] low-pass of the DCM error (the measured DCM jumps +-5 cm tick to tick)
       min_remaining_swing: 0.1      # [s] the landing is not moved later than this before the impact
       max_forward: 0.25             # [m] landing ahead of the stance sole, at most (plan: max_step_length 0.16)

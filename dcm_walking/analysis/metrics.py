@@ -238,6 +238,9 @@ def compute_metrics(rd: RunData) -> dict:
     out['mpc'] = ({k: int(ctrl['mpc_' + k + '_count']) for k in ('infeasible', 'fallback', 'slack')
                    if 'mpc_' + k + '_count' in ctrl}
                   if ctrl.get('controller') == 'predictive' else None)
+    # landings moved by the DCM step adjustment (planning/step_adjustment.py), None when it is off
+    plan = _last_kv(rd, 'planner')
+    out['step_adjustments'] = int(plan['step_adjustments']) if 'step_adjustments' in plan else None
     # -- steps -------------------------------------------------------------------------------------
     if rd.footsteps:
         t_end = fall_t if fall_t is not None else rd.sim_time_end
