@@ -1,6 +1,7 @@
 """walk.py --composed: planner, dcm_controller, wbc and sim_bridge as four rclpy nodes in one
-process on one executor (the recorder in its own). The same command gives the same metrics.json
-as the default graph of five processes (lockstep), and a bad composed command line is refused.
+process on one executor (the recorder in its own), or (--composed controllers) dcm_controller and
+wbc in one process. The same command gives the same metrics.json as the default graph of five
+processes (lockstep), and a bad composed command line is refused.
 """
 import json
 import os
@@ -39,14 +40,16 @@ def _metrics(w):
 
 
 @pytest.mark.graph
-@pytest.mark.slow
-def test_composed_walk_gives_the_metrics_of_five_processes(tmp_path):
+@pytest.mark.parametrize('group,procs', [
+    pytest.param('all', ['composed', 'recorder'], marks=pytest.mark.slow, id='all'),
+    pytest.param('controllers', ['controllers', 'planner', 'recorder', 'sim_bridge'], id='controllers')])
+def test_composed_walk_gives_the_metrics_of_five_processes(tmp_path, group, procs):
     rc1, sep = run_walk(tmp_path, 'separate', WALK_4S)
-    rc2, comp = run_walk(tmp_path, 'composed', WALK_4S + ['--composed'])
+    rc2, comp = run_walk(tmp_path, 'composed', WALK_4S + ['--composed', group])
     assert rc1 == 0 and rc2 == 0, (sep.stderr[-2000:], comp.stderr[-2000:])
     s = comp.summary()
-    assert s['exit_codes'] == {'recorder': 0, 'composed': 0} and s['status'] == 'ok', s
-    assert sorted(os.listdir(os.path.join(comp.run_dir, 'logs'))) == ['composed.log', 'recorder.log']
+    assert s['exit_codes'] == {p: 0 for p in procs} and s['status'] == 'ok', s
+    assert sorted(os.listdir(os.path.join(comp.run_dir, 'logs'))) == [p + '.log' for p in procs]
     a, b = _metrics(sep), _metrics(comp)
     diff = {k: (a.get(k), b.get(k)) for k in set(a) | set(b) if a.get(k) != b.get(k)}
     assert not diff, 'metrics differ between five processes and the composed graph: %s' % diff

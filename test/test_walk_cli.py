@@ -94,7 +94,22 @@ def test_the_planner_runs_below_the_control_path_in_real_time():
     """With the control path on SCHED_FIFO P, the planner gets P - 10 (at least 1, and none when P
     is 1: never level with the loop it feeds); the recorder stays on the normal scheduler."""
     from dcm_walking.tools.supervisor import rt_priority_of
-    assert [rt_priority_of(n, 50) for n in ('sim_bridge', 'dcm_controller', 'wbc', 'composed')] == [50] * 4
+    assert [rt_priority_of(n, 50) for n in ('sim_bridge', 'dcm_controller', 'wbc', 'composed', 'controllers')] == [50] * 5
     assert rt_priority_of('planner', 50) == 40 and rt_priority_of('planner', 5) == 1
     assert rt_priority_of('planner', 1) == 0 and rt_priority_of('recorder', 50) == 0
     assert all(rt_priority_of(n, 0) == 0 for n in ('sim_bridge', 'planner', 'recorder'))
+
+
+def test_composed_groups_name_their_processes_and_refuse_prefixes_of_held_nodes():
+    from dcm_walking.tools.walk import build_parser, node_prefixes, process_names
+    assert process_names(None) == ['recorder', 'planner', 'dcm_controller', 'wbc', 'sim_bridge']
+    assert process_names('all') == ['recorder', 'composed']
+    assert process_names('controllers') == ['recorder', 'planner', 'controllers', 'sim_bridge']
+    assert build_parser().parse_args(['--composed']).composed == 'all'          # bare: as before
+    assert build_parser().parse_args(['--composed', 'controllers']).composed == 'controllers'
+    assert build_parser().parse_args([]).composed is None
+    assert node_prefixes([('controllers', 'nice -n 5')], 'controllers') == {'controllers': ['nice', '-n', '5']}
+    with pytest.raises(ValueError, match='with --composed controllers the processes are'):
+        node_prefixes([('wbc', 'nice')], 'controllers')
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(['--composed', 'bridge'])

@@ -176,7 +176,7 @@ def timing(a) -> int:
                         '--duration', str(a.duration)] + (['--realtime'] if rt else []) + \
                        (['--params'] + list(a.params) if a.params else []) + \
                        (['--sensors', a.sensors] if a.sensors else []) + \
-                       (['--composed'] if a.composed else []) + \
+                       (['--composed', a.composed] if a.composed else []) + \
                        (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else []) + \
                        (['--rt-priority', str(a.rt_priority)] if rt else []) + \
                        ['--cpu-dma-latency', str(a.cpu_dma_latency)]
@@ -226,7 +226,7 @@ def timing_markdown(rows, a) -> str:
     fifo += '; /dev/cpu_dma_latency %s' % '/'.join('the kernel\'s' if v == 'None' else v + ' us' for v in lat)
     out = ['Timing per tick (ms) at %.2f m/s, %.0f s, lockstep runs%s%s%s; budget = share of the %.0f ms '
            'control period (date %s, commit %s, %s)'
-           % (a.speed, a.duration, ', composed' if a.composed else '', med, fifo, period_ms,
+           % (a.speed, a.duration, ', composed %s' % a.composed if a.composed else '', med, fifo, period_ms,
               datetime.date.today().isoformat(), report.commit(), _machine()), '',
            '| architecture | node/stage | median | p99 | max | budget (median) |', '|---|---|---|---|---|---|']
     by = {}
@@ -340,8 +340,10 @@ def main(argv=None) -> int:
     tm = sub.add_parser('timing', help='per node/stage compute time and real-time factor')
     add_common(tm)
     tm.add_argument('--speed', type=float, default=0.3, help='forward speed goal (m/s, default 0.3)')
-    tm.add_argument('--composed', action='store_true',
-                    help='walk.py --composed: planner, controllers and bridge in one process')
+    tm.add_argument('--composed', nargs='?', const='all', default=None, choices=('all', 'controllers'),
+                    metavar='all|controllers',
+                    help='walk.py --composed GROUP (bare: all): planner, controllers and bridge in one '
+                         'process, or the two controllers in one')
     tm.add_argument('--realtime-factor', type=float, default=None, metavar='F',
                     help='real-time runs at F sim seconds per wall second (default: the params file, 1.0)')
     from dcm_walking.tools.walk import parse_rt_priority

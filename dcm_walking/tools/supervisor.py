@@ -27,7 +27,7 @@ def _die_with_parent():
 
 
 #: the processes of the control path: with walk.py --rt-priority they run SCHED_FIFO in real time
-CONTROL_PATH = ('sim_bridge', 'dcm_controller', 'wbc', 'composed')
+CONTROL_PATH = ('sim_bridge', 'dcm_controller', 'wbc', 'composed', 'controllers')
 #: the planner runs SCHED_FIFO this much below the control path: above the recorder and walk.py's
 #: monitor (its replans took 14-24 ms of wall time for 4 ms of work on the normal scheduler), never
 #: ahead of the loop it feeds

@@ -33,8 +33,12 @@ NODES = {'recorder': 'dcm_walking.nodes.recorder', 'planner': 'dcm_walking.nodes
          'sim_bridge': 'sim_bridge.node'}
 #: stop order: the bridge first (no tick after it), the three controllers together (their last tick is done:
 # walk.py waited for its /diagnostics; one after the other took 0.3 s each), the recorder last
-STOP_ORDER = ['composed', 'sim_bridge', ('wbc', 'dcm_controller', 'planner'), 'recorder']
-COMPOSED = ('planner', 'dcm_controller', 'wbc', 'sim_bridge')   # --composed: one process
+STOP_ORDER = ['composed', 'sim_bridge', ('wbc', 'dcm_controller', 'controllers', 'planner'), 'recorder']
+#: --composed GROUP: {group: (process name, the nodes it holds)}. all: every node but the recorder in
+#: one process; controllers: dcm_controller and wbc in one (planner, sim_bridge, recorder separate,
+#: as the simulator or robot is on a real system), so the control path has one process hop less
+COMPOSED = {'all': ('composed', ('planner', 'dcm_controller', 'wbc', 'sim_bridge')),
+            'controllers': ('controllers', ('dcm_controller', 'wbc'))}
 
 
 def _number(lo=None, hi=None, lo_open=False):
@@ -113,10 +117,14 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--wall-timeout', type=_number(0.0, None, lo_open=True), default=None, metavar='S',
                     help='abort if the run takes longer than this (default: 60 + 30 x duration)')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
-    ap.add_argument('--composed', action='store_true',
-                    help='run planner, dcm_controller, wbc and sim_bridge as four rclpy nodes in one '
-                         'process on one executor (the recorder stays in its own); the same topics, '
-                         'parameters and metrics, less CPU per tick (docs/performance.md)')
+    ap.add_argument('--composed', nargs='?', const='all', default=None, choices=sorted(COMPOSED),
+                    metavar='all|controllers',
+                    help='run nodes as rclpy nodes in one process on one executor, with the same '
+                         'topics, parameters and metrics: all (the default of a bare --composed): '
+                         'planner, dcm_controller, wbc and sim_bridge in process "composed" (the '
+                         'recorder stays in its own); controllers: dcm_controller and wbc in process '
+                         '"controllers", the planner, sim_bridge and the recorder in their own '
+                         '(docs/performance.md)')
     ap.add_argument('--node-prefix', nargs=2, action='append', default=[], metavar=('NODE', 'PREFIX'),
                     help='start NODE behind the command PREFIX (split as a shell would), which must '
                          'exec the node with this environment: e.g. --node-prefix sim_bridge '
@@ -162,17 +170,27 @@ def rt_priority(requested, realtime: bool):
                      'or an rtprio limit in /etc/security/limits.conf); --rt-priority 0 runs without' % prio)
 
 
-def node_prefixes(pairs, composed: bool = False) -> dict:
+def process_names(composed=None) -> list:
+    """The processes walk.py starts: one per node, or with --composed GROUP the group's process
+    and the nodes outside it."""
+    if not composed:
+        return list(NODES)
+    proc, held = COMPOSED[composed]
+    out = [n for n in NODES if n not in held and n != 'sim_bridge'] + [proc]
+    return out + (['sim_bridge'] if 'sim_bridge' not in held else [])   # in start order: the clock last
+
+
+def node_prefixes(pairs, composed=None) -> dict:
     """{process: [prefix argv]} from --node-prefix pairs; ValueError names a bad one. With
-    --composed the processes are the recorder and 'composed'."""
+    --composed GROUP the processes are process_names(GROUP)."""
     import shlex
     out = {}
-    procs = ['recorder', 'composed'] if composed else list(NODES)
+    procs = process_names(composed)
     for node, prefix in pairs:
         if node not in procs:
             raise ValueError('--node-prefix: unknown %s %r (%s: %s)'
                              % ('process' if composed else 'node', node,
-                                'with --composed the processes are' if composed else 'nodes',
+                                'with --composed %s the processes are' % composed if composed else 'nodes',
                                 ', '.join(procs)))
         if node in out:
             raise ValueError('--node-prefix: %s given twice' % node)
@@ -201,15 +219,17 @@ def _variant_file(controller, mode) -> str:
     return os.path.join(params_dir(), 'variants', '%s_%s.yaml' % (controller, mode))
 
 
-def processes(files, ov, composed: bool) -> dict:
-    """{process name: argv}: one process per node, or (composed) the recorder and one process
-    holding the COMPOSED nodes, each with the ROS arguments its own process would get."""
+def processes(files, ov, composed=None) -> dict:
+    """{process name: argv}: one process per node, or (--composed GROUP) one process holding the
+    group's nodes, each with the ROS arguments its own process would get, and one per node outside
+    it (in NODES order, the bridge last: it is the clock)."""
     if not composed:
         return {n: node_argv(n, files, ov[n]) for n in NODES}
+    proc, held = COMPOSED[composed]
     argv = [sys.executable, '-m', 'dcm_walking.nodes.composed']
-    for n in COMPOSED:
+    for n in held:
         argv += [n] + node_argv(n, files, ov[n])[3:] + ['--']
-    return {'recorder': node_argv('recorder', files, ov['recorder']), 'composed': argv}
+    return {n: argv if n == proc else node_argv(n, files, ov[n]) for n in process_names(composed)}
 
 
 def node_argv(name, files, overrides):
@@ -318,9 +338,10 @@ def _run(a, scen, prefixes, prio, cpu_latency_line, cpu_latency_us) -> int:
         print(cpu_latency_line, file=sys.stderr if cpu_latency_line.startswith('note') else sys.stdout,
               flush=True)
     if prio:
-        print('real time: %s on SCHED_FIFO priority %d' % (
-            'the composed process' if a.composed else 'sim_bridge, dcm_controller, wbc', prio)
-              + ('' if a.composed else ', the planner %d' % rt_priority_of('planner', prio)), flush=True)
+        path = {None: 'sim_bridge, dcm_controller, wbc', 'all': 'the composed process',
+                'controllers': 'sim_bridge, the controllers process'}[a.composed]
+        print('real time: %s on SCHED_FIFO priority %d' % (path, prio)
+              + ('' if a.composed == 'all' else ', the planner %d' % rt_priority_of('planner', prio)), flush=True)
     sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'))
     wall0 = time.monotonic()
     rc = 0
