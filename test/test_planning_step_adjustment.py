@@ -157,3 +157,25 @@ def test_closed_loop_lipm_survives_a_push_only_with_step_adjustment(push_dv):
     # support, i.e. step timing adaptation, which is not done)
     assert simulate_push(False, push_dv) > 0.5          # the ZMP saturates: the DCM runs away
     assert simulate_push(True, push_dv) < 0.15          # the swing foot lands where it catches it
+
+
+def test_deadbands_act_per_axis_of_the_stance_sole():
+    """forward_deadband along the stance sole's +x, deadband backward and sideways: only the part
+    beyond them is stepped out (a yawed stance: the axes turn with it)."""
+    cfg = StepAdjustmentConfig(True, 0.01, 0.0, 0.5, 0.5, 0.0, 1.0, forward_deadband=0.06)
+    yaw = math.pi / 2                                   # stance facing world +y
+    R = np.array([[0.0, -1.0], [1.0, 0.0]])
+    stance, landing = np.zeros(2), R @ np.array([0.1, 0.2])   # left foot ahead and beside
+    grow = math.exp(W * 0.3)
+
+    def shift(e_stance):
+        xi_ref = np.array([0.3, 0.4])
+        return landing_shift(cfg, W, 0.0, 0.3, xi_ref + R @ np.asarray(e_stance, float), xi_ref,
+                             landing, stance, yaw, 'left')
+    assert shift([0.05, 0.0]) is None                                    # forward, within 6 cm
+    np.testing.assert_allclose(shift([0.08, 0.0]), R @ [0.02 * grow, 0.0], atol=1e-12)
+    np.testing.assert_allclose(shift([-0.05, 0.0]), R @ [-0.04 * grow, 0.0], atol=1e-12)   # backward: 1 cm
+    np.testing.assert_allclose(shift([0.05, 0.03]), R @ [0.0, 0.02 * grow], atol=1e-12)    # sideways only
+    assert shift([0.0, 0.005]) is None
+    with pytest.raises(ValueError, match='forward_deadband'):
+        StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, forward_deadband=-0.1)

@@ -61,9 +61,9 @@ def read_config(P: Params) -> dict:
         planner=PlannerConfig.from_dict(_read_nested(P, PAPER_PRESET, 'plan.')),
         step_adjustment=StepAdjustmentConfig(
             enabled=P.bool('step_adjustment.enabled'), deadband=P.float('step_adjustment.deadband'),
+            forward_deadband=P.float('step_adjustment.forward_deadband'),
             min_remaining_swing=P.float('step_adjustment.min_remaining_swing'),
-            max_forward=P.float('step_adjustment.max_forward'),
-            max_backward=P.float('step_adjustment.max_backward'),
+            max_forward=P.float('step_adjustment.max_forward'), max_backward=P.float('step_adjustment.max_backward'),
             min_width=P.float('step_adjustment.min_width'), max_width=P.float('step_adjustment.max_width'),
             filter_time_constant=P.float('step_adjustment.filter_time_constant')),
         heading=HeadingConfig(enabled=P.bool('heading.enabled'), gain=P.float('heading.gain'),

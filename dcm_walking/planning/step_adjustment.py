@@ -18,8 +18,10 @@ limits clip off.
 Only the landing position adapts (the step timing does not). Limits, in the stance sole frame:
 the landing stays within [-max_backward, max_forward] ahead of the stance foot and within
 [min_width, max_width] beside it (the feet never cross). Errors below the deadband leave the
-plan alone, and only the part beyond it is stepped out: tracking errors and sensor noise (DCM
-RMS 2-3 cm in normal walking) times exp(omega T) would otherwise move every step.
+plan alone, and only the part beyond it is stepped out. The shipped deadband is 0: every
+(low-passed) error is stepped out, so normal tracking errors move every landing a little; a
+deadband of a few cm kept the error of a 60 N push under it until the swing was too late to
+move (params/dcm_walking.yaml, docs/results.md#pushes).
 """
 from __future__ import annotations
 
@@ -35,19 +37,21 @@ __all__ = ["StepAdjustmentConfig", "landing_shift"]
 @dataclass(frozen=True)
 class StepAdjustmentConfig:
     enabled: bool
-    deadband: float             #: [m] no adjustment while the DCM error |e| is below this
+    deadband: float             #: [m] the part of the DCM error stepped out is beyond this, per axis of
+    #: the stance sole frame: lateral, and backward (see forward_deadband)
     min_remaining_swing: float  #: [s] the swing foot is not retargeted later than this before impact
     max_forward: float          #: [m] landing ahead of the stance sole (stance frame x), at most
     max_backward: float         #: [m] landing behind the stance sole, at most
     min_width: float            #: [m] landing beside the stance sole (stance frame |y|), at least
     max_width: float            #: [m] ... and at most
     filter_time_constant: float = 0.0  #: [s] low-pass of the DCM error (planner_tick.py), 0: none
+    forward_deadband: Optional[float] = None  #: [m] the same along the stance sole's +x (None: = deadband)
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
             raise ValueError("StepAdjustmentConfig.enabled must be true or false")
         for f in fields(self):
-            if f.name == "enabled":
+            if f.name == "enabled" or (f.name == "forward_deadband" and self.forward_deadband is None):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
@@ -60,15 +64,21 @@ def landing_shift(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
                   xi_measured, xi_ref, p_world_landing, p_world_stance, yaw_world_stance: float,
                   swing_side: str) -> Optional[np.ndarray]:
     """The world-frame shift (2,) of the landing and later footsteps, eq. (SA-1) clipped to the
-    step limits; None when the DCM error is below the deadband (or the limits leave nothing)."""
+    step limits; None when the DCM error is within the deadbands (or the limits leave nothing)."""
     e = np.asarray(xi_measured, float)[:2] - np.asarray(xi_ref, float)[:2]
-    n = float(np.linalg.norm(e))
-    if not math.isfinite(n) or n <= cfg.deadband:
+    if not np.all(np.isfinite(e)):
         return None
-    # the part of the error beyond the deadband (continuous at the deadband: no step on noise)
-    delta = e * (1.0 - cfg.deadband / n) * math.exp(omega * max(tau - t, 0.0))
     c, s = math.cos(yaw_world_stance), math.sin(yaw_world_stance)
     R = np.array([[c, -s], [s, c]])
+    # the part of the error beyond the deadbands, per axis of the stance sole frame (continuous
+    # at the deadband: no step on noise)
+    e_s = R.T @ e
+    fwd = cfg.deadband if cfg.forward_deadband is None else cfg.forward_deadband
+    db = np.array([fwd if e_s[0] > 0.0 else cfg.deadband, cfg.deadband])
+    beyond = np.sign(e_s) * np.maximum(np.abs(e_s) - db, 0.0)
+    if not np.any(beyond):
+        return None
+    delta = R @ beyond * math.exp(omega * max(tau - t, 0.0))
     stance = np.asarray(p_world_stance, float)[:2]
     landing = np.asarray(p_world_landing, float)[:2]
     d = R.T @ (landing + delta - stance)        # wanted landing in the stance sole frame
