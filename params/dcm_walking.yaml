@@ -156,7 +156,11 @@ planner:
                                     # 0.06 (until 2026-12-24) a 60 N push left the filtered error under it until the
                                     # swing was too late to move; at the issue's forces 20 of 36 push cells were walked
                                     # out with 0, 12 with 0.015 and 3 of 15 with 0.03 (docs/results.md#pushes)
-      forward_deadband: 0.0         # [m] the deadband along the stance sole's +x (deadband: lateral and backward)
+      forward_deadband: 0.06        # [m] the deadband along the stance sole's +x (deadband: lateral and backward). A
+                                    # forward push stepped out at once lengthens the next stride beyond what the trailing
+                                    # leg lifts through (it scuffs and touches down 0.2-0.3 s early); the DCM law walks out
+                                    # more of it on the long sole. Probes at the issue's forces: 22 of 36 cells walked out,
+                                    # 20 with 0 (docs/results.md#pushes)
       filter_time_constant: 0.05    # [s] low-pass of the DCM error (the measured DCM jumps +-5 cm tick to tick)
       min_remaining_swing: 0.1      # [s] the landing is not moved later than this before the impact
       max_forward: 0.25             # [m] landing ahead of the stance sole, at most (plan: max_step_length 0.16)
