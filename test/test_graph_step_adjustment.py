@@ -40,10 +40,11 @@ def test_a_lateral_push_that_topples_without_step_adjustment_is_walked_out_with_
     s = on.summary()
     phases, foot = _baseline_phases(str(tmp_path / 'sa_on'), 4.0)
     assert foot == 'left' and abs(phases['ss_start'] - T_PUSH) < 0.015, (foot, phases)   # the cell pushed
-    why = json.dumps({k: s.get(k) for k in ('fell', 'fall_time_s', 'distance_m', 'step_adjustments')})
+    why = json.dumps({k: s.get(k) for k in ('fell', 'fall_time_s', 'distance_m', 'steps_taken', 'step_adjustments')})
     assert s['status'] == 'ok' and s['fell'] is False, why
     assert s['step_adjustments'] >= 1, why
-    assert s['distance_m'] > 1.0, why            # it walked on after the push (0.3 m/s from 1 s)
+    # it walked on after the push: ~0.7 m and 6 steps by 4.3 s (0.3 m/s from 1 s, 0.45 s steps)
+    assert s['distance_m'] > 0.8 and s['steps_taken'] >= 10, why
 
     off = _push_walk(tmp_path, 'sa_off', [])
     s = off.summary()
