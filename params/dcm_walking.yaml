@@ -155,7 +155,7 @@ planner:
                                     # it. 0: every error is stepped out from the first reference tick of a push. With
                                     # 0.06 (until 2026-12-24) a 60 N push left the filtered error under it until the
                                     # swing was too late to move; at the issue's forces 20 of 36 push cells were walked
-                                    # out with 0, 12 with 0.015 and 3 of 15 with 0.03 (docs/results.md#pushes)
+                                    # out with 0, 12 with 0.015 and 12 with 0.03 (docs/results.md#pushes)
       forward_deadband: 0.06        # [m] the deadband along the stance sole's +x (deadband: lateral and backward). A
                                     # forward push stepped out at once lengthens the next stride beyond what the trailing
                                     # leg lifts through (it scuffs and touches down 0.2-0.3 s early); the DCM law walks out
