@@ -32,7 +32,7 @@ from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_
                                                  read_config)
 from dcm_walking.messages.reference import PointEncoder, TickGate, take_reference
 from dcm_walking.robot.icub import IcubModel
-from dcm_walking.ros import Node, spin
+from dcm_walking.ros import Node, deferrer, spin
 from dcm_walking.timing import StageTimers
 
 NODE_NAME = 'dcm_controller'
@@ -62,6 +62,9 @@ class DcmControllerNode:
         self.cmd_encoder, self.meas_encoder = PointEncoder(CMD_NAMES), PointEncoder(MEAS_NAMES)
         self.p_meas = pub(n, MultiDOFJointTrajectory, '/walking/measured')
         self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
+        # the rest of a tick after /walking/com_command: at once, or in a composed process after
+        # the wbc's tick (ros.deferrer), so that it stays off the control path
+        self.defer = deferrer(n)
         # the tick's sensor inputs raw: read without rclpy's message objects (messages/common.py)
         sub(n, JointState, '/joint_states', self._on_js, raw=True)
         sub(n, WrenchStamped, '/ft/l_foot/wrench', lambda m: self._on_wrench('wl', '/ft/l_foot/wrench', m), raw=True)
@@ -185,10 +188,17 @@ class DcmControllerNode:
         if out.mpc_fallback_used:
             self.throttle.warn('dcm_controller: MPC %s; instantaneous law used this tick (%d so far)'
                                % (out.mpc_status, out.mpc_fallback_count), key='mpc')
-        self._publish(t_ns, out, ref)
-        self._diag(t_ns, out)
+        self._publish_command(t_ns, out)
         self._next_ns = t_ns + self.c['dt_ns']
-        self._look_ahead()
+        self.defer(lambda: self._after_tick(t_ns, out, ref))
+
+    def _after_tick(self, t_ns, out, ref):
+        """The tick's outputs off the control path, and the next tick's look-ahead (not when a
+        later tick already ran before this deferred part: its look-ahead would come too late)."""
+        self.p_meas.publish(self.meas_encoder.encode(t_ns, measured_rows(out, ref, t_ns, self.com_height)))
+        self._diag(t_ns, out)
+        if self._next_ns == t_ns + self.c['dt_ns']:
+            self._look_ahead()
 
     def _look_ahead(self):
         """The next tick's measurement-free work now, off its control path (pipeline.look_ahead).
@@ -202,13 +212,12 @@ class DcmControllerNode:
         if sec is not None:
             self.timers.add('mpc_look_ahead', sec)
 
-    def _publish(self, t_ns, out, ref):
+    def _publish_command(self, t_ns, out):
         if not self._matched:
             wait_matched(self.node, self.p_cmd, self.c['startup_wait_subscribers'],
                          self.c['startup_timeout_s'], '/walking/com_command')
             self._matched = True
         self.p_cmd.publish(self.cmd_encoder.encode(t_ns, *command_rows(out, self.com_height)))
-        self.p_meas.publish(self.meas_encoder.encode(t_ns, measured_rows(out, ref, t_ns, self.com_height)))
 
     def _diag(self, t_ns, out):
         k = t_ns // self.c['dt_ns']

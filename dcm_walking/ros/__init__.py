@@ -157,6 +157,31 @@ def use_shared_executor() -> None:
     _state['shared_executor'] = EventsExecutor()
 
 
+def deferrer(node):
+    """A function defer(fn): in a composed process (one shared executor), fn runs after the
+    callbacks that the current callback's publications started in this process (a steady-clock
+    timer re-armed for 1 us: its event is queued behind the subscription events that a publish
+    queued at once; the EventsExecutor has no guard conditions), in the order deferred; in a
+    process of its own, at once. So a node can send its control-path output and leave the rest of
+    its tick until the next node of the path has run."""
+    if _state.get('shared_executor') is None:
+        return lambda fn: fn()
+    from rclpy.clock import Clock, ClockType
+    pending = []
+
+    def run():
+        timer.cancel()
+        while pending:
+            pending.pop(0)()
+    timer = node.create_timer(1e-6, run, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    timer.cancel()
+
+    def defer(fn):
+        pending.append(fn)
+        timer.reset()
+    return defer
+
+
 def add_to_executor(node) -> None:
     """Attach `node` to its executor now (the shared one in a composed process), so its callbacks
     run when any node of the process spins."""
