@@ -14,7 +14,7 @@ import pytest
 
 from helpers_graph import ROOT, run_walk
 
-from dcm_walking.tools.benchmark_push import _baseline_phases
+from dcm_walking.tools.benchmark_push import baseline_phases
 
 pytestmark = [pytest.mark.graph]
 
@@ -38,7 +38,7 @@ def _push_walk(tmp_path, name, extra):
 def test_a_lateral_push_that_topples_without_step_adjustment_is_walked_out_with_it(tmp_path):
     on = _push_walk(tmp_path, 'sa_on', ['--params', SA_FILE])
     s = on.summary()
-    phases, foot = _baseline_phases(str(tmp_path / 'sa_on'), 4.0)
+    phases, foot = baseline_phases(str(tmp_path / 'sa_on'), 4.0)
     assert foot == 'left' and abs(phases['ss_start'] - T_PUSH) < 0.015, (foot, phases)   # the cell pushed
     why = json.dumps({k: s.get(k) for k in ('fell', 'fall_time_s', 'distance_m', 'steps_taken', 'step_adjustments')})
     assert s['status'] == 'ok' and s['fell'] is False, why

@@ -113,7 +113,9 @@ def _walk(arch, a, out, name, scenario_events, duration, extra_params) -> dict:
             'run_dir': os.path.join(out, name), 'error': err}
 
 
-def _baseline_phases(run_dir: str, after: float):
+def baseline_phases(run_dir: str, after: float):
+    """{phase: push time} and the swinging foot of a walk's bag (phase_times of its planned soles
+    in /walking/measured): the times benchmark.py push puts its pushes at."""
     from dcm_walking.bag.reader import read_messages
     from dcm_walking.messages.reference import decode_reference_cdr
     t, zl, zr = [], [], []
@@ -144,7 +146,7 @@ def push(a) -> int:
                 res['rows'].append({'architecture': arch, 'step_adjustment': sa, 'error': 'the walk without a push fell'})
                 report.save_json(out, 'push.json', res)
                 continue
-            phases, foot = _baseline_phases(base['run_dir'], a.after)
+            phases, foot = baseline_phases(base['run_dir'], a.after)
             for direction in a.directions:
                 for phase in a.phases:
                     t_push = phases[phase]

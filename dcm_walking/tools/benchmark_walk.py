@@ -340,8 +340,9 @@ def main(argv=None) -> int:
     tm = sub.add_parser('timing', help='per node/stage compute time and real-time factor')
     add_common(tm)
     tm.add_argument('--speed', type=float, default=0.3, help='forward speed goal (m/s, default 0.3)')
-    tm.add_argument('--composed', nargs='?', const='all', default=None, choices=('all', 'controllers'),
-                    metavar='all|controllers',
+    from dcm_walking.tools.walk import COMPOSED
+    tm.add_argument('--composed', nargs='?', const='all', default=None, choices=sorted(COMPOSED),
+                    metavar='|'.join(sorted(COMPOSED)),
                     help='walk.py --composed GROUP (bare: all): planner, controllers and bridge in one '
                          'process, or the two controllers in one')
     tm.add_argument('--realtime-factor', type=float, default=None, metavar='F',

@@ -118,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='abort if the run takes longer than this (default: 60 + 30 x duration)')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
     ap.add_argument('--composed', nargs='?', const='all', default=None, choices=sorted(COMPOSED),
-                    metavar='all|controllers',
+                    metavar='|'.join(sorted(COMPOSED)),
                     help='run nodes as rclpy nodes in one process on one executor, with the same '
                          'topics, parameters and metrics: all (the default of a bare --composed): '
                          'planner, dcm_controller, wbc and sim_bridge in process "composed" (the '
