@@ -92,8 +92,9 @@ def bench_mpc(W, ticks, horizon, knot_dt, time_limit):
         iters.append(o.iterations)
         refac += o.matrix_updated
         x, _, xi = lipm_step(x, xi, o.r_zmp_ref, m.omega, W.dt)
-    info = '   (N=%d, iters median %d, Ax updates %.0f%%, fallbacks %d)' % (
-        m.N, np.median(iters), 100.0 * refac / ticks, m.fallback_count)
+    info = ('   (N=%d, iters median %d, solved without OSQP %.0f%%, Ax updates %.0f%%, fallbacks %d)'
+            % (m.N, np.median(iters), 100.0 * m.equality_solves / ticks, 100.0 * refac / ticks,
+               m.fallback_count))
     return total, solve, osqp_t, info
 
 
@@ -217,7 +218,7 @@ def main(argv=None):
         total, solve, osqp_t, info = bench_mpc(W, n, 2.0, knot, a.time_limit)
         stats('MPC (12) 2 s, %2.0f ms knots: total' % (knot * 1e3), total, info)
         stats('   of which set_input+advance', solve)
-        stats('   of which OSQP solve (its clock)', osqp_t)
+        stats('   of which the solve (OSQP or KKT map)', osqp_t)
     stats('ZMP-CoM (13)', bench_zmp_com(W, n))
     if not a.skip_robot:
         stats('estimation (odometry+CoM/DCM+ZMP)', bench_estimation(n))

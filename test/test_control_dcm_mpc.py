@@ -55,6 +55,7 @@ def test_unconstrained_first_zmp_equals_dense_least_squares():
     H, g = condensed(m, xi0, r_prev, xi_ref)
     r = np.linalg.solve(H, -g)
     assert o.solved and not o.fallback_used
+    assert o.iterations == 0 and o.equality_solves == 1      # the equality KKT map, no OSQP call
     np.testing.assert_allclose(o.r_zmp_ref, r[:2], atol=1e-8)
     np.testing.assert_allclose(o.r_pred.reshape(-1), r, atol=1e-8)
     # the predicted DCM follows the prediction model (9)
@@ -188,6 +189,51 @@ def test_preloaded_ticks_give_the_same_bits_as_full_ones():
     missed, used, _ = run(True, miss_every=7)
     assert 330 < used < 399
     assert np.abs(missed[:, :2] - full[:, :2]).max() < 5e-3    # [m] of ZMP: the tolerance, carried by the loop
+
+
+class OsqpOnly(DcmMpcController):
+    """The MPC without the equality KKT shortcut: OSQP solves every tick."""
+    def _equality_solution(self, z_base, xi, Ak, bk):
+        return None
+
+
+def test_equality_shortcut_equals_osqp_and_calls_it_only_when_a_zmp_constraint_is_active():
+    """On a disturbed walk (3 mm DCM noise per tick) most ticks are solved by the KKT map
+    without OSQP; every tick's ZMP and predicted DCM equal OSQP's solution of the whole QP at
+    tight tolerances (1e-10), and the ticks OSQP solves have a ZMP constraint active (their unconstrained
+    optimum leaves a support polygon)."""
+    W = walk()
+    cfg = presets.mpc(time_limit=0.0)
+    p = knot_builder(cfg)
+    ref = W.reference()
+    fast = DcmMpcController(cfg, presets.instantaneous())
+    slow = OsqpOnly(presets.mpc(**TIGHT), presets.instantaneous())
+    for m in (fast, slow):
+        m.reset(W.zmp[0])
+    rng = np.random.default_rng(3)
+    x, xi = W.com[0].copy(), W.xi[0].copy()
+    osqp_ticks = 0
+    for k in range(800):
+        xk, A, b = p.sample(ref, k)
+        outs = []
+        for m in (fast, slow):
+            m.set_input(xi, xk, W.xi_dot[k], A, b)
+            m.advance()
+            outs.append(m.output())
+        o, s = outs
+        assert o.solved and s.solved and s.iterations > 0
+        if o.iterations == 0:
+            np.testing.assert_allclose(o.r_zmp_ref, s.r_zmp_ref, atol=1e-7)
+            np.testing.assert_allclose(o.xi_pred, s.xi_pred, atol=1e-7)
+        else:
+            osqp_ticks += 1
+            r = o.r_pred
+            assert np.any(A[:, :, 0] * r[:, None, 0] + A[:, :, 1] * r[:, None, 1] > b - 1e-4)
+        slow._r_prev = o.r_zmp_ref.copy()        # the same r_{-1} for both next tick
+        x, _, xi = lipm_step(x, xi, o.r_zmp_ref, fast.omega, W.dt)
+        xi = xi + rng.normal(0, 0.003, 2)
+    assert fast.equality_solves + osqp_ticks == 800 and slow.equality_solves == 0
+    assert fast.equality_solves > 600 and osqp_ticks > 20
 
 
 def walk():

@@ -234,10 +234,13 @@ def compute_metrics(rd: RunData) -> dict:
         out[key] = int(bridge[key]) if key in bridge else None
     ctrl = _last_kv(rd, 'dcm_controller')
     # MPC health: infeasible = OSQP said (primal/dual) infeasible, always false since the ZMP
-    # constraints are softened; fallback = eq. (7) used instead; slack = the softened (10) active
+    # constraints are softened; fallback = eq. (7) used instead; slack = the softened (10) active;
+    # equality_solves = ticks solved by the equality KKT map, no ZMP constraint active
     out['mpc'] = ({k: int(ctrl['mpc_' + k + '_count']) for k in ('infeasible', 'fallback', 'slack')
                    if 'mpc_' + k + '_count' in ctrl}
                   if ctrl.get('controller') == 'predictive' else None)
+    if out['mpc'] is not None and 'mpc_equality_solves' in ctrl:
+        out['mpc']['equality_solves'] = int(ctrl['mpc_equality_solves'])   # ticks without OSQP
     # landings moved by the DCM step adjustment (planning/step_adjustment.py), None when it is off
     plan = _last_kv(rd, 'planner')
     out['step_adjustments'] = int(plan['step_adjustments']) if 'step_adjustments' in plan else None

@@ -25,9 +25,19 @@ row's coefficients, so no row is structurally zero). Per tick only q, l, u and -
 planned polygons changed -- the constraint coefficients Ax are updated, and OSQP is warm-started.
 If OSQP does not return `solved` within max_iter / time_limit, the tick falls back to the
 instantaneous law (7) and `fallback_count` is incremented.
+
+Exact shortcut (beyond the paper, as the whole-body IK does): without the ZMP constraints (10)
+the QP is equality-constrained in (xi, r) with a constant KKT matrix [[P, A_eq'], [A_eq, 0]]
+(P and the dynamics (9), (12) do not change), so its optimum is an affine map of the measured
+DCM xi_bar, the references and r_{-1}, precomputed once. When that optimum satisfies every
+A_cj r_j <= b_cj it is the optimum of (12) too (with s = 0: convex, and the KKT conditions hold
+with zero multipliers on (10)), and OSQP is not called; OSQP solves only the ticks where a ZMP
+constraint is active, warm-started from the last exact solution. The measurement-free part of
+the map is applied in preload(), off the control path.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 
@@ -151,8 +161,9 @@ class DcmMpcOutput:
                                  #: all false: the softened problem is always feasible
     slack_max: float             #: largest ZMP-constraint slack of this solve [m] (0: hard (10) held)
     slack_count: int             #: solved ticks with a slack > 1e-4 m since construction
-    iterations: int              #: OSQP iterations
-    solve_time: float            #: OSQP solve time [s] (its own clock)
+    equality_solves: int         #: ticks solved exactly without OSQP (no ZMP constraint active)
+    iterations: int              #: OSQP iterations (0: solved by the equality KKT map)
+    solve_time: float            #: solve time [s] (OSQP's own clock, or the KKT map's)
     matrix_updated: bool         #: the constraint coefficients changed (KKT refactorization)
     xi_pred: np.ndarray          #: predicted DCM, (N+1, 2)
     r_pred: np.ndarray           #: planned ZMP, (N, 2)
@@ -181,6 +192,7 @@ class DcmMpcController:
         self.fallback_count = 0
         self.infeasible_count = 0
         self.slack_count = 0
+        self.equality_solves = 0
         self.n_var = 5 * N + 2
         self.n_eq = 2 * (N + 1)
         self.n_con = self.n_eq + N * E + N
@@ -188,6 +200,8 @@ class DcmMpcController:
         self._ir = 2 * (N + 1)        # offset of r_0 in w
         self._is = 4 * N + 2          # offset of s_0 in w
         self._build()
+        self._build_equality_map()
+        self._pending_warm_start = None
         self._W = np.vstack([np.tile(self._Q, (N, 1)), self._QN[None, :]])   # (11a), (11c) weights
         self._r_prev = None
         self._inp = None
@@ -277,6 +291,37 @@ class DcmMpcController:
                            eps_rel=float(c.eps_rel),
                            time_limit=float(c.time_limit) if c.time_limit > 0 else 1e10)
 
+    def _build_equality_map(self) -> None:
+        """The optimum of (12) without (10) and the slack, as z = M_q q_head + M_xi xi_bar.
+
+        z = [w_v; y_eq] solves [[P_v, A_eq'], [A_eq, 0]] z = [-q_v; b_eq], with w_v = (xi, r)
+        (the first 4N + 2 entries of w), q_head = q[:2(N+1) + 2] (the only nonzero part of q_v:
+        the references and r_{-1}) and b_eq = [xi_bar; 0]. y_eq are OSQP's multipliers of the
+        equality rows (sign convention P w + q + A'y = 0)."""
+        nv = self._is
+        P_v = self._P_full[:nv, :nv].toarray()
+        A_eq = self._A[:self.n_eq, :nv].toarray()
+        K = np.block([[P_v, A_eq.T], [A_eq, np.zeros((self.n_eq, self.n_eq))]])
+        K_inv = np.linalg.inv(K)
+        self._M_q = np.ascontiguousarray(-K_inv[:, :self._ir + 2])
+        self._M_xi = np.ascontiguousarray(K_inv[:, nv:nv + 2])
+
+    def _equality_base(self, xr) -> np.ndarray:
+        """The measurement-free part M_q q_head of the equality map, for references xr and r_{-1}."""
+        q_head = np.empty(self._ir + 2)
+        q_head[:self._ir] = (-2.0 * self._W * xr).reshape(-1)
+        q_head[self._ir:] = -2.0 * self._R * self._r_prev
+        return self._M_q @ q_head
+
+    def _equality_solution(self, z_base, xi, Ak, bk):
+        """(w_v, y_eq) of the equality map at xi_bar if its ZMPs satisfy (10), else None."""
+        z = z_base + self._M_xi @ xi
+        nv = self._is
+        r = z[self._ir:nv].reshape(self.N, 2)
+        if not np.all(Ak[:, :, 0] * r[:, None, 0] + Ak[:, :, 1] * r[:, None, 1] <= bk):
+            return None
+        return z[:nv], z[nv:]
+
     def constraint_matrix_dense(self) -> np.ndarray:
         """Current A (n_con x n_var) as a dense array, for tests."""
         A = self._A.copy()
@@ -332,7 +377,8 @@ class DcmMpcController:
             return False
         xr, Ak, bk = self._checked_knots(xi_ref_knots, A_knots, b_knots)
         matrix_updated = self._load(xr, Ak, bk, None)
-        self._preloaded = (xr.copy(), Ak.copy(), bk.copy(), self._r_prev.copy(), matrix_updated)
+        self._preloaded = (xr.copy(), Ak.copy(), bk.copy(), self._r_prev.copy(), matrix_updated,
+                           self._equality_base(xr))
         return True
 
     def _load(self, xr, Ak, bk, xi) -> bool:
@@ -373,29 +419,49 @@ class DcmMpcController:
             self._r_prev = xi.copy()
         N = self.N
         ir = self._ir
+        t0 = time.perf_counter()
         if self._is_preloaded(xr, Ak, bk):
-            matrix_updated = self._preloaded[4]     # q, (10) and A are in OSQP: only (12) now
+            # q, (10) and A are in OSQP and the equality map's base is computed: only (12) now
+            matrix_updated, z_base = self._preloaded[4], self._preloaded[5]
             self._l[0:2] = xi
             self._u[0:2] = xi
-            self._solver.update(l=self._l, u=self._u)
         else:
-            matrix_updated = self._load(xr, Ak, bk, xi)
+            matrix_updated, z_base = None, self._equality_base(xr)
         self._preloaded = None
-        res = self._solver.solve(raise_error=False)
-        status = str(res.info.status)
-        ok = res.info.status_val == 1 or (self.config.accept_inaccurate
-                                           and res.info.status_val == 2)
-        if res.info.status_val in INFEASIBLE_STATUS:
-            self.infeasible_count += 1
+        exact = self._equality_solution(z_base, xi, Ak, bk)
         slack_max = 0.0
-        if ok and res.x is not None and np.isfinite(res.x).all():
-            w = res.x
-            r0 = w[ir:ir + 2].copy()
-            xi_pred = w[:ir].reshape(N + 1, 2).copy()
-            r_pred = w[ir:self._is].reshape(N, 2).copy()
-            slack_max = max(0.0, float(np.max(w[self._is:])))
-            if slack_max > SLACK_ACTIVE:
-                self.slack_count += 1
+        if exact is not None:
+            w_v, y_eq = exact
+            status, iters, solve_time, ok = 'solved', 0, time.perf_counter() - t0, True
+            self.equality_solves += 1
+            self._pending_warm_start = (w_v, y_eq)
+            if matrix_updated is None:
+                # OSQP gets every tick's data, preloaded or not: its state (and so the bits of
+                # the next QP tick) does not depend on which ticks were looked ahead at
+                matrix_updated = self._load(xr, Ak, bk, xi)
+        else:
+            if matrix_updated is None:
+                matrix_updated = self._load(xr, Ak, bk, xi)
+            else:
+                self._solver.update(l=self._l, u=self._u)
+            self._warm_start_from_exact()
+            res = self._solver.solve(raise_error=False)
+            status, iters, solve_time = (str(res.info.status), int(res.info.iter),
+                                         float(res.info.solve_time))
+            ok = res.info.status_val == 1 or (self.config.accept_inaccurate
+                                               and res.info.status_val == 2)
+            if res.info.status_val in INFEASIBLE_STATUS:
+                self.infeasible_count += 1
+            ok = ok and res.x is not None and np.isfinite(res.x).all()
+            if ok:
+                w_v = res.x[:self._is]
+                slack_max = max(0.0, float(np.max(res.x[self._is:])))
+                if slack_max > SLACK_ACTIVE:
+                    self.slack_count += 1
+        if ok:
+            r0 = w_v[ir:ir + 2].copy()
+            xi_pred = w_v[:ir].reshape(N + 1, 2).copy()
+            r_pred = w_v[ir:].reshape(N, 2).copy()
             fallback_used = False
             self.fallback.reset()
         else:
@@ -412,10 +478,22 @@ class DcmMpcController:
                                  fallback_count=self.fallback_count,
                                  infeasible_count=self.infeasible_count, slack_max=slack_max,
                                  slack_count=self.slack_count,
-                                 iterations=int(res.info.iter),
-                                 solve_time=float(res.info.solve_time),
+                                 equality_solves=self.equality_solves, iterations=iters,
+                                 solve_time=solve_time,
                                  matrix_updated=matrix_updated, xi_pred=xi_pred, r_pred=r_pred)
         return True
+
+    def _warm_start_from_exact(self) -> None:
+        """Start OSQP from the last tick's exact solution (s = 0, (10) inactive; the slack
+        bounds' multipliers are -rho_1), if that tick did not call OSQP."""
+        if self._pending_warm_start is None:
+            return
+        w_v, y_eq = self._pending_warm_start
+        self._pending_warm_start = None
+        N, E = self.N, self.E
+        x = np.concatenate([w_v, np.zeros(N)])
+        y = np.concatenate([y_eq, np.zeros(N * E), np.full(N, -self.config.slack_linear_weight)])
+        self._solver.warm_start(x=x, y=y)
 
     def output(self) -> DcmMpcOutput:
         if self._out is None:

@@ -156,7 +156,8 @@ class PipelineOutput:
     mpc_infeasible_count: int         #: ticks OSQP called infeasible (false: the QP is softened)
     mpc_slack_count: int              #: solved ticks with an active ZMP-constraint slack
     mpc_slack_max: float              #: this tick's largest slack [m]
-    mpc_iterations: int
+    mpc_iterations: int               #: 0 when solved by the equality KKT map (dcm_mpc.py)
+    mpc_equality_solves: int          #: ticks solved without OSQP (no ZMP constraint active)
     rejected_inputs: int              #: total rejected sensor ticks
     timing: Dict[str, float] = field(default_factory=dict)  #: stage -> seconds (perf_counter)
 
@@ -363,7 +364,7 @@ class DcmControllerPipeline:
         t0 = time.perf_counter()
         c0 = time.thread_time()
         mpc_status, fb_used, fb_count, iters = '', False, 0, 0
-        infeasible, slack_count, slack_max = 0, 0, 0.0
+        infeasible, slack_count, slack_max, eq_solves = 0, 0, 0.0, 0
         if self.mpc is None:
             self.inst.set_input(xi, xi_ref, xi_dot_ref, polygon_now)
             self.inst.advance()
@@ -384,8 +385,8 @@ class DcmControllerPipeline:
             r_zmp_ref = mo.r_zmp_ref
             mpc_status, fb_used, fb_count, iters = (mo.status, mo.fallback_used,
                                                     mo.fallback_count, mo.iterations)
-            infeasible, slack_count, slack_max = (mo.infeasible_count, mo.slack_count,
-                                                  mo.slack_max)
+            infeasible, slack_count, slack_max, eq_solves = (mo.infeasible_count, mo.slack_count,
+                                                             mo.slack_max, mo.equality_solves)
         t1 = time.perf_counter()
         timing['dcm_controller'] = t1 - t0
         timing['dcm_controller_cpu'] = time.thread_time() - c0   # without the time other processes held the core
@@ -416,7 +417,7 @@ class DcmControllerPipeline:
             com_dot_ref=np.asarray(com_dot_ref).copy(), com_star=zo.x_star,
             com_dot_star=zo.xdot_star, walking=zo.walking, gain_blend=zo.blend, k_zmp=zo.k_zmp,
             k_com=zo.k_com, mpc_status=mpc_status, mpc_fallback_used=fb_used,
-            mpc_fallback_count=fb_count, mpc_iterations=iters,
+            mpc_fallback_count=fb_count, mpc_iterations=iters, mpc_equality_solves=eq_solves,
             mpc_infeasible_count=infeasible, mpc_slack_count=slack_count, mpc_slack_max=slack_max,
             rejected_inputs=self.estimator.rejected_count, timing=timing)
         return True

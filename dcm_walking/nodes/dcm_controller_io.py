@@ -114,6 +114,7 @@ def diag_pairs(out, config: dict, planned_speed: float, reference_timeouts: int)
              ('mpc_status', out.mpc_status), ('mpc_fallback_count', out.mpc_fallback_count),
              ('mpc_infeasible_count', out.mpc_infeasible_count),
              ('mpc_slack_count', out.mpc_slack_count),
+             ('mpc_equality_solves', out.mpc_equality_solves),
              ('mpc_slack_max_m', '%.5f' % out.mpc_slack_max),
              ('rejected_inputs', out.rejected_inputs),
              ('reference_timeouts', reference_timeouts)]
