@@ -30,16 +30,19 @@ def test_timing_tables_give_medians_over_repeats_and_count_falls():
     sys.path.insert(0, ROOT)
     from dcm_walking.tools.benchmark_walk import timing_markdown
 
-    def run(rt, rep, rtf, ik_median, fell=False, misses=0):
+    def run(rt, rep, rtf, ik_median, fell=False, misses=0, delay=None, rms=0.04):
         return {'controller': 'instantaneous', 'mode': 'velocity', 'realtime': rt, 'repeat': rep, 'rtf': rtf,
                 'fell': fell, 'sim_time_s': 20.0, 'graph_up_s': 4.0 + rep, 'stale_commands': misses,
-                'deadline_misses': misses // 10,
-                'distance_m': 4.0, 'rms_dcm_m': 0.04,
+                'deadline_misses': misses // 10, 'loop_delay_s': delay,
+                'distance_m': 4.0, 'rms_dcm_m': rms,
                 'compute_ms': {'wbc': {'ik': {'median': ik_median, 'p99': 2 * ik_median, 'max': 3 * ik_median},
                                        'cpu_per_tick': {'mean': 2.5}}}}
-    rows = [run(False, 0, 0.8, 1.0), run(True, 0, 0.7, 9.0, misses=20),
-            run(False, 1, 0.6, 3.0), run(True, 1, 0.5, 9.0, fell=True, misses=40),
-            run(False, 2, 0.9, 2.0), run(True, 2, 0.6, 9.0, misses=200)]
+    rows = [run(False, 0, 0.8, 1.0), run(True, 0, 0.7, 9.0, misses=20, rms=0.035),
+            run(False, 0, 0.9, 50.0, delay=0.0019, rms=0.035),
+            run(False, 1, 0.6, 3.0), run(True, 1, 0.5, 9.0, fell=True, misses=40, rms=0.035),
+            run(False, 1, 0.9, 50.0, delay=0.0021, rms=0.034),
+            run(False, 2, 0.9, 2.0), run(True, 2, 0.6, 9.0, misses=200, rms=0.036),
+            run(False, 2, 0.9, 50.0, delay=0.0020, rms=0.036)]
     md = timing_markdown(rows, argparse.Namespace(speed=0.3, duration=20.0, composed=False))
     assert 'medians over 3 repeats' in md
     assert '| instantaneous/velocity | wbc/ik | 2.000 | 4.000 | 6.000 | 20.0% |' in md
@@ -50,6 +53,9 @@ def test_timing_tables_give_medians_over_repeats_and_count_falls():
     assert cells[6] == cells[7] == '- / - / -'        # no control path (recorder, bridge) in these runs
     assert cells[9] == '2.0% (1.0-10.0%)'             # late commands of 2000 ticks: 20, 40, 200
     assert cells[10] == '0.2% (0.1-1.0%)'             # bridge overruns: 2, 4, 20
+    # the lockstep runs at the real-time loop delay: not in the lockstep columns (the IK's 50 ms),
+    # their own column, and the real-time RMS against both
+    assert cells[13] == '2.00, 4.00, 0.0350' and cells[14] == '-12% / +0%'
 
 
 @pytest.mark.parametrize('args', [['--n', '0'], ['--repeats', '0'], ['--period-ms', 'nan']])

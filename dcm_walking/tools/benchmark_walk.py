@@ -160,21 +160,32 @@ def markdown(results) -> str:
 
 def timing(a) -> int:
     """Every architecture, lockstep then real time, a.repeats times (interleaved, so the
-    machine's drift hits every architecture alike); timing.json has every run, timing.md the
-    medians over the repeats."""
+    machine's drift hits every architecture alike), and after each real-time run a lockstep run
+    at its loop delay: the bridge's command_latency_s set to that run's median control path as
+    the bridge saw it, so the command acts as late after t_k as it did in real time (rounded up
+    to the physics step, as there). timing.json has every run, timing.md the medians over the
+    repeats."""
     out = os.path.abspath(a.out)
     os.makedirs(out, exist_ok=True)
     rows = []
     for rep in range(a.repeats):
         for controller, mode, _ in COMBOS:
-            for rt in (False, True):
-                name = '%s_%s_%s%s' % (controller, mode, 'realtime' if rt else 'lockstep',
-                                       '_%d' % rep if a.repeats > 1 else '')
+            delay_s = None
+            for kind in ('lockstep', 'realtime', 'lockstep_delay'):
+                rt = kind == 'realtime'
+                if kind == 'lockstep_delay' and delay_s is None:
+                    print('%s/%s: no control path measured in real time; no lockstep run at its delay'
+                          % (controller, mode), flush=True)
+                    continue
+                name = '%s_%s_%s%s' % (controller, mode, kind, '_%d' % rep if a.repeats > 1 else '')
                 if os.path.exists(os.path.join(out, name)):
                     name += '_%d' % int(time.time())
+                extra = list(a.params)
+                if kind == 'lockstep_delay':
+                    extra.append(_latency_params(out, name, delay_s))
                 args = ['--controller', controller, '--mode', mode, '--speed', str(a.speed),
                         '--duration', str(a.duration)] + (['--realtime'] if rt else []) + \
-                       (['--params'] + list(a.params) if a.params else []) + \
+                       (['--params'] + extra if extra else []) + \
                        (['--sensors', a.sensors] if a.sensors else []) + \
                        (['--composed', a.composed] if a.composed else []) + \
                        (['--realtime-factor', str(a.realtime_factor)] if rt and a.realtime_factor else []) + \
@@ -183,7 +194,9 @@ def timing(a) -> int:
                 st0 = steal_s()
                 code, s, _ = report.run_walk(args, out, name)
                 st1 = steal_s()
+                compute = s.get('compute_ms') or {}
                 rows.append({'controller': controller, 'mode': mode, 'realtime': rt, 'repeat': rep,
+                             'loop_delay_s': delay_s if kind == 'lockstep_delay' else None,
                              'steal_s': None if st0 is None or st1 is None else round(st1 - st0, 3),
                              'exit': code, 'rtf': s.get('rtf'), 'fell': s.get('fell'),
                              'sim_time_s': s.get('sim_time_s'), 'graph_up_s': s.get('graph_up_s'),
@@ -191,10 +204,13 @@ def timing(a) -> int:
                              'rt_priority': s.get('rt_priority'), 'cpu_dma_latency_us': s.get('cpu_dma_latency_us'),
                              'missed_ticks': s.get('missed_ticks'), 'deadline_misses': s.get('deadline_misses'),
                              'stale_commands': s.get('stale_commands'), 'distance_m': s.get('distance_m'),
-                             'rms_dcm_m': s.get('rms_dcm_m'), 'compute_ms': s.get('compute_ms') or {}})
+                             'rms_dcm_m': s.get('rms_dcm_m'), 'compute_ms': compute})
+                if rt:
+                    path = (compute.get('sim_bridge') or {}).get('control_path') or {}
+                    delay_s = None if path.get('median') is None else round(path['median'] / 1e3, 6)
                 print('%s/%s %s (repeat %d): rtf %s, fell %s' % (
-                    controller, mode, 'real-time' if rt else 'lockstep', rep, s.get('rtf'), s.get('fell')),
-                    flush=True)
+                    controller, mode, kind.replace('_delay', ' at the real-time loop delay'), rep,
+                    s.get('rtf'), s.get('fell')), flush=True)
     with open(os.path.join(out, 'timing.json'), 'w') as f:
         json.dump({'date': datetime.date.today().isoformat(), 'commit': report.commit(), 'speed': a.speed,
                    'duration_s': a.duration, 'composed': a.composed, 'realtime_factor': a.realtime_factor,
@@ -204,6 +220,15 @@ def timing(a) -> int:
         f.write(md)
     print(md)
     return 0
+
+
+def _latency_params(out, name, delay_s) -> str:
+    """A parameter file that delays every command by delay_s in the bridge (command_latency_s)."""
+    path = os.path.join(out, name + '.latency.yaml')
+    with open(path, 'w') as f:
+        f.write('# benchmark.py timing: the lockstep run at the real-time run\'s loop delay\n'
+                'sim_bridge:\n  ros__parameters:\n    command_latency_s: %r\n' % delay_s)
+    return path
 
 
 def _median(values):
@@ -231,7 +256,8 @@ def timing_markdown(rows, a) -> str:
            '| architecture | node/stage | median | p99 | max | budget (median) |', '|---|---|---|---|---|---|']
     by = {}
     for r in rows:
-        by.setdefault((r['controller'], r['mode']), {}).setdefault(r['realtime'], []).append(r)
+        kind = 'delay' if r.get('loop_delay_s') is not None else r['realtime']
+        by.setdefault((r['controller'], r['mode']), {}).setdefault(kind, []).append(r)
     for (c, m), d in by.items():
         ls = d.get(False, [])
         stages = sorted({(n, st) for r in ls for n, sts in r['compute_ms'].items() for st in sts
@@ -250,14 +276,19 @@ def timing_markdown(rows, a) -> str:
             'against the lockstep run. The real-time control path twice: as the recorder receives the two '
             'messages (a third, unprioritized reader: its receipt waits for a free core) and as the bridge '
             'sees it (from its publish of /joint_states(t_k) to its receipt of /joint_command(t_k): what the '
-            'robot waits).' % med, '',
+            'robot waits). Last, the lockstep run at the real-time loop delay (the bridge\'s command_latency_s '
+            'set to the real-time run\'s bridge control path median, so the command acts as late as it did '
+            'there): the delay, its distance and DCM RMS, and the real-time DCM RMS against both lockstep runs.'
+            % med, '',
             '| architecture | lockstep RTF (steady) | graph up s | control path ms | CPU/tick ms: bridge, planner, '
             'dcm_controller, wbc | real-time RTF | real-time control path ms (recorder) | real-time control '
             'path ms (bridge) | real-time falls | late commands | '
-            'bridge overruns | distance m: lockstep / real-time | DCM RMS m: lockstep / real-time |',
-            '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
+            'bridge overruns | distance m: lockstep / real-time | DCM RMS m: lockstep / real-time | '
+            'lockstep at the loop delay: ms, distance m, DCM RMS m | real-time DCM RMS vs lockstep: '
+            'plain / at the loop delay |',
+            '|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     for (c, m), d in by.items():
-        ls, rt = d.get(False, []), d.get(True, [])
+        ls, rt, ld = d.get(False, []), d.get(True, []), d.get('delay', [])
         cpu = ', '.join(_f(_stat(ls, n, 'cpu_per_tick', 'mean'), '%.1f')
                         for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc'))
         falls = '%d of %d' % (sum(1 for r in rt if r.get('fell')), len(rt))
@@ -274,8 +305,19 @@ def timing_markdown(rows, a) -> str:
             _f(_stat(rt, 'sim_bridge', 'control_path', 'max'), '%.1f'), falls, _share(rt, 'stale_commands'),
             _share(rt, 'deadline_misses'),
             _f(_median([r.get('distance_m') for r in ls]), '%.2f'), _f(_median([r.get('distance_m') for r in rt]), '%.2f'),
-            _f(_median([r.get('rms_dcm_m') for r in ls]), '%.4f'), _f(_median([r.get('rms_dcm_m') for r in rt]), '%.4f')))
+            _f(_median([r.get('rms_dcm_m') for r in ls]), '%.4f'), _f(_median([r.get('rms_dcm_m') for r in rt]), '%.4f'))
+            + ' %s, %s, %s | %s / %s |' % (
+                _f(_median([1e3 * r['loop_delay_s'] for r in ld]), '%.2f'),
+                _f(_median([r.get('distance_m') for r in ld]), '%.2f'),
+                _f(_median([r.get('rms_dcm_m') for r in ld]), '%.4f'),
+                _change(rt, ls, 'rms_dcm_m'), _change(rt, ld, 'rms_dcm_m')))
     return '\n'.join(out) + '\n'
+
+
+def _change(runs, base, key) -> str:
+    """Median of `key` over runs against its median over base, as a signed percentage."""
+    a, b = _median([r.get(key) for r in runs]), _median([r.get(key) for r in base])
+    return '-' if a is None or not b else '%+.0f%%' % (100.0 * (a - b) / b)
 
 
 def _share(runs, key) -> str:
