@@ -162,6 +162,9 @@ planner:
                                     # more of it on the long sole. Probes at the issue's forces: 22 of 36 cells walked out,
                                     # 20 with 0 (docs/results.md#pushes)
       filter_time_constant: 0.05    # [s] low-pass of the DCM error (the measured DCM jumps +-5 cm tick to tick)
+      ankle_share: 0.0              # share of the stance sole's room around the planned ZMP left to the DCM law: each
+                                    # axis's deadband grows by ankle_share x room x (1 - exp(-omega T)), the error
+                                    # that ZMP could still absorb in the T left to the end of the step (0: none)
       min_remaining_swing: 0.1      # [s] the landing is not moved later than this before the impact
       max_forward: 0.25             # [m] landing ahead of the stance sole, at most (plan: max_step_length 0.16)
       max_backward: 0.15            # [m] landing behind the stance sole, at most

@@ -179,3 +179,44 @@ def test_deadbands_act_per_axis_of_the_stance_sole():
     assert shift([0.0, 0.005]) is None
     with pytest.raises(ValueError, match='forward_deadband'):
         StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, forward_deadband=-0.1)
+
+
+def test_ankle_share_leaves_what_the_stance_zmp_can_absorb_to_the_dcm_law():
+    """(SA-2): an error e with |e| <= room (1 - exp(-omega T)) per axis is absorbed by a ZMP held
+    within the sole (the LIPM's end-of-step DCM returns to the plan's, closed form), so it moves
+    no landing; the part beyond it is stepped out by (SA-1). Room is measured from the planned
+    ZMP to the sole's edge in the error's direction."""
+    from dcm_walking.planning.step_adjustment import ankle_room
+    foot = CFG.foot
+    cfg = StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, ankle_share=1.0)
+    stance, zmp, landing = np.zeros(2), np.array([0.01, -0.005]), np.array([0.0, 0.2])
+    T = 0.3
+    grow = math.exp(W * T)
+    room = {'fwd': foot.foot_front - 0.01, 'bwd': foot.foot_back + 0.01,
+            'left': 0.5 * foot.foot_width + 0.005, 'right': 0.5 * foot.foot_width - 0.005}
+    np.testing.assert_allclose(ankle_room(foot, zmp, [1.0, 1.0]), [room['fwd'], room['left']])
+    np.testing.assert_allclose(ankle_room(foot, zmp, [-1.0, -1.0]), [room['bwd'], room['right']])
+
+    def shift(e):
+        xi_ref = np.array([0.05, 0.02])
+        return landing_shift(cfg, W, 0.0, T, xi_ref + np.asarray(e, float), xi_ref, landing, stance,
+                             0.0, 'left', foot=foot, p_world_zmp=zmp)
+    for axis, e_dir, key in ((1, 1.0, 'left'), (1, -1.0, 'right'), (0, 1.0, 'fwd'), (0, -1.0, 'bwd')):
+        limit = room[key] * (1.0 - 1.0 / grow)
+        e = np.zeros(2)
+        e[axis] = 0.999 * e_dir * limit
+        assert shift(e) is None, key
+        # the LIPM: a ZMP moved by d = e / (1 - exp(-omega T)) (within the room) ends the step on the plan
+        d = e / (1.0 - 1.0 / grow)
+        assert abs(d[axis]) <= room[key]
+        np.testing.assert_allclose(e * grow - d * (grow - 1.0), 0.0, atol=1e-12)
+        e[axis] = e_dir * (limit + 0.01)
+        want = np.zeros(2)
+        want[axis] = e_dir * 0.01 * grow
+        np.testing.assert_allclose(shift(e), want, atol=1e-12)
+    # without the planned ZMP (or with ankle_share 0) the fixed deadbands alone act
+    e = np.array([0.0, 0.01])
+    np.testing.assert_allclose(landing_shift(cfg, W, 0.0, T, e, np.zeros(2), landing, stance, 0.0, 'left'),
+                               [0.0, 0.01 * grow], atol=1e-12)
+    with pytest.raises(ValueError, match='ankle_share'):
+        StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, ankle_share=-1.0)

@@ -79,6 +79,7 @@ class PlannerTick:
         self.imu_ns = -1               # stamp of the last IMU sample taken in
         self.meas_ns, self.error = -1, None   # last /walking/measured stamp, filtered DCM error
         self.adjustments = 0
+        self.last_shift = None
         sa = config.step_adjustment
         self.sa = sa if sa is not None and sa.enabled else None
         self.ref_ns = config.reference_ns or config.replan_ns
@@ -251,6 +252,7 @@ class PlannerTick:
             return False
         self.error = np.zeros(2)     # the new plan passes through the measured DCM
         self.adjustments += 1
+        self.last_shift = (t_ns / NS, float(d[0]), float(d[1]))
         return True
 
     def _replan(self, t_ns: int) -> None:
@@ -331,6 +333,8 @@ class PlannerTick:
                       ('heading_correction_radps', '%.4f' % h.last_correction)]
         if self.sa is not None:
             pairs.append(('step_adjustments', '%d' % self.adjustments))
+            if self.last_shift is not None:     # the last landing moved: when, and by how much (world)
+                pairs.append(('last_step_shift', 't %.2f s dx %.4f dy %.4f m' % self.last_shift))
         st = self.timers.stats.get('replan')
         if st is not None and st.count:
             pairs.append(('replan.last_ms', '%.4f' % (st.last * 1e3)))

@@ -15,6 +15,15 @@ t: xi_ref'(t) = r + (xi_eos + delta - r) exp(omega (t - tau)) = xi_ref(t) + e. T
 the push and the robot steps it out; the DCM law (eq. (7) / (9)-(12)) handles what the step
 limits clip off.
 
+An error the stance foot's ZMP can still absorb is left to the DCM law (ankle_share > 0): a
+ZMP held d further from the plan over the time T left to tau moves the end-of-step DCM by
+-(exp(omega T) - 1) d, so along each axis of the stance sole the deadband grows by
+
+    ankle_share x room x (1 - exp(-omega T))                                          (SA-2)
+
+with room the distance from the planned ZMP to the sole's edge in the error's direction: early
+in a swing the ankle can take a few cm, at its end nothing.
+
 Only the landing position adapts (the step timing does not). Limits, in the stance sole frame:
 the landing stays within [-max_backward, max_forward] ahead of the stance foot and within
 [min_width, max_width] beside it (the feet never cross). Errors below the deadband leave the
@@ -31,7 +40,7 @@ from typing import Optional
 
 import numpy as np
 
-__all__ = ["StepAdjustmentConfig", "landing_shift"]
+__all__ = ["StepAdjustmentConfig", "ankle_room", "landing_shift"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +55,9 @@ class StepAdjustmentConfig:
     max_width: float            #: [m] ... and at most
     filter_time_constant: float = 0.0  #: [s] low-pass of the DCM error (planner_tick.py), 0: none
     forward_deadband: Optional[float] = None  #: [m] the same along the stance sole's +x (None: = deadband)
+    ankle_share: float = 0.0    #: share of the stance sole's room around the planned ZMP left to the
+    #: DCM law: each axis's deadband grows by ankle_share x room x (1 - exp(-omega (tau - t))), the
+    #: error a ZMP moved that far could still absorb by the end of the step (SA-2); 0: none
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -56,15 +68,31 @@ class StepAdjustmentConfig:
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"StepAdjustmentConfig.{f.name} must be a finite number >= 0, got {v!r}")
+        if self.ankle_share > 1.0:
+            raise ValueError("StepAdjustmentConfig.ankle_share must be in [0, 1] (a share of the sole), "
+                             f"got {self.ankle_share!r}")
         if not self.min_width < self.max_width:
             raise ValueError("StepAdjustmentConfig: min_width must be < max_width")
 
 
+def ankle_room(foot, r_stance, e_stance) -> np.ndarray:
+    """Per axis of the stance sole frame, how far the ZMP can move from the planned one r_stance
+    (in that frame) towards the DCM error e_stance before it leaves the sole, >= 0. (SA-2): a ZMP
+    held d further over the T left to the end of the step moves the DCM there by
+    -(exp(omega T) - 1) d, so an error e with |e| <= room (1 - exp(-omega T)) needs no step."""
+    x = foot.foot_front - r_stance[0] if e_stance[0] > 0.0 else foot.foot_back + r_stance[0]
+    half = 0.5 * foot.foot_width
+    y = half - r_stance[1] if e_stance[1] > 0.0 else half + r_stance[1]
+    return np.maximum(np.array([x, y]), 0.0)
+
+
 def landing_shift(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
                   xi_measured, xi_ref, p_world_landing, p_world_stance, yaw_world_stance: float,
-                  swing_side: str) -> Optional[np.ndarray]:
+                  swing_side: str, foot=None, p_world_zmp=None) -> Optional[np.ndarray]:
     """The world-frame shift (2,) of the landing and later footsteps, eq. (SA-1) clipped to the
-    step limits; None when the DCM error is within the deadbands (or the limits leave nothing)."""
+    step limits; None when the DCM error is within the deadbands (or the limits leave nothing).
+    foot (FootGeometryConfig) and p_world_zmp (the planned ZMP on the stance sole) give the ankle
+    room of (SA-2) when cfg.ankle_share > 0."""
     e = np.asarray(xi_measured, float)[:2] - np.asarray(xi_ref, float)[:2]
     if not np.all(np.isfinite(e)):
         return None
@@ -76,6 +104,11 @@ def landing_shift(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
     fwd = cfg.deadband if cfg.forward_deadband is None else cfg.forward_deadband
     db = np.array([fwd if e_s[0] > 0.0 else cfg.deadband, cfg.deadband])
     beyond = np.sign(e_s) * np.maximum(np.abs(e_s) - db, 0.0)
+    if cfg.ankle_share > 0.0 and foot is not None and p_world_zmp is not None:
+        db = db + cfg.ankle_share * ankle_room(foot, R.T @ (np.asarray(p_world_zmp, float)[:2]
+                                                            - np.asarray(p_world_stance, float)[:2]),
+                                               e_s) * (1.0 - math.exp(-omega * max(tau - t, 0.0)))
+        beyond = np.sign(e_s) * np.maximum(np.abs(e_s) - db, 0.0)
     if not np.any(beyond):
         return None
     delta = R @ beyond * math.exp(omega * max(tau - t, 0.0))

@@ -360,7 +360,8 @@ class WalkingPlanner:
         t_m = t if t_measured is None else float(t_measured)
         xi_ref = self._dcm.state(t_m)[0]
         shift = landing_shift(cfg, self.omega, t_m, step[-1].tau, xi_measured, xi_ref, (f.x, f.y),
-                              (stance[-1].x, stance[-1].y), stance[-1].yaw, f.foot)
+                              (stance[-1].x, stance[-1].y), stance[-1].yaw, f.foot,
+                              foot=self.config.foot, p_world_zmp=self._dcm.c[i0, 0])
         if shift is None:
             return None
         self._shift_from(t, f, shift)
