@@ -1,0 +1,12 @@
+# Step adjustment that walks goal changes too, on top of the push profile:
+#   walk.py --params params/step_adjustment.yaml params/step_adjustment_goals.yaml
+# ankle_share 0.5 (planning/step_adjustment.py, SA-2): an error that half of the stance sole's room
+# around the planned ZMP can still absorb by the end of the step is left to the DCM law. With the
+# push profile alone every tracking error moves the landing (18-80 landings moved per goal
+# timeline, 6 of 8 fell); with this overlay 0-2 move and 24 of 24 timelines walked (seeds 0-5, four
+# architectures, 2026-12-24), but fewer pushes are stepped out: 15 of 36 push cells at 60 N
+# lateral / 80 N against 21 (11 without step adjustment); docs/results.md#pushes.
+planner:
+  ros__parameters:
+    step_adjustment:
+      ankle_share: 0.5
