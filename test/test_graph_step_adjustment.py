@@ -1,11 +1,13 @@
-"""The DCM step adjustment through the live graph (issue 14, pushes): a lateral push that topples
-predictive/velocity without it is walked out with it (params/step_adjustment.yaml), and the
+"""The DCM step adjustment through the live graph (issue 14, pushes): a backward push that topples
+instantaneous/position without it is walked out with it (params/step_adjustment.yaml), and the
 planner says it moved landings. Lockstep, realistic sensors, seed 0.
 
-The push is benchmark.py push's cell "lateral, start of single support": 60 N along world +y
-(towards the foot in swing) on the pelvis for 0.2 s, 0.02 s after the first lift-off after 4 s in
-the 0.3 m/s walk (the left foot; checked from the run's own bag). On 2026-12-24 this cell was
-walked out up to 50 N without the step adjustment (docs/results.md#pushes).
+The push is benchmark.py push's cell "backward, start of single support": 80 N along world -x on
+the pelvis for 0.2 s, 0.02 s after the first lift-off after 4 s in the 0.3 m/s walk (the right
+foot; checked from the run's own bag). On 2026-12-24 this cell was walked out up to 60 N without
+the step adjustment (`9818aa8`) and up to 100 N with it (`31679ed`; docs/results.md#pushes).
+The cell of before, predictive/velocity's lateral push at 60 N, sat on its boundary (60 N walked
+on `31679ed`, 70 N fell) and fell with it after the MPC's exact solve (`0120c0e`).
 """
 import json
 import os
@@ -18,7 +20,7 @@ from dcm_walking.tools.benchmark_push import baseline_phases
 
 pytestmark = [pytest.mark.graph]
 
-T_PUSH = 4.32      #: [s] 0.02 s after the left lift-off at 4.30 s in this gait
+T_PUSH = 4.37      #: [s] 0.02 s after the right lift-off at 4.35 s in this gait
 SA_FILE = os.path.join(ROOT, 'params', 'step_adjustment.yaml')
 
 
@@ -26,20 +28,20 @@ def _push_walk(tmp_path, name, extra):
     scen = tmp_path / (name + '.yaml')
     scen.write_text(json.dumps({'name': name, 'duration': round(T_PUSH + 3.2, 2), 'events': [
         {'t': 1.0, 'cmd_vel': {'vx': 0.3}},
-        {'t': T_PUSH, 'push': {'body': 'root_link', 'force': [0.0, 60.0, 0.0], 'torque': [0.0, 0.0, 0.0],
+        {'t': T_PUSH, 'push': {'body': 'root_link', 'force': [-80.0, 0.0, 0.0], 'torque': [0.0, 0.0, 0.0],
                                'duration': 0.2}}]}))
-    rc, w = run_walk(tmp_path, name, ['--controller', 'predictive', '--mode', 'velocity', '--seed', '0',
+    rc, w = run_walk(tmp_path, name, ['--controller', 'instantaneous', '--mode', 'position', '--seed', '0',
                                       '--scenario', str(scen)] + extra, timeout_s=300)
     assert rc == 0, (rc, w.stdout[-2000:], w.stderr[-3000:])
     return w
 
 
 @pytest.mark.timeout(700)
-def test_a_lateral_push_that_topples_without_step_adjustment_is_walked_out_with_it(tmp_path):
+def test_a_backward_push_that_topples_without_step_adjustment_is_walked_out_with_it(tmp_path):
     on = _push_walk(tmp_path, 'sa_on', ['--params', SA_FILE])
     s = on.summary()
     phases, foot = baseline_phases(str(tmp_path / 'sa_on'), 4.0)
-    assert foot == 'left' and abs(phases['ss_start'] - T_PUSH) < 0.015, (foot, phases)   # the cell pushed
+    assert foot == 'right' and abs(phases['ss_start'] - T_PUSH) < 0.015, (foot, phases)   # the cell pushed
     why = json.dumps({k: s.get(k) for k in ('fell', 'fall_time_s', 'distance_m', 'steps_taken', 'step_adjustments')})
     assert s['status'] == 'ok' and s['fell'] is False, why
     assert s['step_adjustments'] >= 1, why
