@@ -306,12 +306,10 @@ class DcmMpcController:
         self._M_q = np.ascontiguousarray(-K_inv[:, :self._ir + 2])
         self._M_xi = np.ascontiguousarray(K_inv[:, nv:nv + 2])
 
-    def _equality_base(self, xr) -> np.ndarray:
-        """The measurement-free part M_q q_head of the equality map, for references xr and r_{-1}."""
-        q_head = np.empty(self._ir + 2)
-        q_head[:self._ir] = (-2.0 * self._W * xr).reshape(-1)
-        q_head[self._ir:] = -2.0 * self._R * self._r_prev
-        return self._M_q @ q_head
+    def _equality_base(self) -> np.ndarray:
+        """The measurement-free part M_q q_head of the equality map, from the q that _load() put
+        into OSQP (the references and r_{-1})."""
+        return self._M_q @ self._q[:self._ir + 2]
 
     def _equality_solution(self, z_base, xi, Ak, bk):
         """(w_v, y_eq) of the equality map at xi_bar if its ZMPs satisfy (10), else None."""
@@ -378,7 +376,7 @@ class DcmMpcController:
         xr, Ak, bk = self._checked_knots(xi_ref_knots, A_knots, b_knots)
         matrix_updated = self._load(xr, Ak, bk, None)
         self._preloaded = (xr.copy(), Ak.copy(), bk.copy(), self._r_prev.copy(), matrix_updated,
-                           self._equality_base(xr))
+                           self._equality_base())
         return True
 
     def _load(self, xr, Ak, bk, xi) -> bool:
@@ -387,9 +385,8 @@ class DcmMpcController:
         N = self.N
         ir = self._ir
         # linear term of (11a), (11c), and the r_{-1} part of (11b)
-        q = self._q
+        q = self._q                         # q[ir + 2:is] stays 0, q[is:] rho_1 (set up once)
         q[:ir] = (-2.0 * self._W * xr).reshape(-1)
-        q[ir:self._is] = 0.0
         q[ir:ir + 2] = -2.0 * self._R * self._r_prev
         if xi is not None:
             self._l[0:2] = xi
@@ -419,15 +416,19 @@ class DcmMpcController:
             self._r_prev = xi.copy()
         N = self.N
         ir = self._ir
-        t0 = time.perf_counter()
-        if self._is_preloaded(xr, Ak, bk):
+        preloaded = self._is_preloaded(xr, Ak, bk)
+        if preloaded:
             # q, (10) and A are in OSQP and the equality map's base is computed: only (12) now
             matrix_updated, z_base = self._preloaded[4], self._preloaded[5]
             self._l[0:2] = xi
             self._u[0:2] = xi
         else:
-            matrix_updated, z_base = None, self._equality_base(xr)
+            # OSQP gets every tick's data, preloaded or not: its state (and so the bits of the
+            # next QP tick) does not depend on which ticks were looked ahead at
+            matrix_updated = self._load(xr, Ak, bk, xi)
+            z_base = self._equality_base()
         self._preloaded = None
+        t0 = time.perf_counter()
         exact = self._equality_solution(z_base, xi, Ak, bk)
         slack_max = 0.0
         if exact is not None:
@@ -435,14 +436,8 @@ class DcmMpcController:
             status, iters, solve_time, ok = 'solved', 0, time.perf_counter() - t0, True
             self.equality_solves += 1
             self._pending_warm_start = (w_v, y_eq)
-            if matrix_updated is None:
-                # OSQP gets every tick's data, preloaded or not: its state (and so the bits of
-                # the next QP tick) does not depend on which ticks were looked ahead at
-                matrix_updated = self._load(xr, Ak, bk, xi)
         else:
-            if matrix_updated is None:
-                matrix_updated = self._load(xr, Ak, bk, xi)
-            else:
+            if preloaded:
                 self._solver.update(l=self._l, u=self._u)
             self._warm_start_from_exact()
             res = self._solver.solve(raise_error=False)

@@ -103,16 +103,15 @@ def landing_shift(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
     e_s = R.T @ e
     fwd = cfg.deadband if cfg.forward_deadband is None else cfg.forward_deadband
     db = np.array([fwd if e_s[0] > 0.0 else cfg.deadband, cfg.deadband])
+    grow = math.exp(omega * max(tau - t, 0.0))
+    stance = np.asarray(p_world_stance, float)[:2]
+    if cfg.ankle_share > 0.0 and foot is not None and p_world_zmp is not None:     # (SA-2)
+        r_s = R.T @ (np.asarray(p_world_zmp, float)[:2] - stance)
+        db = db + cfg.ankle_share * ankle_room(foot, r_s, e_s) * (1.0 - 1.0 / grow)
     beyond = np.sign(e_s) * np.maximum(np.abs(e_s) - db, 0.0)
-    if cfg.ankle_share > 0.0 and foot is not None and p_world_zmp is not None:
-        db = db + cfg.ankle_share * ankle_room(foot, R.T @ (np.asarray(p_world_zmp, float)[:2]
-                                                            - np.asarray(p_world_stance, float)[:2]),
-                                               e_s) * (1.0 - math.exp(-omega * max(tau - t, 0.0)))
-        beyond = np.sign(e_s) * np.maximum(np.abs(e_s) - db, 0.0)
     if not np.any(beyond):
         return None
-    delta = R @ beyond * math.exp(omega * max(tau - t, 0.0))
-    stance = np.asarray(p_world_stance, float)[:2]
+    delta = R @ beyond * grow
     landing = np.asarray(p_world_landing, float)[:2]
     d = R.T @ (landing + delta - stance)        # wanted landing in the stance sole frame
     d[0] = min(max(d[0], -cfg.max_backward), cfg.max_forward)
