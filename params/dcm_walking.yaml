@@ -166,6 +166,10 @@ planner:
                                     # axis's deadband grows by ankle_share x room x (1 - exp(-omega T)), the error
                                     # that ZMP could still absorb in the T left to the end of the step (0: none)
       min_remaining_swing: 0.1      # [s] the landing is not moved later than this before the impact
+      touchdown_force: 0.0          # [N] early touchdown (step timing): a swing foot whose measured normal force is
+                                    # above this lands where it is, at once, and the plan goes on from there (every
+                                    # later step earlier by the time saved); 0: off, the paper's fixed timing
+      touchdown_margin: 0.05        # [s] ... only further than this from the swing's lift-off and its planned impact
       max_forward: 0.25             # [m] landing ahead of the stance sole, at most (plan: max_step_length 0.16)
       max_backward: 0.15            # [m] landing behind the stance sole, at most
       min_width: 0.12               # [m] landing beside the stance sole, at least (= plan.footsteps.min_step_width)

@@ -215,3 +215,45 @@ def test_goal_ramp_holds_its_acceleration_in_the_initial_double_support_of_a_sta
     for k in range(0, 51):
         tick.tick(10 * MS * k)
     assert round(tick.sender.sent[0], 9) == 0.1
+
+
+def test_a_swing_foot_loaded_early_lands_at_the_next_reference_tick():
+    """touchdown_force: a measured normal force above it on the foot in swing lands that foot at
+    the next reference tick (a new reference, early_touchdowns on /diagnostics); a swing foot
+    measured below it, loaded within touchdown_margin of its planned impact, or loaded since its
+    lift-off (it never left the ground), lands as planned."""
+    from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
+    sa = StepAdjustmentConfig(True, deadband=1.0, min_remaining_swing=0.1, max_forward=0.3,
+                              max_backward=0.2, min_width=0.12, max_width=0.3,
+                              touchdown_force=60.0, touchdown_margin=0.05)
+    tick, sink, _ = make(heading=False, reference_ns=50 * MS, step_adjustment=sa)
+    tick.queue_velocity(0, 0.3, 0.0, 0.0)
+    first_load, swing = None, None
+    for k in range(0, 401):
+        t = 10 * MS * k
+        tick.tick(t)
+        s = t / 1e9
+        f = tick.planner.swing_at(s + 0.01)      # the swing of the next tick's reference
+        forces = [300.0, 300.0]
+        if f is not None:
+            side = 0 if f.foot == 'left' else 1
+            forces[side] = 40.0                  # a swing foot in the air (below the threshold)
+            if 1.2 <= f.lift_off_time < 1.9:
+                forces[side] = 80.0              # never left the ground (late lift-off): no touchdown
+                held = f
+            if swing is None and s >= 2.0 and s + 0.01 - f.lift_off_time >= 0.12:
+                first_load, swing = round(s, 2), f   # this swing's foot hits the ground early
+            if swing is not None and f.lift_off_time == swing.lift_off_time:
+                forces[side] = 80.0
+            if s >= 3.0 and f.impact_time - (s + 0.01) < 0.04:
+                forces[side] = 80.0              # later swings: loaded in their last 40 ms only
+        tick.measured(t, tick.planner.state_at(s).xi_ref[:2], forces)
+    assert tick.touchdowns == 1 and tick.adjustments == 0
+    g = next(g for g in tick.planner.footsteps() if g.foot == swing.foot and g.lift_off_time == swing.lift_off_time)
+    # the first reference tick after the measurement that showed the load
+    t_land = (int(round(first_load * 1e9)) // (50 * MS) + 1) * 50 * MS
+    assert int(round(g.impact_time * 1e9)) == t_land and t_land in [r[0] for r in sink.replans]
+    assert swing.impact_time - g.impact_time > 0.05          # landed early
+    assert any(h.foot == held.foot and h.lift_off_time == held.lift_off_time and h.impact_time == held.impact_time
+               for h in tick.planner.footsteps())             # the swing loaded throughout: as planned
+    assert ('early_touchdowns', '1') in tick.diag_pairs()

@@ -220,3 +220,37 @@ def test_ankle_share_leaves_what_the_stance_zmp_can_absorb_to_the_dcm_law():
                                [0.0, 0.01 * grow], atol=1e-12)
     with pytest.raises(ValueError, match='ankle_share'):
         StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, ankle_share=-1.0)
+
+
+def test_early_touchdown_lands_the_swing_foot_where_it_is_and_the_plan_goes_on_earlier():
+    """WalkingPlanner.touch_down: the swing foot's footprint becomes its reference pose at t,
+    impact t; the DCM stays C1 and the CoM and ZMP continuous at t, the past is unchanged, both
+    feet are in contact after t, and the next steps come earlier by the time saved (same DS)."""
+    p = walking()
+    f, t = mid_swing(p, 3.0)
+    old = p.footsteps()
+    side = "lsole" if f.foot == "left" else "rsole"
+    eps = 1e-7
+    past = p.sample_times(np.array([t - 0.3, t - 0.05]))
+    s0, s_minus = p.state_at(t), p.state_at(t - eps)
+    landed = p.touch_down(t)
+    assert landed.impact_time == t and landed.retargets == ()
+    np.testing.assert_allclose([landed.x, landed.y], getattr(s0, "p_world_" + side)[:2], atol=1e-12)
+    s1, s_plus = p.state_at(t), p.state_at(t + eps)
+    for name in ("xi_ref", "xi_dot_ref", "p_world_com", "v_world_com"):
+        np.testing.assert_allclose(getattr(s1, name), getattr(s0, name), atol=1e-9)
+    np.testing.assert_allclose(s_plus.p_world_zmp, s_minus.p_world_zmp, atol=1e-5)
+    after = p.sample_times(np.array([t - 0.3, t - 0.05]))
+    np.testing.assert_array_equal(past.xi_ref, after.xi_ref)
+    assert s_plus.contact_left and s_plus.contact_right
+    # the landed foot holds its pose on the ground until its next lift-off
+    nxt = next(g for g in p.footsteps() if g.foot == f.foot and g.impact_time > t)
+    hold = p.sample_times(np.linspace(t + 1e-3, nxt.lift_off_time - 1e-3, 7))
+    np.testing.assert_allclose(getattr(hold, "p_world_" + side)[:, :2], [[landed.x, landed.y]] * 7, atol=1e-12)
+    np.testing.assert_allclose(getattr(hold, "p_world_" + side)[:, 2], 0.0, atol=1e-12)
+    # the other foot lifts off a DS after t, as it did a DS after the planned impact
+    lift_old = next(g.lift_off_time for g in old if g.lift_off_time is not None and g.lift_off_time > f.impact_time)
+    lift_new = next(g.lift_off_time for g in p.footsteps() if g.lift_off_time is not None and g.lift_off_time > t)
+    assert abs((lift_new - t) - (lift_old - f.impact_time)) < 1e-9 and lift_new < lift_old - 0.1
+    # no swing left at t, nothing to land twice
+    assert p.swing_at(t) is None and p.touch_down(t) is None

@@ -97,6 +97,7 @@ def measured_rows(out, ref, t_ns: int, com_height: float) -> np.ndarray:
         'r_sole': _se3_parts(est.T_world_rsole),
         'l_sole_ref': (r('l_sole'), rq('l_sole')),
         'r_sole_ref': (r('r_sole'), rq('r_sole')),
+        'foot_forces': ((z.fz_left, z.fz_right, 0.0), ident),
     }
     return np.array([np.concatenate([np.asarray(vals[name][0], float), np.asarray(vals[name][1], float)])
                      for name in MEAS_NAMES])

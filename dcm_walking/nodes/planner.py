@@ -90,10 +90,11 @@ class PlannerNode:
         try:
             m = decode_reference_cdr(data)
             xi = m.pos['dcm'][0][:2]
+            forces = m.pos['foot_forces'][0][:2] if 'foot_forces' in m.pos else None
         except (CdrError, KeyError, IndexError):
             self.throttle.warn('/walking/measured: not a measured-state message; ignored', key='measured')
             return
-        self.tick.measured(m.t0_ns, xi)
+        self.tick.measured(m.t0_ns, xi, forces)
 
     def _stamped(self, topic, raw, n):
         """(stamp, the first n doubles) of a raw message, or None with a warning (another

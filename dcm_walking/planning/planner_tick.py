@@ -80,6 +80,10 @@ class PlannerTick:
         self.meas_ns, self.error = -1, None   # last /walking/measured stamp, filtered DCM error
         self.adjustments = 0
         self.last_shift = None
+        self.forces = None             # the feet's measured normal forces {'left', 'right'} [N]
+        self.touchdowns = 0            # early touchdowns (StepAdjustmentConfig.touchdown_force)
+        self.airborne = None           # (foot, lift-off) of the last swing measured off the ground
+        self.last_touchdown = None     # (t, how much earlier than planned) [s]
         sa = config.step_adjustment
         self.sa = sa if sa is not None and sa.enabled else None
         self.ref_ns = config.reference_ns or config.replan_ns
@@ -135,11 +139,18 @@ class PlannerTick:
             self.sink.warn('/imu/data: %s; sample skipped (heading held)' % e, 'imu')
         self._run_deferred()
 
-    def measured(self, t_ns: int, xi_xy) -> None:
+    def measured(self, t_ns: int, xi_xy, foot_forces=None) -> None:
         """The measured DCM (x, y) of tick t_ns (/walking/measured), for step adjustment: its
-        error to the plan, low-passed (filter_time_constant)."""
+        error to the plan, low-passed (filter_time_constant); foot_forces (left, right) [N], the
+        feet's measured normal forces, for early touchdown (None: not measured)."""
         if t_ns <= self.meas_ns or not all(np.isfinite(xi_xy)):
             return
+        self.forces = None
+        if foot_forces is not None and len(foot_forces) == 2 and all(np.isfinite(foot_forces)):
+            self.forces = {'left': float(foot_forces[0]), 'right': float(foot_forces[1])}
+            f = self.planner.swing_at(t_ns / NS) if self.sa is not None else None
+            if f is not None and self.forces[f.foot] <= self.sa.touchdown_force:
+                self.airborne = (f.foot, f.lift_off_time)   # this swing's foot has left the ground
         e = np.asarray(xi_xy[:2], float) - self.planner.dcm_trajectory.state(t_ns / NS)[0]
         tc = self.sa.filter_time_constant if self.sa is not None else 0.0
         if self.error is None or tc <= 0.0:
@@ -232,13 +243,37 @@ class PlannerTick:
     def _reference_tick(self, t_ns: int) -> None:
         """A replan at replan ticks, else a new reference if step adjustment moved the plan, else
         'unchanged' (the consumers keep theirs)."""
-        adjusted = self._adjust(t_ns)
+        adjusted = self._touch_down(t_ns) or self._adjust(t_ns)
         if t_ns % self.c.replan_ns == 0:
             self._replan(t_ns)
         elif adjusted:
             self._publish(t_ns)
         else:
             self.sink.unchanged(t_ns)
+
+    def _touch_down(self, t_ns: int) -> bool:
+        """Early touchdown (StepAdjustmentConfig.touchdown_force): the foot in swing at t_ns,
+        measured off the ground earlier in this swing, is loaded in the last measurement, well
+        after its lift-off and well before its planned impact; it lands now
+        (WalkingPlanner.touch_down). A foot loaded since its lift-off has not left the ground:
+        that is a late lift-off, not a touchdown."""
+        sa = self.sa
+        if (sa is None or sa.touchdown_force <= 0.0 or self.forces is None
+                or t_ns - self.meas_ns > self.c.measured_max_age_ns):
+            return False
+        t = t_ns / NS
+        f = self.planner.swing_at(t)
+        if (f is None or self.forces[f.foot] <= sa.touchdown_force
+                or self.airborne != (f.foot, f.lift_off_time)     # not yet lifted: a late lift-off
+                or min(t - f.lift_off_time, f.impact_time - t) <= sa.touchdown_margin):
+            return False
+        with self.timers.stage('step_adjustment'):
+            landed = self.planner.touch_down(t)
+        if landed is None:
+            return False
+        self.touchdowns += 1       # (the DCM error stands: the plan before t is unchanged)
+        self.last_touchdown = (t, f.impact_time - t)
+        return True
 
     def _adjust(self, t_ns: int) -> bool:
         """Step adjustment from the last measured DCM (planning/step_adjustment.py)."""
@@ -335,6 +370,10 @@ class PlannerTick:
             pairs.append(('step_adjustments', '%d' % self.adjustments))
             if self.last_shift is not None:     # the last landing moved: when, and by how much (world)
                 pairs.append(('last_step_shift', 't %.2f s dx %.4f dy %.4f m' % self.last_shift))
+            if self.sa.touchdown_force > 0.0:
+                pairs.append(('early_touchdowns', '%d' % self.touchdowns))
+                if self.last_touchdown is not None:   # the last one: when, how much before its plan
+                    pairs.append(('last_touchdown', 't %.2f s early %.3f s' % self.last_touchdown))
         st = self.timers.stats.get('replan')
         if st is not None and st.count:
             pairs.append(('replan.last_ms', '%.4f' % (st.last * 1e3)))

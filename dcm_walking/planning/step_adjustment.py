@@ -24,7 +24,10 @@ ZMP held d further from the plan over the time T left to tau moves the end-of-st
 with room the distance from the planned ZMP to the sole's edge in the error's direction: early
 in a swing the ankle can take a few cm, at its end nothing.
 
-Only the landing position adapts (the step timing does not). Limits, in the stance sole frame:
+The step timing adapts to early contact only (touchdown_force > 0): a swing foot the ground
+already carries is landed where it is, at once, and the plan goes on from there (the DS cubic
+from the DCM state at that time, then eq. (5)-(6) with every later step earlier by the time
+saved): the DCM law and the step adjustment then work with the support the robot has. Limits, in the stance sole frame:
 the landing stays within [-max_backward, max_forward] ahead of the stance foot and within
 [min_width, max_width] beside it (the feet never cross). Errors below the deadband leave the
 plan alone, and only the part beyond it is stepped out. The shipped deadband is 0: every
@@ -58,6 +61,11 @@ class StepAdjustmentConfig:
     ankle_share: float = 0.0    #: share of the stance sole's room around the planned ZMP left to the
     #: DCM law: each axis's deadband grows by ankle_share x room x (1 - exp(-omega (tau - t))), the
     #: error a ZMP moved that far could still absorb by the end of the step (SA-2); 0: none
+    touchdown_force: float = 0.0   #: [N] early touchdown (step timing): a foot in swing whose measured
+    #: normal force is above this lands where it is, and the plan goes on from there, earlier
+    #: (WalkingPlanner.touch_down); 0: off
+    touchdown_margin: float = 0.05  #: [s] ... only further than this from the swing's lift-off and
+    #: from its planned impact
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):

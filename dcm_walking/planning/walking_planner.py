@@ -367,6 +367,26 @@ class WalkingPlanner:
         self._shift_from(t, f, shift)
         return shift
 
+    def touch_down(self, t: float) -> Optional[Footstep]:
+        """Early touchdown (step timing; beyond the paper): the foot in swing at t is on the
+        ground before its planned impact. Its footprint becomes its swing reference's pose at t,
+        impact t; the plan is re-planned from t as at an impact (eq. (5)-(6) from the DCM state of
+        the old plan at t, the DS cubic first), so every later step comes earlier by the time
+        saved. Returns the new footprint, or None (no swing at t, or a closing step: a stop keeps
+        its plan)."""
+        self._check()
+        f = self.swing_at(t)
+        if f is None or f.impact_time in self._closing_impacts:
+            return None
+        traj = self._left if f.foot == "left" else self._right
+        e = traj.evaluate(np.array([float(t)]))
+        landed = replace(f, impact_time=float(t), x=float(e["pos"][0, 0]), y=float(e["pos"][0, 1]),
+                         yaw=float(e["yaw"][0]), retargets=())
+        self._footprints = [g for g in self._footprints if g.impact_time < f.impact_time - 1e-12
+                            and g is not f] + [landed]
+        self._replan(float(t))
+        return landed
+
     def _shift_from(self, t: float, f: Footstep, d: np.ndarray) -> None:
         """Move footprint f (in swing at t) and all later ones by d; rebuild the DCM from t.
         The segments after t are those of the plan shifted by d (eq. (5) is linear in the ZMPs),
