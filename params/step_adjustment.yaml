@@ -2,7 +2,8 @@
 # The planner checks the measured DCM at every reference tick (0.1 s) in a swing and moves the
 # landing when the predicted end-of-step DCM error is above the deadband; between replans it sends
 # the moved plan, or 'unchanged'. The reference period is shared (/**): the planner and its consumers use the same.
-# For pushes while walking straight (benchmark.py push: 23 of 36 cells at 60 N lateral / 80 N, 11 without).
+# For pushes while walking straight (benchmark.py push: 23 of 36 cells at 60 N lateral / 80 N on 31679ed,
+# 11 without; with early touchdown, below, 25 of 36 in the probes of docs/results.md#pushes).
 # Not for changing goals alone: with it 6 of 8 random goal timelines fell (seeds 0 1, four architectures;
 # 0 of 8 with the 6 cm deadband of before, which never acted in them); docs/limitations.md. For goal
 # changes add params/step_adjustment_goals.yaml (24 of 24 timelines walked, 15 of 36 push cells).
@@ -13,3 +14,8 @@ planner:
   ros__parameters:
     step_adjustment:
       enabled: true
+      # early touchdown (step timing; WalkingPlanner.touch_down): a swing foot measured off the ground and then
+      # carrying more than this lands where it is, and the plan goes on from there. 14 of the 15 cells that fell
+      # without it had a swing touch down 0.14 s or more early (of 0.36 s); probes: 25 of 36 cells with 60 or
+      # 100 N (the same cells; 21 without, none lost), 22 with 30 N; no touchdown in the walks before the push
+      touchdown_force: 100.0
