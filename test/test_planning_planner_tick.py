@@ -249,7 +249,8 @@ def test_a_swing_foot_loaded_early_lands_at_the_next_reference_tick():
                 forces[side] = 80.0              # later swings: loaded in their last 40 ms only
         tick.measured(t, tick.planner.state_at(s).xi_ref[:2], forces)
     assert tick.touchdowns == 1 and tick.adjustments == 0
-    g = next(g for g in tick.planner.footsteps() if g.foot == swing.foot and g.lift_off_time == swing.lift_off_time)
+    g = next(g for g in tick.planner.footsteps()
+             if g.foot == swing.foot and g.lift_off_time == swing.lift_off_time)
     # the first reference tick after the measurement that showed the load
     t_land = (int(round(first_load * 1e9)) // (50 * MS) + 1) * 50 * MS
     assert int(round(g.impact_time * 1e9)) == t_land and t_land in [r[0] for r in sink.replans]
