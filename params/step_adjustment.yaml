@@ -2,8 +2,8 @@
 # The planner checks the measured DCM at every reference tick (0.1 s) in a swing and moves the
 # landing when the predicted end-of-step DCM error is above the deadband; between replans it sends
 # the moved plan, or 'unchanged'. The reference period is shared (/**): the planner and its consumers use the same.
-# For pushes while walking straight (benchmark.py push: 23 of 36 cells at 60 N lateral / 80 N on 31679ed,
-# 11 without; with early touchdown, below, 25 of 36 in the probes of docs/results.md#pushes).
+# For pushes while walking straight (benchmark.py push: 24 of 36 cells at 60 N lateral / 80 N on 771f01f,
+# with early touchdown, below; 23 without it on 31679ed, 11 with step adjustment off).
 # Not for changing goals alone: with it 6 of 8 random goal timelines fell (seeds 0 1, four architectures;
 # 0 of 8 with the 6 cm deadband of before, which never acted in them); docs/limitations.md. For goal
 # changes add params/step_adjustment_goals.yaml (24 of 24 timelines walked, 15 of 36 push cells).
