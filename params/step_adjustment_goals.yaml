@@ -10,6 +10,7 @@ planner:
   ros__parameters:
     step_adjustment:
       ankle_share: 0.5
-      # no early touchdown (the push profile's touchdown_force): with it (60 N) 7 of 8 timelines walked (seeds 0 1);
-      # predictive/velocity's seed 0 landed a swing 0.31 s early at 13.4 s and fell at 15.5 s
+      # no early touchdown (the push profile's touchdown_force): with 60 N 7 of 8 timelines walked (seeds 0 1;
+      # predictive/velocity's seed 0 landed a swing 0.31 s early at 13.4 s and fell at 15.5 s), with 100 N 8 of 8
+      # but 12 of the 36 push cells (15 without)
       touchdown_force: 0.0
