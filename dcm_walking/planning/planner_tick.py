@@ -146,9 +146,10 @@ class PlannerTick:
         if t_ns <= self.meas_ns or not all(np.isfinite(xi_xy)):
             return
         self.forces = None
-        if foot_forces is not None and len(foot_forces) == 2 and all(np.isfinite(foot_forces)):
+        if (self.sa is not None and self.sa.touchdown_force > 0.0 and foot_forces is not None
+                and len(foot_forces) == 2 and all(np.isfinite(foot_forces))):
             self.forces = {'left': float(foot_forces[0]), 'right': float(foot_forces[1])}
-            f = self.planner.swing_at(t_ns / NS) if self.sa is not None else None
+            f = self.planner.swing_at(t_ns / NS)
             if f is not None and self.forces[f.foot] <= self.sa.touchdown_force:
                 self.airborne = (f.foot, f.lift_off_time)   # this swing's foot has left the ground
         e = np.asarray(xi_xy[:2], float) - self.planner.dcm_trajectory.state(t_ns / NS)[0]
@@ -258,9 +259,8 @@ class PlannerTick:
         (WalkingPlanner.touch_down). A foot loaded since its lift-off has not left the ground:
         that is a late lift-off, not a touchdown."""
         sa = self.sa
-        if (sa is None or sa.touchdown_force <= 0.0 or self.forces is None
-                or t_ns - self.meas_ns > self.c.measured_max_age_ns):
-            return False
+        if self.forces is None or t_ns - self.meas_ns > self.c.measured_max_age_ns:
+            return False     # (forces are kept only with touchdown on)
         t = t_ns / NS
         f = self.planner.swing_at(t)
         if (f is None or self.forces[f.foot] <= sa.touchdown_force

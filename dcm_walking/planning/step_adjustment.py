@@ -29,8 +29,8 @@ already carries is landed where it is, at once, and the plan goes on from there 
 from the DCM state at that time, then eq. (5)-(6) with every later step earlier by the time
 saved): the DCM law and the step adjustment then work with the support the robot has.
 
-Limits, in the stance sole frame: the landing stays within [-max_backward, max_forward] ahead of the stance foot and within
-[min_width, max_width] beside it (the feet never cross). Errors below the deadband leave the
+Limits, in the stance sole frame: the landing stays within [-max_backward, max_forward] ahead
+of the stance foot and within [min_width, max_width] beside it (the feet never cross). Errors below the deadband leave the
 plan alone, and only the part beyond it is stepped out. The shipped deadband is 0: every
 (low-passed) error is stepped out, so normal tracking errors move every landing a little; a
 deadband of a few cm kept the error of a 60 N push under it until the swing was too late to

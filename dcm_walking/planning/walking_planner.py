@@ -382,9 +382,8 @@ class WalkingPlanner:
         e = traj.evaluate(np.array([float(t)]))
         landed = replace(f, impact_time=float(t), x=float(e["pos"][0, 0]), y=float(e["pos"][0, 1]),
                          yaw=float(e["yaw"][0]), retargets=())
-        self._footprints = [g for g in self._footprints if g.impact_time < f.impact_time - 1e-12
-                            and g is not f] + [landed]
-        self._replan(float(t))
+        self._footprints = [landed if g is f else g for g in self._footprints]
+        self._replan(float(t))     # keeps the footprints down by t (landed last), plans the rest
         return landed
 
     def _shift_from(self, t: float, f: Footstep, d: np.ndarray) -> None:
