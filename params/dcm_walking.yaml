@@ -170,6 +170,9 @@ planner:
                                     # above this lands where it is, at once, and the plan goes on from there (every
                                     # later step earlier by the time saved); 0: off, the paper's fixed timing
       touchdown_margin: 0.05        # [s] ... only further than this from the swing's lift-off and its planned impact
+      max_time_cut: 0.0             # [s] step timing (SA-3): when the step limits clip the landing, its impact may come up
+                                    # to this much earlier (a shorter step lets the DCM error grow less); 0: the planned timing
+      time_cut_cost: 0.05           # [m/s] ... a cut of c only if it leaves at least this x c less DCM error unstepped
       max_forward: 0.25             # [m] landing ahead of the stance sole, at most (plan: max_step_length 0.16)
       max_backward: 0.15            # [m] landing behind the stance sole, at most
       min_width: 0.12               # [m] landing beside the stance sole, at least (= plan.footsteps.min_step_width)

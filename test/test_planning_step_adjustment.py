@@ -254,3 +254,72 @@ def test_early_touchdown_lands_the_swing_foot_where_it_is_and_the_plan_goes_on_e
     assert abs((lift_new - t) - (lift_old - f.impact_time)) < 1e-9 and lift_new < lift_old - 0.1
     # no swing left at t, nothing to land twice
     assert p.swing_at(t) is None and p.touch_down(t) is None
+
+
+def test_step_timing_cuts_the_impact_when_the_step_limits_clip_the_landing():
+    """(SA-3): with the landing clipped at max_forward, the impact (and everything after it) comes
+    earlier by the cut that leaves the least error; for that cut the shift is
+    e exp(omega (tau - c - t)) - E (1 - exp(-omega c)) clipped; the DCM stays C1, the CoM
+    continuous, the swing foot continuous at t and at rest on the moved footprint at the new
+    impact; an unclipped landing keeps its timing."""
+    from dcm_walking.planning.step_adjustment import landing_and_cut
+    p = walking()
+    f = next(f for f in p.footsteps() if f.lift_off_time is not None and f.lift_off_time > 3.0)
+    t = round(f.lift_off_time + 0.04, 2)
+    stance = [g for g in p.footsteps() if g.foot != f.foot and g.impact_time <= t][-1]
+    old = p.footsteps()
+    tight = StepAdjustmentConfig(True, 0.0, 0.05, f.x - stance.x + 0.02, 0.5, 0.1, 0.6,
+                                 max_time_cut=0.1, time_cut_cost=0.01)
+    no_cut = StepAdjustmentConfig(True, 0.0, 0.05, f.x - stance.x + 0.02, 0.5, 0.1, 0.6)
+    e = np.array([0.03, 0.0])
+    xi_m = p.state_at(t).xi_ref[:2] + e
+    i0 = int(np.searchsorted(p.dcm_trajectory.t0, t, side="right")) - 1
+    E = p.dcm_trajectory.E[i0].copy()
+    tau = next(s.tau for s in p.dcm_steps() if abs(s.t_lift_off - f.lift_off_time) < 1e-9)
+    side = "lsole" if f.foot == "left" else "rsole"
+    s_minus = p.sample(t - 1e-6, 2, 1e-6)
+    d = p.adjust_step(t, xi_m, tight)
+    c = p.last_cut
+    assert 0.0 < c <= 0.1 + 1e-12
+    # the shift is (SA-3) for that cut, clipped at max_forward
+    want = e * math.exp(W * (tau - c - t)) - E * (1.0 - math.exp(-W * c))
+    g = next(g for g in p.footsteps() if g.foot == f.foot and g.lift_off_time == f.lift_off_time)
+    assert g.x - stance.x == pytest.approx(tight.max_forward) and want[0] > d[0]
+    assert g.impact_time == pytest.approx(f.impact_time - c) and g.retime == (t, f.impact_time)
+    # everything after it comes earlier by c and moves by d
+    for a, b in zip(old, p.footsteps()):
+        if a.impact_time > f.impact_time + 1e-9:
+            assert b.impact_time == pytest.approx(a.impact_time - c)
+            assert b.lift_off_time == pytest.approx(a.lift_off_time - c)
+            np.testing.assert_allclose([b.x - a.x, b.y - a.y], d, atol=1e-12)
+    # less error left to the DCM law than with the planned timing
+    q = walking()
+    q.adjust_step(t, xi_m, no_cut)
+    assert (np.linalg.norm(p.state_at(t).xi_ref[:2] - xi_m)
+            < np.linalg.norm(q.state_at(t).xi_ref[:2] - xi_m) - 1e-3)
+    # C1 DCM and continuous CoM at every boundary after t
+    D = p.dcm_trajectory
+    for i in range(1, len(D.t0)):
+        if D.t0[i] <= t + 1e-9:
+            continue
+        a, b = D.evaluate_segment(i - 1, D.t0[i]), D.evaluate_segment(i, D.t0[i])
+        for key in ("xi", "xi_dot", "com", "com_dot"):
+            assert np.max(np.abs(a[key] - b[key])) < 1e-9, (key, D.t0[i])
+    # the swing foot: position continuous at t, faster after it, at rest on the footprint at impact
+    s_plus = p.sample(t + 1e-6, 2, 1e-6)
+    pos = np.vstack([getattr(s_minus, "p_world_" + side), getattr(s_plus, "p_world_" + side)])
+    assert np.max(np.abs(np.diff(pos, axis=0))) < 1e-4
+    land = p.state_at(g.impact_time)
+    np.testing.assert_allclose(getattr(land, "p_world_" + side)[:2], [g.x, g.y], atol=1e-12)
+    np.testing.assert_allclose(getattr(land, "p_world_" + side)[2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(getattr(land, "v_world_" + side), 0.0, atol=1e-9)
+    assert not getattr(p.state_at(g.impact_time - 1e-3), "contact_" + f.foot)
+    assert getattr(p.state_at(g.impact_time + 1e-3), "contact_" + f.foot)
+    # not twice in a swing; an unclipped landing keeps its timing (cut 0, the SA-1 shift)
+    p.adjust_step(t + 0.02, p.state_at(t + 0.02).xi_ref[:2] + e, tight)
+    assert p.last_cut == 0.0
+    wide = StepAdjustmentConfig(True, 0.0, 0.05, 0.5, 0.5, 0.1, 0.6, max_time_cut=0.1, time_cut_cost=0.01)
+    shift, cut = landing_and_cut(wide, W, 0.0, 0.3, e, (0.0, 0.0), (0.2, 0.1), (0.0, 0.0), 0.0, 'left',
+                                 E_eos=np.array([0.05, 0.03]), max_cut=0.1)
+    assert cut == 0.0
+    np.testing.assert_allclose(shift, e * math.exp(W * 0.3), atol=1e-12)

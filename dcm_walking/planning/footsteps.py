@@ -99,6 +99,9 @@ class Footstep:
     #: mid-swing retargets of this landing by step adjustment: ((t, dx, dy), ...); x, y above
     #: already include them (planning/step_adjustment.py; the swing blends each in from its t)
     retargets: tuple = ()
+    #: a mid-swing retime by step adjustment (step timing): (t, impact time before it), or ();
+    #: impact_time above is the new one (the swing runs faster from t on, planning/swing.py)
+    retime: tuple = ()
 
     @property
     def position(self) -> np.ndarray:

@@ -84,6 +84,8 @@ class PlannerTick:
         self.touchdowns = 0            # early touchdowns (StepAdjustmentConfig.touchdown_force)
         self.airborne = None           # (foot, lift-off) of the last swing measured off the ground
         self.last_touchdown = None     # (t, how much earlier than planned) [s]
+        self.time_cuts = 0             # adjustments that also cut the step's time (SA-3)
+        self.last_cut = None           # (t, cut) [s]
         sa = config.step_adjustment
         self.sa = sa if sa is not None and sa.enabled else None
         self.ref_ns = config.reference_ns or config.replan_ns
@@ -288,6 +290,9 @@ class PlannerTick:
         self.error = np.zeros(2)     # the new plan passes through the measured DCM
         self.adjustments += 1
         self.last_shift = (t_ns / NS, float(d[0]), float(d[1]))
+        if self.planner.last_cut > 0.0:    # ... and its impact came earlier (SA-3)
+            self.time_cuts += 1
+            self.last_cut = (t_ns / NS, self.planner.last_cut)
         return True
 
     def _replan(self, t_ns: int) -> None:
@@ -370,6 +375,10 @@ class PlannerTick:
             pairs.append(('step_adjustments', '%d' % self.adjustments))
             if self.last_shift is not None:     # the last landing moved: when, and by how much (world)
                 pairs.append(('last_step_shift', 't %.2f s dx %.4f dy %.4f m' % self.last_shift))
+            if self.sa.max_time_cut > 0.0:
+                pairs.append(('step_time_cuts', '%d' % self.time_cuts))
+                if self.last_cut is not None:       # the last one: when, by how much
+                    pairs.append(('last_step_time_cut', 't %.2f s cut %.3f s' % self.last_cut))
             if self.sa.touchdown_force > 0.0:
                 pairs.append(('early_touchdowns', '%d' % self.touchdowns))
                 if self.last_touchdown is not None:   # the last one: when, how much before its plan

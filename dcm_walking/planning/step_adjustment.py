@@ -24,7 +24,15 @@ ZMP held d further from the plan over the time T left to tau moves the end-of-st
 with room the distance from the planned ZMP to the sole's edge in the error's direction: early
 in a swing the ankle can take a few cm, at its end nothing.
 
-The step timing adapts to early contact only (touchdown_force > 0): a swing foot the ground
+The step timing adapts in two ways. When the step limits clip the landing, the impact may come
+earlier (max_time_cut > 0): with the impact and tau c earlier, moving the landing by
+
+    delta(c) = e exp(omega (tau - c - t)) - E (1 - exp(-omega c)),   E = xi_eos - r     (SA-3)
+
+again puts the new reference through the measured DCM (eq. (6) with tau - c): a shorter step
+lets the error grow less and travels less. The cut is the one whose clipped landing leaves the
+least error (Khadiv et al. 2016 optimise the landing and exp(omega T) together; here a 0.01 s
+grid). And on early contact (touchdown_force > 0): a swing foot the ground
 already carries is landed where it is, at once, and the plan goes on from there (the DS cubic
 from the DCM state at that time, then eq. (5)-(6) with every later step earlier by the time
 saved): the DCM law and the step adjustment then work with the support the robot has.
@@ -40,11 +48,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
-__all__ = ["StepAdjustmentConfig", "ankle_room", "landing_shift"]
+__all__ = ["StepAdjustmentConfig", "ankle_room", "landing_and_cut", "landing_shift"]
 
 
 @dataclass(frozen=True)
@@ -67,6 +75,10 @@ class StepAdjustmentConfig:
     #: (WalkingPlanner.touch_down); 0: off
     touchdown_margin: float = 0.05  #: [s] ... only further than this from the swing's lift-off and
     #: from its planned impact
+    max_time_cut: float = 0.0   #: [s] step timing (SA-3): the impact may come up to this much earlier
+    #: when the step limits clip the landing; 0: the planned timing
+    time_cut_cost: float = 0.0  #: [m/s] ... a cut of c is taken only if it absorbs more than
+    #: time_cut_cost x c more of the error than the landing alone
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -102,6 +114,18 @@ def landing_shift(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
     step limits; None when the DCM error is within the deadbands (or the limits leave nothing).
     foot (FootGeometryConfig) and p_world_zmp (the planned ZMP on the stance sole) give the ankle
     room of (SA-2) when cfg.ankle_share > 0."""
+    out = landing_and_cut(cfg, omega, t, tau, xi_measured, xi_ref, p_world_landing, p_world_stance,
+                          yaw_world_stance, swing_side, foot, p_world_zmp)
+    return None if out is None else out[0]
+
+
+def landing_and_cut(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
+                    xi_measured, xi_ref, p_world_landing, p_world_stance, yaw_world_stance: float,
+                    swing_side: str, foot=None, p_world_zmp=None, E_eos=None, max_cut: float = 0.0
+                    ) -> Optional[Tuple[np.ndarray, float]]:
+    """(shift, cut): landing_shift's shift, and with E_eos (xi_eos - r of the step) and
+    max_cut > 0 [s] the step timing of (SA-3): the impact cut earlier by at most max_cut (the
+    shift is then the one for that timing); None when nothing moves."""
     e = np.asarray(xi_measured, float)[:2] - np.asarray(xi_ref, float)[:2]
     if not np.all(np.isfinite(e)):
         return None
@@ -120,13 +144,40 @@ def landing_shift(cfg: StepAdjustmentConfig, omega: float, t: float, tau: float,
     beyond = np.sign(e_s) * np.maximum(np.abs(e_s) - db, 0.0)
     if not np.any(beyond):
         return None
-    delta = R @ beyond * grow
     landing = np.asarray(p_world_landing, float)[:2]
+    if max_cut > 0.0 and E_eos is not None:
+        cut, shift = _time_cut(cfg, omega, t, tau, R, landing, R @ beyond, np.asarray(E_eos, float),
+                               stance, swing_side, max_cut)
+    else:
+        cut, shift = 0.0, _clipped(cfg, R, landing, R @ beyond * grow, stance, swing_side)
+    if float(np.linalg.norm(shift)) < 1e-4 and cut == 0.0:
+        return None
+    return shift, cut
+
+
+def _clipped(cfg, R, landing, delta, stance, swing_side) -> np.ndarray:
+    """The landing's shift towards landing + delta, within the step limits (stance sole frame)."""
     d = R.T @ (landing + delta - stance)        # wanted landing in the stance sole frame
     d[0] = min(max(d[0], -cfg.max_backward), cfg.max_forward)
     sign = 1.0 if swing_side == "left" else -1.0   # the left foot lands on the stance's +y side
     d[1] = sign * min(max(sign * d[1], cfg.min_width), cfg.max_width)
-    shift = R @ d + stance - landing
-    if float(np.linalg.norm(shift)) < 1e-4:
-        return None
-    return shift
+    return R @ d + stance - landing
+
+
+def _time_cut(cfg, omega, t, tau, R, landing, e, E, stance, swing_side, max_cut):
+    """(cut, shift) of (SA-3): with the impact and tau c earlier, the end-of-step DCM through the
+    measured one is r + (xi - r) exp(omega (tau - c - t)), so the landing moves by
+
+        delta(c) = e exp(omega (tau - c - t)) - E (1 - exp(-omega c)),   E = xi_eos - r   (SA-3)
+
+    (c = 0: (SA-1)). Of the cuts 0, 0.01, ... <= max_cut, the one whose clipped landing leaves the
+    least error, |delta(c) - shift(c)| + time_cut_cost x c (the error not stepped out: the DCM law
+    has it at the end of the step)."""
+    best = None
+    for c in np.arange(0.0, max_cut + 1e-9, 0.01):
+        delta = e * math.exp(omega * max(tau - c - t, 0.0)) - E * (1.0 - math.exp(-omega * c))
+        shift = _clipped(cfg, R, landing, delta, stance, swing_side)
+        cost = float(np.linalg.norm(delta - shift)) + cfg.time_cut_cost * c
+        if best is None or cost < best[0] - 1e-9:
+            best = (cost, float(c), shift)
+    return best[1], best[2]

@@ -38,11 +38,18 @@ class FootTrajectory:
         # phases: stance_0, swing_1, stance_1, swing_2, ...; phase start times t0
         t0, t1, p0, p1, swing = [], [], [], [], []
         self.retargets = []   # (phase index, t, (dx, dy)): blended in from t to the impact
+        self.warps = []       # (phase index, t, k): a retimed swing runs k times faster from t on
+        t1_plan = []          # each phase's end as first planned (a retimed swing: before the retime)
         for j, f in enumerate(footprints):
             if j > 0:
                 prev = footprints[j - 1]
                 t0.append(f.lift_off_time)
                 t1.append(f.impact_time)
+                t1_plan.append(f.impact_time)
+                if f.retime:
+                    t_r, t_imp = (float(v) for v in f.retime)
+                    t1_plan[-1] = t_imp
+                    self.warps.append((len(t0) - 1, t_r, (t_imp - t_r) / (f.impact_time - t_r)))
                 a = np.array([prev.x, prev.y, prev.z, prev.yaw])
                 # the swing as first planned; each retarget adds its shift from its time on
                 dx = sum(r[1] for r in f.retargets)
@@ -54,12 +61,14 @@ class FootTrajectory:
                 swing.append(True)
             t0.append(f.impact_time)
             t1.append(footprints[j + 1].lift_off_time if j + 1 < n else np.inf)
+            t1_plan.append(t1[-1])
             pose = np.array([f.x, f.y, f.z, f.yaw])
             p0.append(pose)
             p1.append(pose)
             swing.append(False)
         self.t0 = np.array(t0, float)
         self.t1 = np.array(t1, float)
+        self.t1_plan = np.array(t1_plan, float)
         self.p0 = np.array(p0)
         self.p1 = np.array(p1)
         self.swing = np.array(swing, bool)
@@ -72,14 +81,22 @@ class FootTrajectory:
         t = np.atleast_1d(np.asarray(t, float))
         i = np.clip(np.searchsorted(self.t0, t, side="right") - 1, 0, len(self.t0) - 1)
         sw = self.swing[i]
-        T = np.where(sw, self.t1[i] - self.t0[i], 1.0)
-        u = np.where(sw, np.clip((t - self.t0[i]) / T, 0.0, 1.0), 0.0)
+        # a retimed swing: from its retime t_r on, the swing as planned before at the time
+        # tw = t_r + k (t - t_r) (position continuous, velocities x k, accelerations x k^2)
+        tw, k = t.copy(), np.ones_like(t)
+        for j, t_r, kj in self.warps:
+            m = (i == j) & (t > t_r)
+            tw[m] = t_r + kj * (t[m] - t_r)
+            k[m] = kj
+        T = np.where(sw, self.t1_plan[i] - self.t0[i], 1.0)
+        u = np.where(sw, np.clip((tw - self.t0[i]) / T, 0.0, 1.0), 0.0)
         kind = self.cfg.interpolation
         b, db, ddb = blend(u, kind)
         d = self.p1[i] - self.p0[i]
         pose = self.p0[i] + d * b[:, None]
-        vel = d * (db / T)[:, None]
-        acc = d * (ddb / T**2)[:, None]
+        T_k, T_k2 = T / k, (T / k) ** 2     # the derivatives in real time
+        vel = d * (db / T_k)[:, None]
+        acc = d * (ddb / T_k2)[:, None]
         # height profile: rise on [0, a], fall on [a, 1]
         a = self.cfg.apex_time_ratio
         h = self.cfg.step_height
@@ -90,17 +107,20 @@ class FootTrajectory:
         ddz_du = np.where(rise, ddbz / a**2, ddbz / (1.0 - a) ** 2)
         zsw = sw.astype(float) * h
         pose[:, 2] += zsw * bz
-        vel[:, 2] += zsw * dz_du / T
-        acc[:, 2] += zsw * ddz_du / T**2
+        vel[:, 2] += zsw * dz_du / T_k
+        acc[:, 2] += zsw * ddz_du / T_k2
         for j, t_r, d in self.retargets:
             # rest-to-rest from the retarget time to the impact: position and velocity continuous
-            m = (i == j) & (t > t_r)
+            # (in the swing's planned time tw: a retarget after a retime starts at its tw)
+            w = next(((tr, kj) for jj, tr, kj in self.warps if jj == j and t_r > tr), None)
+            s_r = t_r if w is None else w[0] + w[1] * (t_r - w[0])
+            m = (i == j) & (tw > s_r)
             if np.any(m):
-                Tr = self.t1[j] - t_r
-                br, dbr, ddbr = blend(np.clip((t[m] - t_r) / Tr, 0.0, 1.0), kind)
+                Tr = self.t1_plan[j] - s_r
+                br, dbr, ddbr = blend(np.clip((tw[m] - s_r) / Tr, 0.0, 1.0), kind)
                 pose[m, :2] += br[:, None] * d
-                vel[m, :2] += (dbr / Tr)[:, None] * d
-                acc[m, :2] += (ddbr / Tr**2)[:, None] * d
+                vel[m, :2] += (dbr * k[m] / Tr)[:, None] * d
+                acc[m, :2] += (ddbr * k[m] ** 2 / Tr**2)[:, None] * d
         contact = ~(sw & (t > self.t0[i]) & (t < self.t1[i]))
         return {"pos": pose[:, :3], "yaw": pose[:, 3], "lin_vel": vel[:, :3], "yaw_rate": vel[:, 3],
                 "lin_acc": acc[:, :3], "yaw_acc": acc[:, 3], "contact": contact}

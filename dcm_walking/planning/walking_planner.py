@@ -33,7 +33,7 @@ from .dcm import KIND_DS, KIND_SS, DcmStep, PiecewiseDcm, hermite_cubic
 from .footsteps import (Footstep, GoalFn, PoseGoal, UnicycleFootstepPlanner, UnicycleState,
                         VelocityGoal, other_side)
 from .geometry import wrap_angle
-from .step_adjustment import StepAdjustmentConfig, landing_shift
+from .step_adjustment import StepAdjustmentConfig, landing_and_cut
 from .swing import FootTrajectory
 
 __all__ = ["SolePose", "InitialState", "PlanSample", "PlanState", "WalkingPlanner"]
@@ -182,6 +182,7 @@ class WalkingPlanner:
         self._pending: list[tuple[float, int, tuple]] = []
         self._seq = 0
         self.merge_times: list[float] = []
+        self.last_cut = 0.0             # [s] the impact cut of the last adjust_step (SA-3)
         self._rebuild_feet()
         self._initialized = True
 
@@ -348,6 +349,7 @@ class WalkingPlanner:
         Returns the world shift (2,), or None when nothing moved (double support, too late in
         the swing, below the deadband)."""
         self._check()
+        self.last_cut = 0.0
         f = self.swing_at(t)
         if f is None or f.impact_time - t < cfg.min_remaining_swing:
             return None
@@ -359,12 +361,19 @@ class WalkingPlanner:
             return None
         t_m = t if t_measured is None else float(t_measured)
         xi_ref = self._dcm.state(t_m)[0]
-        shift = landing_shift(cfg, self.omega, t_m, step[-1].tau, xi_measured, xi_ref, (f.x, f.y),
+        # step timing (SA-3): not twice in a swing, not for a closing step (a stop keeps its plan)
+        max_cut = 0.0
+        if cfg.max_time_cut > 0.0 and not f.retime and f.impact_time not in self._closing_impacts:
+            max_cut = min(cfg.max_time_cut, f.impact_time - t - cfg.min_remaining_swing)
+        out = landing_and_cut(cfg, self.omega, t_m, step[-1].tau, xi_measured, xi_ref, (f.x, f.y),
                               (stance[-1].x, stance[-1].y), stance[-1].yaw, f.foot,
-                              foot=self.config.foot, p_world_zmp=self._dcm.c[i0, 0])
-        if shift is None:
+                              foot=self.config.foot, p_world_zmp=self._dcm.c[i0, 0],
+                              E_eos=self._dcm.E[i0], max_cut=max_cut)
+        if out is None:
             return None
-        self._shift_from(t, f, shift)
+        shift, cut = out
+        self._shift_from(t, f, shift, cut)
+        self.last_cut = cut
         return shift
 
     def touch_down(self, t: float) -> Optional[Footstep]:
@@ -386,37 +395,58 @@ class WalkingPlanner:
         self._replan(float(t))     # keeps the footprints down by t (landed last), plans the rest
         return landed
 
-    def _shift_from(self, t: float, f: Footstep, d: np.ndarray) -> None:
-        """Move footprint f (in swing at t) and all later ones by d; rebuild the DCM from t.
-        The segments after t are those of the plan shifted by d (eq. (5) is linear in the ZMPs),
-        except the current single support (E + d, eq. (6)) and the DS cubic after it (its start
-        state follows the new exponential)."""
-        dx, dy = float(d[0]), float(d[1])
-        self._footprints = [
-            replace(g, x=g.x + dx, y=g.y + dy,
-                    retargets=g.retargets + ((float(t), dx, dy),) if g is f else g.retargets)
-            if g.impact_time >= f.impact_time - 1e-12 else g for g in self._footprints]
+    def _shift_from(self, t: float, f: Footstep, d: np.ndarray, cut: float = 0.0) -> None:
+        """Move footprint f (in swing at t) and all later ones by d, and with cut > 0 its impact
+        and everything after it that much earlier (SA-3); rebuild the DCM from t. The segments
+        after t are those of the plan shifted by d (eq. (5) is linear in the ZMPs) and by -cut in
+        time, except the current single support (E + d, tau - cut, eq. (6)) and the DS cubic after
+        it (its start state follows the new exponential)."""
+        dx, dy, c_ = float(d[0]), float(d[1]), float(cut)
+
+        def moved(g):
+            if g.impact_time < f.impact_time - 1e-12:
+                return g
+            if g is f:
+                return replace(g, x=g.x + dx, y=g.y + dy, impact_time=g.impact_time - c_,
+                               duration=g.duration - c_, retargets=g.retargets + ((float(t), dx, dy),),
+                               retime=(float(t), g.impact_time) if c_ > 0.0 else g.retime)
+            return replace(g, x=g.x + dx, y=g.y + dy, impact_time=g.impact_time - c_,
+                           lift_off_time=g.lift_off_time - c_)
+        self._footprints = [moved(g) for g in self._footprints]
+        if c_ > 0.0:
+            after = f.impact_time - 1e-12
+            self._closing_impacts = {x - c_ if x >= after else x for x in self._closing_impacts}
+            self._t_walk_cover -= c_
+            if math.isfinite(self._t_standing) and self._t_standing > t:
+                self._t_standing -= c_
         D = self._dcm
         i0 = int(np.searchsorted(D.t0, t, side="right")) - 1
         w = self.omega
-        r, E, tau = D.c[i0, 0], D.E[i0] + d, D.tau[i0]
+        r, E, tau = D.c[i0, 0], D.E[i0] + d, D.tau[i0] - c_
         segs = [(KIND_SS, float(t), np.stack([r, 0 * r, 0 * r, 0 * r]), E, tau)]
         if i0 + 2 < len(D.t0):
-            t_imp, t_next = D.t0[i0 + 1], D.t0[i0 + 2]
+            t_imp, t_next = D.t0[i0 + 1] - c_, D.t0[i0 + 2]
             ex = math.exp(w * (t_imp - tau))
             nxt = D.evaluate_segment(i0 + 2, [t_next])
             segs.append((KIND_DS, float(t_imp), hermite_cubic(r + E * ex, w * E * ex, nxt["xi"][0] + d,
-                                                               nxt["xi_dot"][0], t_next - t_imp),
+                                                               nxt["xi_dot"][0], t_next - c_ - t_imp),
                          np.zeros(2), float(t_imp)))
         for k in range(i0 + 2, len(D.t0)):
             c = D.c[k].copy()
             c[0] += d
-            segs.append((int(D.kind[k]), float(D.t0[k]), c, D.E[k].copy(), float(D.tau[k])))
+            segs.append((int(D.kind[k]), float(D.t0[k]) - c_, c, D.E[k].copy(), float(D.tau[k]) - c_))
         com_t = D.state(t)[2]
-        steps = [s if s.t_lift_off < f.lift_off_time - 1e-9 else
-                 replace(s, xi_eos=s.xi_eos + d, r_next=s.r_next + d) if abs(s.t_lift_off - f.lift_off_time) < 1e-9
-                 else replace(s, r_zmp=s.r_zmp + d, xi_ios=s.xi_ios + d, xi_eos=s.xi_eos + d, r_next=s.r_next + d)
-                 for s in D.steps]
+
+        def step(s):
+            if s.t_lift_off < f.lift_off_time - 1e-9:
+                return s
+            if abs(s.t_lift_off - f.lift_off_time) < 1e-9:
+                return replace(s, t_impact=s.t_impact - c_, tau=s.tau - c_, xi_eos=s.xi_eos + d,
+                               r_next=s.r_next + d)
+            return replace(s, t_lift_off=s.t_lift_off - c_, t_impact=s.t_impact - c_,
+                           tau_prev=s.tau_prev - c_, tau=s.tau - c_, r_zmp=s.r_zmp + d,
+                           xi_ios=s.xi_ios + d, xi_eos=s.xi_eos + d, r_next=s.r_next + d)
+        steps = [step(s) for s in D.steps]
         D.splice(t, segs, com_t, [])
         D.steps = steps
         self._rebuild_feet()
