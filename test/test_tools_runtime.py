@@ -6,7 +6,8 @@ their own writers.
 - fast_acks_default: sets the tools' profile unless the user chose a profile file;
 - the profile loads without a Fast DDS XML error, and a reliable writer then learns that its
   reader holds a message well before Fast DDS's default 3 s heartbeat (every walk's start
-  waited for that heartbeat: 3 s).
+  waited for that heartbeat: 3 s);
+- a node started from inside another checkout imports walk.py's (python -P).
 """
 import os
 import subprocess
@@ -127,3 +128,19 @@ def test_tools_profile_loads_and_acknowledgements_come_before_the_default_heartb
     assert all(ok == 'True' for ok, _ in acks), r.stdout
     # Fast DDS's default heartbeat (3 s) gave 2.5-3.0 s here; the profile's 20 ms gives ~0.02 s
     assert min(float(t) for _, t in acks) < 1.0, r.stdout
+
+
+def test_nodes_import_walk_pys_checkout_not_one_in_the_current_directory(tmp_path):
+    """python -m puts the current directory first on sys.path: a node started from inside
+    another checkout would run that checkout's code. The node argv has -P, so the package on
+    PYTHONPATH (walk.py's checkout) is the one imported."""
+    from dcm_walking.tools.supervisor import python_node_argv
+    shadow = tmp_path / 'dcm_walking'
+    shadow.mkdir()
+    (shadow / '__init__.py').write_text('raise SystemExit(3)\n')
+    argv = python_node_argv('dcm_walking.paths', [], {})
+    assert argv[:4] == [sys.executable, '-P', '-m', 'dcm_walking.paths']
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, PYTHONPATH=repo)
+    assert subprocess.run(argv, cwd=tmp_path, env=env).returncode == 0
+    assert subprocess.run([a for a in argv if a != '-P'], cwd=tmp_path, env=env).returncode == 3

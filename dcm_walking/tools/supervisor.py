@@ -165,7 +165,9 @@ def python_node_argv(module: str, params_files: list, overrides: dict, node_name
     With a target (the node's name), the overrides go to that node only: rcl files them under it,
     after its params-file section, so they win over it (untargeted ones go under /**, which a
     node's own section in a file overrides)."""
-    argv = [sys.executable, '-m', module, '--ros-args']
+    # -P: the node imports the package its PYTHONPATH names (walk.py's checkout), not one in the
+    # current directory that `python -m` would put first
+    argv = [sys.executable, '-P', '-m', module, '--ros-args']
     if node_name:
         argv += ['-r', '__node:=' + node_name]
     for f in params_files:

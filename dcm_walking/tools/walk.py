@@ -226,9 +226,10 @@ def processes(files, ov, composed=None) -> dict:
     if not composed:
         return {n: node_argv(n, files, ov[n]) for n in NODES}
     proc, held = COMPOSED[composed]
-    argv = [sys.executable, '-m', 'dcm_walking.nodes.composed']
+    argv = [sys.executable, '-P', '-m', 'dcm_walking.nodes.composed']
     for n in held:
-        argv += [n] + node_argv(n, files, ov[n])[3:] + ['--']
+        a = node_argv(n, files, ov[n])
+        argv += [n] + a[a.index('--ros-args'):] + ['--']
     return {n: argv if n == proc else node_argv(n, files, ov[n]) for n in process_names(composed)}
 
 
