@@ -35,3 +35,33 @@ def test_bisect_force_finds_the_limit_within_the_resolution(limit):
     else:
         assert best <= limit < worst and worst - best <= 10.0
     assert len(tried) <= 9
+
+
+def test_at_forces_tries_each_cell_once_at_its_directions_force_and_refuses_bad_forces():
+    import argparse
+    from dcm_walking.tools.benchmark_push import add_parser, check_args, markdown, measure_cell
+    ap = argparse.ArgumentParser()
+    ps = add_parser(ap.add_subparsers(dest='cmd'), lambda p: None)
+    a = ps.parse_args(['--at-forces', '60', '80', '70'])
+    check_args(ps, a)
+    tried = []
+
+    def survives(f):
+        tried.append(f)
+        return f < 75.0
+    assert measure_cell(survives, a, 'lateral') == (60.0, None)
+    assert measure_cell(survives, a, 'forward') == (None, 80.0)
+    assert measure_cell(survives, a, 'backward') == (70.0, None)
+    assert tried == [60.0, 80.0, 70.0]                 # one trial each, no bisection
+    rows = [{'architecture': 'predictive/velocity', 'step_adjustment': 'on', 'direction': d, 'phase': 'ds',
+             'max_survived_n': b, 'min_toppled_n': w} for d, (b, w) in
+            (('lateral', (60.0, None)), ('forward', (None, 80.0)))]
+    md = markdown({'push_duration_s': 0.2, 'speed_mps': 0.3, 'seed': 0, 'observe_s': 3.0, 'date': 'd',
+                   'commit': 'c', 'rows': rows, 'at_forces_n': [60.0, 80.0, 70.0]})
+    assert '| 60+ |' in md and '| <80 |' in md and '1 of 2 cells survived' in md
+    for bad in (['nan', '80', '80'], ['60', '-1', '80'], ['60', 'inf', '80']):
+        with pytest.raises(SystemExit):
+            check_args(ps, ps.parse_args(['--at-forces'] + bad))
+    b = ps.parse_args([])
+    assert b.at_forces is None
+    assert measure_cell(lambda f: f <= 57.0, b, 'lateral') == (50.0, 60.0)   # the bisection

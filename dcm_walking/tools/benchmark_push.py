@@ -12,7 +12,8 @@ that swing's impact). A push is a force on root_link (the pelvis) for --push-dur
 (0.2 s) along world +y (lateral, towards the robot's left), +x (forward) or -x (backward). A
 trial survives when the robot has not fallen --observe seconds (3) after the push. The force is
 found by doubling from --start-force (40 N) up to --max-force (400 N), or halving when that
-topples, then bisecting down to --resolution (10 N). With --step-adjustment off on, each cell is measured without and with the
+topples, then bisecting down to --resolution (10 N); with --at-forces LATERAL FORWARD BACKWARD,
+one trial per cell at that force instead (survived or fell). With --step-adjustment off on, each cell is measured without and with the
 planner's DCM step adjustment (params/step_adjustment.yaml). Every trial is a walk.py run whose
 bag stays in the output folder; push.json lists them all, push.md is the table.
 """
@@ -133,7 +134,8 @@ def push(a) -> int:
     os.makedirs(out, exist_ok=True)
     res = {'date': datetime.date.today().isoformat(), 'commit': report.commit(), 'speed_mps': a.speed,
            'push_duration_s': a.push_duration, 'observe_s': a.observe, 'seed': a.seed,
-           'resolution_n': a.resolution, 'max_force_n': a.max_force, 'rows': [], 'trials': []}
+           'resolution_n': a.resolution, 'max_force_n': a.max_force, 'at_forces_n': a.at_forces,
+           'rows': [], 'trials': []}
     sa_file = os.path.join(REPO, 'params', 'step_adjustment.yaml')
     walk_ev = [{'t': 1.0, 'cmd_vel': {'vx': a.speed}}]
     for arch in a.only or ARCHS:
@@ -169,12 +171,22 @@ def push(a) -> int:
                         report.save_json(out, 'push.json', res)
                         return r['survived']
 
-                    best, worst = bisect_force(survives, a.start_force, a.max_force, a.resolution)
+                    best, worst = measure_cell(survives, a, direction)
                     res['rows'].append({'architecture': arch, 'step_adjustment': sa, 'direction': direction,
                                         'phase': phase, 'swing_foot': foot, 't_push_s': t_push,
                                         'max_survived_n': best, 'min_toppled_n': worst, 'trials': len(trials)})
                     report.save_json(out, 'push.json', res)
     return report.finish(out, 'push', markdown(res))
+
+
+def measure_cell(survives: Callable[[float], bool], a, direction: str
+                 ) -> Tuple[Optional[float], Optional[float]]:
+    """(largest force survived, smallest that toppled) of one cell: bisect_force, or with
+    --at-forces one trial at that direction's force ((f, None) survived, (None, f) fell)."""
+    if a.at_forces:
+        f = float(dict(zip(DIRECTIONS, a.at_forces))[direction])
+        return (f, None) if survives(f) else (None, f)
+    return bisect_force(survives, a.start_force, a.max_force, a.resolution)
 
 
 def markdown(res) -> str:
@@ -203,6 +215,11 @@ def markdown(res) -> str:
     for r in res['rows']:
         if 'error' in r:
             lines.append('\n%s, step adjustment %s: %s' % (r['architecture'], r['step_adjustment'], r['error']))
+    if res.get('at_forces_n'):
+        done = [r for r in res['rows'] if 'error' not in r]
+        lines.append('\nOne trial per cell at %s N (lateral, forward, backward): %d of %d cells survived '
+                     '("F+": survived F, "<F": fell).' % (' / '.join('%g' % f for f in res['at_forces_n']),
+                                                          sum(r['min_toppled_n'] is None for r in done), len(done)))
     return '\n'.join(lines) + '\n'
 
 
@@ -224,6 +241,9 @@ def add_parser(sub, add_common):
     ps.add_argument('--start-force', type=float, default=40.0, help='N (default 40)')
     ps.add_argument('--max-force', type=float, default=400.0, help='N (default 400)')
     ps.add_argument('--resolution', type=float, default=10.0, help='N (default 10)')
+    ps.add_argument('--at-forces', nargs=3, type=float, default=None, metavar=('LATERAL', 'FORWARD', 'BACKWARD'),
+                    help='one trial per cell at these forces (N) instead of the bisection: survived or '
+                         'fell (issue 14 asks 60 80 80; 36 trials instead of about 170)')
     return ps
 
 
@@ -234,5 +254,7 @@ def check_args(ap, a) -> None:
             ap.error('--%s must be a finite number > 0, not %r' % (name.replace('_', '-'), v))
     if a.start_force > a.max_force:
         ap.error('--start-force must be <= --max-force')
+    if a.at_forces is not None and not all(np.isfinite(f) and f > 0 for f in a.at_forces):
+        ap.error('--at-forces must be three finite numbers > 0 (N), not %s' % ' '.join(map(repr, a.at_forces)))
     if a.after < 2.0:
         ap.error('--after must be >= 2 s (the walk starts at 1 s and needs a few steps)')
