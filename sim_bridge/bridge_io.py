@@ -26,6 +26,7 @@ class BridgeConfig:
     lockstep_timeout: float
     startup_subscribers: int
     startup_imu_subscribers: int
+    startup_diag_subscribers: int
     startup_timeout: float
     realtime_factor: float
     tf_every: int
@@ -48,6 +49,7 @@ def read_config(P: Params) -> BridgeConfig:
     rest = dict(lockstep_timeout=P.float('lockstep_timeout_s'),
                 startup_subscribers=P.int('startup_wait_subscribers'),
                 startup_imu_subscribers=P.int('startup_wait_imu_subscribers'),
+                startup_diag_subscribers=P.int('startup_wait_diagnostics_subscribers'),
                 startup_timeout=P.float('startup_timeout_s'),
                 realtime_factor=P.float('realtime_factor'), tf_every=P.int('tf_every_ticks'),
                 diag_every=P.int('diagnostics_every_ticks'),

@@ -52,6 +52,7 @@ class SimBridge:
         self.dt_ns, self.lockstep, mode = c.dt_ns, c.lockstep, c.mode
         self.lockstep_timeout, self.startup_subscribers = c.lockstep_timeout, c.startup_subscribers
         self.startup_imu_subscribers = c.startup_imu_subscribers
+        self.startup_diag_subscribers = c.startup_diag_subscribers
         self.startup_timeout, self.realtime_factor = c.startup_timeout, c.realtime_factor
         self.tf_every, self.max_sim_time = c.tf_every, c.max_sim_time
         self.velocity_ff = c.velocity_ff
@@ -230,20 +231,23 @@ class SimBridge:
 
     # -- main loop ----------------------------------------------------------------------------
     def _wait_for_graph(self):
-        """Start barrier: the expected readers of /joint_states and of /imu/data (a lockstep planner
-        with the heading hold waits for IMU sample 0 when a walk starts at t = 0)."""
+        """Start barrier: the expected readers of /joint_states, of /imu/data (a lockstep planner
+        with the heading hold waits for IMU sample 0 when a walk starts at t = 0) and of
+        /diagnostics (the recorder: the bridge's status of tick 0 is in the bag)."""
         t_end = time.monotonic() + self.startup_timeout
         while time.monotonic() < t_end and ok():
             spin_once(self.node, timeout_sec=0.05)
             if (self.p_js.get_subscription_count() >= self.startup_subscribers
-                    and self.p_imu.get_subscription_count() >= self.startup_imu_subscribers):
+                    and self.p_imu.get_subscription_count() >= self.startup_imu_subscribers
+                    and self.p_diag.get_subscription_count() >= self.startup_diag_subscribers):
                 return True
         if not ok():
             return False
-        self.node.get_logger().warn('startup: only %d of %d subscribers of /joint_states and %d of %d of '
-                                    '/imu/data after %.1f s'
+        self.node.get_logger().warn('startup: only %d of %d subscribers of /joint_states, %d of %d of '
+                                    '/imu/data and %d of %d of /diagnostics after %.1f s'
                                     % (self.p_js.get_subscription_count(), self.startup_subscribers,
                                        self.p_imu.get_subscription_count(), self.startup_imu_subscribers,
+                                       self.p_diag.get_subscription_count(), self.startup_diag_subscribers,
                                        self.startup_timeout))
         return False
 

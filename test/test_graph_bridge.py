@@ -183,6 +183,7 @@ def run_bridge(tmp_dir, robot, record=True) -> BridgeRun:
                       overrides={'lockstep': True, 'sensors': 'ideal',
                                  'startup_wait_subscribers': 2 if record else 1,
                                  'startup_wait_imu_subscribers': 1 if record else 0,
+                                 'startup_wait_diagnostics_subscribers': 1 if record else 0,
                                  'max_sim_time': T_END, 'lockstep_timeout_s': 5.0,
                                  'status_every_ticks': 1})    # the counters are checked tick by tick
     t0 = time.monotonic()

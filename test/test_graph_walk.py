@@ -176,17 +176,27 @@ def test_two_identical_lockstep_runs_give_identical_metrics(walk_runs, analyses)
         with open(os.path.join(out, 'metrics.json')) as f:
             texts.append(f.read())
     a, b = (json.loads(t) for t in texts)
-    # /diagnostics: the planner's status of tick 0 can be published before the recorder's reader
-    # has matched it (DDS discovery of that topic pair is not waited for; seen once on
-    # 2026-12-24, 143 against 142 messages, docs/limitations.md); every other count is exact
-    da, db = (m['message_counts'].pop('/diagnostics') for m in (a, b))
-    assert abs(da - db) <= 2, (da, db)
     diff = {k: (a.get(k), b.get(k)) for k in set(a) | set(b) if a.get(k) != b.get(k)}
     assert not diff, 'metrics.json differs between two identical lockstep runs: %s' % diff
     assert a['distance_m'] > 0.1 and a['fell'] is False     # a real walk, not an empty bag
     # the background-job run stopped its nodes as cleanly (SIGINT, not SIGKILL after 1.5 s)
     s2 = walk_runs[1].summary()
     assert s2['exit_codes'] == {n: 0 for n in NODES} and s2['truncated'] is False, s2['exit_codes']
+
+
+def test_every_nodes_status_of_tick_0_is_in_both_bags(walk_runs):
+    """Each node's first /diagnostics status (tick 0) waits until the recorder's reader has matched
+    its writer (FirstWaitPublisher; the bridge in its start barrier): a reader that matched a
+    writer does not mean the writer matched the reader (one bag of a .ci/run lacked the planner's)."""
+    from dcm_walking.bag.reader import open_reader
+    for w in walk_runs:
+        first = {}
+        with open_reader(w.bag) as r:
+            for _topic, _type, _t, m in r.messages(['/diagnostics']):
+                for st in m.status:
+                    t = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                    first[st.name] = min(t, first.get(st.name, t))
+        assert first == {n: 0 for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc')}, (w.name, first)
 
 
 def test_markers_in_the_walk_bag_match_the_measured_paths_and_decode_in_foxglove(walk_runs):

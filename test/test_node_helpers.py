@@ -48,3 +48,41 @@ def test_the_startup_objects_are_frozen_out_of_the_collector():
         assert tracked < gc.get_freeze_count()        # the collector now sees the few made since
     finally:
         gc.unfreeze()
+
+
+class _FakePublisher:
+    """A writer whose matched-reader count rises by one per get_subscription_count() call after
+    `lag` calls (discovery running in its own threads)."""
+
+    def __init__(self, lag: int):
+        self.calls, self.lag, self.sent = 0, lag, []
+
+    def get_subscription_count(self) -> int:
+        self.calls += 1
+        return max(0, self.calls - self.lag)
+
+    def publish(self, msg):
+        self.sent.append((msg, self.get_subscription_count()))
+
+
+class _FakeNode:
+    def get_logger(self):
+        raise AssertionError('no warning expected')
+
+
+def test_first_publish_waits_for_its_readers_and_only_the_first(monkeypatch):
+    from dcm_walking import ros
+    from dcm_walking.messages.common import FirstWaitPublisher
+    monkeypatch.setattr(ros, 'ok', lambda: True)
+    fp = _FakePublisher(lag=3)
+    p = FirstWaitPublisher(_FakeNode(), fp, 2, 5.0, '/diagnostics')
+    p.publish('tick 0')
+    assert fp.sent[0][0] == 'tick 0' and fp.sent[0][1] >= 2      # sent only once 2 readers matched
+    calls = fp.calls
+    p.publish('tick 1')
+    assert fp.calls == calls + 1                                  # no wait the second time
+    none = _FakePublisher(lag=10 ** 6)
+    FirstWaitPublisher(_FakeNode(), none, 0, 5.0, '/diagnostics').publish('x')   # n = 0: no wait
+    assert none.calls == 1
+    with pytest.raises(ValueError, match='/diagnostics'):
+        FirstWaitPublisher(_FakeNode(), fp, -1, 5.0, '/diagnostics')

@@ -143,6 +143,31 @@ def wait_matched(node, publisher, n: int, timeout_s: float, topic: str) -> bool:
     return True
 
 
+class FirstWaitPublisher:
+    """A publisher whose first publish() waits (once) until `n` subscribers have matched it, or
+    `timeout_s` passed (wait_matched). A reader that has matched a writer does not mean the
+    writer has matched the reader: DDS discovery completes on each side on its own, and a
+    reliable volatile writer drops a message for a reader it does not know yet. So a first
+    message that must be in the bag (tick 0's /walking/com_command, /joint_command, every node's
+    first /diagnostics status) waits on the writer's side. n = 0: no wait."""
+
+    def __init__(self, node, publisher, n: int, timeout_s: float, topic: str):
+        if int(n) < 0:
+            raise ValueError('%s: subscribers to wait for must be >= 0, got %r' % (topic, n))
+        self.node, self.publisher, self.n, self.timeout_s, self.topic = (
+            node, publisher, int(n), float(timeout_s), topic)
+        self.matched = self.n == 0
+
+    def publish(self, msg) -> None:
+        if not self.matched:
+            wait_matched(self.node, self.publisher, self.n, self.timeout_s, self.topic)
+            self.matched = True
+        self.publisher.publish(msg)
+
+    def get_subscription_count(self) -> int:
+        return self.publisher.get_subscription_count()
+
+
 class Throttled:
     """Rate-limited warnings per reason key (sim-time independent: wall clock)."""
 

@@ -25,7 +25,7 @@ from dcm_walking.control.config import pair_value
 from dcm_walking.control.pipeline import DcmControllerPipeline
 from dcm_walking.estimation.state_estimator import EstimatorInput
 from dcm_walking.messages.common import (NS, Throttled, cdr_stamped_doubles, diag_cdr, load_config, pub, quat_xyzw, run_main,
-                                         stamp_to_ns, sub, wait_matched)
+                                         stamp_to_ns, sub, FirstWaitPublisher)
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_rows,
                                                  dcm_reference, diag_pairs, measured_rows,
@@ -58,10 +58,14 @@ class DcmControllerNode:
         self.throttle = Throttled(n.get_logger())
         self.timers = StageTimers()
         self.status = self.c['status']
-        self.p_cmd = pub(n, MultiDOFJointTrajectory, '/walking/com_command')
+        self.p_cmd = FirstWaitPublisher(n, pub(n, MultiDOFJointTrajectory, '/walking/com_command'),
+                                        self.c['startup_wait_subscribers'], self.c['startup_timeout_s'],
+                                        '/walking/com_command')
         self.cmd_encoder, self.meas_encoder = PointEncoder(CMD_NAMES), PointEncoder(MEAS_NAMES)
         self.p_meas = pub(n, MultiDOFJointTrajectory, '/walking/measured')
-        self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
+        self.p_diag = FirstWaitPublisher(n, pub(n, DiagnosticArray, '/diagnostics'),
+                                         self.c['startup_wait_diagnostics_subscribers'],
+                                         self.c['startup_timeout_s'], '/diagnostics')
         # the rest of a tick after /walking/com_command: at once, or in a composed process after
         # the wbc's tick (ros.deferrer), so that it stays off the control path
         self.defer = deferrer(n)
@@ -76,7 +80,6 @@ class DcmControllerNode:
         sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref, raw=True)
         self.js = JointStateReader(self.robot)
         self.started = False
-        self._matched = False
         self._next_ns = None    # the next tick's stamp, for the look-ahead (pipeline.look_ahead)
         self.ref = None
         self.out = None
@@ -213,10 +216,6 @@ class DcmControllerNode:
             self.timers.add('mpc_look_ahead', sec)
 
     def _publish_command(self, t_ns, out):
-        if not self._matched:
-            wait_matched(self.node, self.p_cmd, self.c['startup_wait_subscribers'],
-                         self.c['startup_timeout_s'], '/walking/com_command')
-            self._matched = True
         self.p_cmd.publish(self.cmd_encoder.encode(t_ns, *command_rows(out, self.com_height)))
 
     def _diag(self, t_ns, out):

@@ -26,6 +26,7 @@ def read_config(P: Params) -> dict:
              status_every=P.int('status_every_ticks'),
              startup_wait_subscribers=P.int('startup_wait_subscribers'),
              startup_timeout_s=P.float('startup_timeout_s'),
+             startup_wait_diagnostics_subscribers=P.int('startup_wait_diagnostics_subscribers'),
              foot_width=P.float('posture.foot_width'))
     P.done()
     c['status'] = StatusRate(c['status_every'], c['diag_every'])    # ValueError on a bad value

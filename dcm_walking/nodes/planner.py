@@ -26,7 +26,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dcm_walking.estimation.imu_heading import ImuHeading
 from dcm_walking.messages.common import (NS, Throttled, cdr_stamped_doubles, diag_cdr,
-                                         load_config, pub, run_main, stamp_to_ns, sub)
+                                         FirstWaitPublisher, load_config, pub, run_main, stamp_to_ns, sub)
 from dcm_walking.messages.reference import CdrError, decode_reference_cdr, encode_reference_cdr, keep_reference_cdr
 from dcm_walking.nodes.planner_io import footsteps_message, read_config, reference_arrays
 from dcm_walking.planning import WalkingPlanner
@@ -57,7 +57,9 @@ class PlannerNode:
         self.planner = planner
         self.p_ref = pub(n, MultiDOFJointTrajectory, '/walking/reference')
         self.p_steps = pub(n, Path, '/walking/footsteps')
-        self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
+        self.p_diag = FirstWaitPublisher(n, pub(n, DiagnosticArray, '/diagnostics'),
+                                         c['startup_wait_diagnostics_subscribers'], c['startup_timeout_s'],
+                                         '/diagnostics')
         self.p_state = pub(n, String, '/walking/state')
         # every IMU sample counts (low-pass): a history deeper than the ticks between two replans.
         # Made before the /joint_states reader, which the bridge's start barrier counts: a walk

@@ -49,6 +49,8 @@ def read_config(P: Params) -> dict:
         com_x_offset=P.float('posture.com_x_offset'),
         com_height=P.float('posture.com_height'),
         diag_every=P.int('diagnostics_every_ticks'),
+        startup_wait_diagnostics_subscribers=P.int('startup_wait_diagnostics_subscribers'),
+        startup_timeout_s=P.float('startup_timeout_s'),
         robot_name=P.str('robot_name'),
         prepare_duration=P.float('prepare_duration'),
         fall_tilt=P.float('fall_tilt'),

@@ -11,7 +11,9 @@ Start-up: a volatile reliable message published before the recorder's reader has
 writer is lost. The bridge's start barrier counts the readers of /joint_states, so the recorder
 subscribes /joint_states last: after every other reader has matched the writers that the contract
 lists among startup_wait.nodes (a planner's /diagnostics of t = 0 was missing from one bag of
-two on a loaded machine, before this).
+two on a loaded machine, before this). That is the reader's side only: a writer may not have
+matched the reader yet, so the writers whose first message must be in the bag wait on their side
+too (messages/common.py FirstWaitPublisher: /walking/com_command, /joint_command, /diagnostics).
 
 /tf and /tf_static are not subscribed: tf2_msgs is not on the package index, so rclpy may have
 no TFMessage. The recorder writes them itself, from the /joint_states and /ground_truth/odom of

@@ -18,7 +18,7 @@ import numpy as np
 
 from dcm_walking import contract, validation
 from dcm_walking.messages.common import (load_config, read_posture, NS, Params, StatusRate, Throttled, diag_cdr, pub,
-                                         wait_matched, run_main, sub)
+                                         FirstWaitPublisher, run_main, sub)
 from dcm_walking.messages.cdr_write import JointStateEncoder
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.messages.reference import CdrError, PointDecoder, TickGate, decode_reference_cdr, take_reference
@@ -43,6 +43,7 @@ def read_config(P: Params) -> dict:
              status_every=P.int('status_every_ticks'),
              startup_wait_subscribers=P.int('startup_wait_subscribers'),
              startup_timeout_s=P.float('startup_timeout_s'),
+             startup_wait_diagnostics_subscribers=P.int('startup_wait_diagnostics_subscribers'),
              velocity_posture_gain=P.float('velocity_posture_gain'))
     joints = P.strs('controlled_joints')
     w = P.floats('postural_weights')
@@ -88,14 +89,16 @@ class WbcNode:
         self.timers = StageTimers()
         self.status = c['status']
         self.gate = TickGate(('js', 'cmd'), c['reference_ns'], c['lockstep'], c['reference_wait_timeout_s'])
-        self.p_cmd = pub(n, JointState, '/joint_command')
+        self.p_cmd = FirstWaitPublisher(n, pub(n, JointState, '/joint_command'), c['startup_wait_subscribers'],
+                                        c['startup_timeout_s'], '/joint_command')
         self.cmd_encoder = JointStateEncoder(self.ctrl)    # CDR without rclpy's message object
-        self.p_diag = pub(n, DiagnosticArray, '/diagnostics')
+        self.p_diag = FirstWaitPublisher(n, pub(n, DiagnosticArray, '/diagnostics'),
+                                         c['startup_wait_diagnostics_subscribers'], c['startup_timeout_s'],
+                                         '/diagnostics')
         sub(n, JointState, '/joint_states', self._on_js, raw=True)      # raw: read without rclpy's
         sub(n, MultiDOFJointTrajectory, '/walking/com_command', self._on_cmd, raw=True)   # objects
         self.cmd_decoder = PointDecoder(contract.reference_joint_names('/walking/com_command'))
         sub(n, MultiDOFJointTrajectory, '/walking/reference', self._on_ref, raw=True)
-        self._matched = False
         self._next_ns = None    # the next tick's stamp, for the look-ahead
         n.get_logger().info('wbc ready: %s mode, %d controlled joints' % (self.mode, len(self.ctrl)))
 
@@ -159,10 +162,6 @@ class WbcNode:
     def _publish(self, t_ns, cmd, ff=None):
         if cmd is None:
             return
-        if not self._matched:
-            wait_matched(self.node, self.p_cmd, self.c['startup_wait_subscribers'],
-                         self.c['startup_timeout_s'], '/joint_command')
-            self._matched = True
         if self.mode == 'position':     # velocity: the feed-forward of the joint PD (or none)
             self.p_cmd.publish(self.cmd_encoder.encode(t_ns, cmd, ff))
         else:

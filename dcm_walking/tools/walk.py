@@ -290,6 +290,9 @@ def _run(a, scen, prefixes, prio, cpu_latency_line, cpu_latency_us) -> int:
     # recorder) and walk.py; one fewer and a node may miss the state of tick 0 (missed tick)
     from dcm_walking import contract
     ov['sim_bridge']['startup_wait_subscribers'] = len(contract.topic('/joint_states').subscribers) + 1
+    # every node's first /diagnostics status waits for the recorder's reader on the writer's side
+    for n in ('sim_bridge', 'planner', 'dcm_controller', 'wbc'):
+        ov[n]['startup_wait_diagnostics_subscribers'] = len(contract.topic('/diagnostics').subscribers)
     # the bridge holds at the end of the scenario (no tick past it), so the run ends on a tick
     # that does not depend on wall-clock timing (lockstep runs are reproducible to the last tick)
     ov['sim_bridge']['max_sim_time'] = float(scen.duration)
