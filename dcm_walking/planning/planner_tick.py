@@ -85,7 +85,7 @@ class PlannerTick:
         self.airborne = None           # (foot, lift-off) of the last swing measured off the ground
         self.last_touchdown = None     # (t, how much earlier than planned) [s]
         self.time_cuts = 0             # adjustments that also cut the step's time (SA-3)
-        self.last_cut = None           # (t, cut) [s]
+        self.last_time_cut = None      # (t, cut) [s] of the last step time cut
         sa = config.step_adjustment
         self.sa = sa if sa is not None and sa.enabled else None
         self.ref_ns = config.reference_ns or config.replan_ns
@@ -292,7 +292,7 @@ class PlannerTick:
         self.last_shift = (t_ns / NS, float(d[0]), float(d[1]))
         if self.planner.last_cut > 0.0:    # ... and its impact came earlier (SA-3)
             self.time_cuts += 1
-            self.last_cut = (t_ns / NS, self.planner.last_cut)
+            self.last_time_cut = (t_ns / NS, self.planner.last_cut)
         return True
 
     def _replan(self, t_ns: int) -> None:
@@ -377,8 +377,8 @@ class PlannerTick:
                 pairs.append(('last_step_shift', 't %.2f s dx %.4f dy %.4f m' % self.last_shift))
             if self.sa.max_time_cut > 0.0:
                 pairs.append(('step_time_cuts', '%d' % self.time_cuts))
-                if self.last_cut is not None:       # the last one: when, by how much
-                    pairs.append(('last_step_time_cut', 't %.2f s cut %.3f s' % self.last_cut))
+                if self.last_time_cut is not None:  # the last one: when, by how much
+                    pairs.append(('last_step_time_cut', 't %.2f s cut %.3f s' % self.last_time_cut))
             if self.sa.touchdown_force > 0.0:
                 pairs.append(('early_touchdowns', '%d' % self.touchdowns))
                 if self.last_touchdown is not None:   # the last one: when, how much before its plan
