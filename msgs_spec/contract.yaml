@@ -225,13 +225,14 @@ topics:
     frame: odom
     fields:
       header.stamp: the tick t_k.
-      joint_names: [dcm, com, zmp, dcm_ref, com_ref, zmp_ref, zmp_des, base, l_sole, r_sole, l_sole_ref, r_sole_ref, foot_forces]
+      joint_names: [dcm, com, zmp, dcm_ref, com_ref, zmp_ref, zmp_des, base, l_sole, r_sole, l_sole_ref, r_sole_ref, foot_forces, dcm_step]
       points[0].transforms[dcm|com|zmp].translation: measured (estimated) DCM, CoM (z = CoM height), ZMP (z = 1 when the measured ZMP is valid, 0 when not)
       points[0].transforms[*_ref].translation: the planner's references used at that tick.
       points[0].transforms[zmp_des].translation: desired ZMP output of the DCM law (eq. 7 or 12).
       points[0].transforms[base]: estimated base (root_link) pose.
       points[0].transforms[l_sole|r_sole]: estimated sole poses (legged odometry + kinematics); *_ref = planned.
       points[0].transforms[foot_forces].translation: (left, right, 0), the ground's measured normal force on each foot [N] (F/T, foot mass compensated), for the planner's early touchdown.
+      points[0].transforms[dcm_step].translation: the DCM the planner's step adjustment uses (z = CoM height), the dcm row corrected for the stance sole's tilt that the odometry does not see (estimation/tilt_dcm.py, dcm_controller.estimation.step_dcm_tilt), or the dcm row when that is off.
   /joint_command:
     type: sensor_msgs/msg/JointState
     qos: default

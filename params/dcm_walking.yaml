@@ -392,3 +392,13 @@ dcm_controller:
         acc_noise: 1.0              # [m/s^2] std of the CoM acceleration the LIPM does not model
         pos_noise: 0.002            # [m] std of the kinematic CoM position
         vel_noise: 0.05             # [m/s] std of the kinematic CoM velocity
+      step_dcm_tilt:                # the DCM the planner's step adjustment reads (/walking/measured dcm_step): the estimated
+                                    # DCM turned about the stance sole by the IMU's tilt beyond the odometry's (estimation/
+                                    # tilt_dcm.py; beyond the paper). A push that rolls the robot onto a sole edge is
+                                    # invisible to the flat-sole odometry (true roll 6.8 deg, estimate 2.0); the balance loop
+                                    # keeps the flat estimate it is tuned on (the IMU in the odometry lost 18 of 24 push cells)
+        enabled: false              # needs the IMU (the dcm_controller then subscribes /imu/data); params/step_adjustment.yaml
+                                    # turns it on: 26 of 36 push cells at 60 / 80 / 80 N against 24 (docs/results.md#pushes)
+        dead_zone: 0.0175           # [rad] tilt disagreement left out (1 deg; walking at 0.3 m/s: std 0.3 deg roll, 0.45 pitch,
+                                    # p99 0.8 / 2.0). Probes: 0.5 deg 26 cells, 1 deg 26, 2 deg 25
+        rate_time_constant: 0.03    # [s] low-pass of the correction's rate (its CoM velocity / omega is added)

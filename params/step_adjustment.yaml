@@ -19,3 +19,10 @@ planner:
       # without it had a swing touch down 0.14 s or more early (of 0.36 s); probes: 25 of 36 cells with 60 or
       # 100 N (the same cells; 21 without, none lost), 22 with 30 N; no touchdown in the walks before the push
       touchdown_force: 100.0
+dcm_controller:
+  ros__parameters:
+    estimation:
+      # the step adjustment's DCM sees the stance sole's tilt (estimation/tilt_dcm.py): a push that rolls the
+      # robot onto a sole edge moves the landing; 26 of 36 push cells against 24 without (docs/results.md#pushes)
+      step_dcm_tilt:
+        enabled: true

@@ -14,3 +14,8 @@ planner:
       # predictive/velocity's seed 0 landed a swing 0.31 s early at 13.4 s and fell at 15.5 s), with 100 N 8 of 8
       # but 12 of the 36 push cells (15 without)
       touchdown_force: 0.0
+dcm_controller:
+  ros__parameters:
+    estimation:
+      step_dcm_tilt:
+        enabled: false    # the goal-timeline profile as measured (24 of 24 timelines) before the tilt DCM

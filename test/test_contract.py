@@ -143,8 +143,8 @@ def _construct(names, argv, tmp_path):
 
 def test_node_endpoints_match_the_contract(tmp_path):
     eps = _construct(list(GRAPH_NODES), [], tmp_path)
-    # the optional inputs of dcm_controller (IMU roll/pitch, ground-truth base)
-    eps_opt = _construct(['dcm_controller'], ['-p', 'dcm_controller:estimation.use_imu_roll_pitch:=true',
+    # the optional inputs of dcm_controller (the IMU for the step adjustment's tilt DCM, ground-truth base)
+    eps_opt = _construct(['dcm_controller'], ['-p', 'dcm_controller:estimation.step_dcm_tilt.enabled:=true',
                                               '-p', 'dcm_controller:estimation.base_source:=ground_truth'],
                          tmp_path)
     # and the planner's with step adjustment (the measured DCM)

@@ -15,6 +15,7 @@ from dcm_walking.control.pipeline import PipelineConfig
 from dcm_walking.control.zmp_com import ZmpComConfig
 from dcm_walking.estimation.com_filter import LipmComFilterConfig
 from dcm_walking.estimation.legged_odometry import LeggedOdometryConfig
+from dcm_walking.estimation.tilt_dcm import TiltDcmConfig
 from dcm_walking.estimation.state_estimator import StateEstimatorConfig
 from dcm_walking.estimation.zmp import ZmpEstimatorConfig
 
@@ -89,7 +90,11 @@ def pipeline_config(P, lockstep: bool) -> PipelineConfig:
                                compensate_foot_mass=P.bool('estimation.compensate_foot_mass')),
         filter_joint_velocities=P.bool('estimation.filter_joint_velocities'),
         joint_velocity_cutoff_hz=P.float('estimation.joint_velocity_cutoff_hz'),
-        com_filter=_com_filter(P, common), **common)
+        com_filter=_com_filter(P, common),
+        tilt_dcm=TiltDcmConfig(enabled=P.bool('estimation.step_dcm_tilt.enabled'),
+                               dead_zone=P.float('estimation.step_dcm_tilt.dead_zone'),
+                               rate_time_constant=P.float('estimation.step_dcm_tilt.rate_time_constant'),
+                               dt=dt, omega=lipm_omega(h, g)), **common)
     return PipelineConfig(dcm_controller=P.choice('controller', ('instantaneous', 'predictive')),
                            instantaneous=inst, mpc=mpc, zmp_com=zc, estimator=est,
                            com_reference_source=P.choice('com_reference_source',

@@ -21,6 +21,7 @@ from dcm_walking.control.lipm import lipm_omega
 from dcm_walking.estimation.com_filter import LipmComFilter, LipmComFilterConfig
 from dcm_walking.estimation.legged_odometry import (BaseEstimate, LeggedOdometry,
                                                      LeggedOdometryConfig)
+from dcm_walking.estimation.tilt_dcm import TiltDcm, TiltDcmConfig
 from dcm_walking.estimation.zmp import ZmpEstimate, ZmpEstimator, ZmpEstimatorConfig, ZmpValidity
 from dcm_walking.robot import icub
 
@@ -39,6 +40,9 @@ class StateEstimatorConfig:
     #: LIPM Kalman filter of the planar CoM with the measured ZMP as input (com_filter.py);
     #: None: the kinematic CoM and velocity as they are (the paper)
     com_filter: Optional[LipmComFilterConfig] = None
+    #: the step adjustment's DCM corrected for the stance sole's unseen tilt (tilt_dcm.py, needs the
+    #: IMU); None: that DCM is xi
+    tilt_dcm: Optional[TiltDcmConfig] = None
 
     def __post_init__(self):
         if not (np.isfinite(self.dt) and self.dt > 0):
@@ -63,6 +67,19 @@ class StateEstimatorConfig:
             if abs(self.com_filter.dt - self.dt) > 1e-12 or \
                     abs(self.com_filter.omega - lipm_omega(self.com_height, self.gravity)) > 1e-9:
                 raise ValueError('com_filter.dt / omega differ from the estimator\'s')
+        if self.tilt_dcm is not None:
+            if not isinstance(self.tilt_dcm, TiltDcmConfig):
+                raise ValueError('tilt_dcm must be a TiltDcmConfig or None')
+            if abs(self.tilt_dcm.dt - self.dt) > 1e-12 or \
+                    abs(self.tilt_dcm.omega - lipm_omega(self.com_height, self.gravity)) > 1e-9:
+                raise ValueError('tilt_dcm.dt / omega differ from the estimator\'s')
+
+    @property
+    def needs_imu(self) -> bool:
+        """Whether update() needs R_world_imu (the odometry's roll / pitch, or the tilt DCM)."""
+        o = self.odometry
+        return ((o.use_imu_roll_pitch and o.base_source == 'legged_odometry')
+                or (self.tilt_dcm is not None and self.tilt_dcm.enabled))
 
 
 @dataclass
@@ -72,7 +89,7 @@ class EstimatorInput:
     sdot: np.ndarray                  #: joint velocities [rad/s]
     wrench_left: np.ndarray           #: [f, tau] foot-on-leg (URDF child_to_parent), l_foot_ft_sensor frame (iCub)
     wrench_right: np.ndarray          #: same, right foot
-    R_world_imu: Optional[np.ndarray] = None        #: IMU orientation (if use_imu_roll_pitch)
+    R_world_imu: Optional[np.ndarray] = None        #: IMU orientation (if config.needs_imu)
     gyro_imu: Optional[np.ndarray] = None           #: IMU angular velocity, IMU frame (if use_imu_gyro)
     planned_contact: Optional[Tuple[bool, bool]] = None   #: (left, right) ('schedule')
     T_world_base_gt: Optional[pin.SE3] = None       #: ground truth (base_source ground_truth)
@@ -89,6 +106,7 @@ class StateEstimate:
     T_world_lsole: pin.SE3
     T_world_rsole: pin.SE3
     sdot_used: np.ndarray         #: joint velocities after the optional filter
+    xi_step: Optional[np.ndarray] = None   #: DCM for the step adjustment (tilt_dcm.py; None: xi)
 
 
 @dataclass
@@ -105,10 +123,8 @@ class _Kinematics:
     J_com: np.ndarray             #: CoM Jacobian, base at the identity
     com_base: np.ndarray          #: CoM in the base frame
 
-    def holds(self, inp: EstimatorInput) -> bool:
-        return all(a is b for a, b in zip(self.inputs, (inp.s, inp.sdot, inp.R_world_imu,
-                                                        inp.gyro_imu, inp.T_world_base_gt,
-                                                        inp.v_base_gt)))
+    def holds(self, inputs: tuple) -> bool:
+        return all(a is b for a, b in zip(self.inputs, inputs))
 
 
 def _finite(a, shape) -> bool:
@@ -137,6 +153,9 @@ class StateEstimator:
         self._out = None
         self.rejected_count = 0
         self.com_filter = None if config.com_filter is None else LipmComFilter(config.com_filter)
+        self.tilt_dcm = (TiltDcm(config.tilt_dcm) if config.tilt_dcm is not None and config.tilt_dcm.enabled
+                         else None)
+        self.fid_imu = robot.frame_id(icub.IMU)
 
     # initialization delegates to the odometry
     def reset_from_base(self, s, T_world_base: pin.SE3, stance: str) -> None:
@@ -150,6 +169,8 @@ class StateEstimator:
     def _reset_common(self) -> None:
         if self.com_filter is not None:
             self.com_filter.reset()
+        if self.tilt_dcm is not None:
+            self.tilt_dcm.reset()
         self._sdot_f = None
         self._prepared = None
         self._out = None
@@ -174,14 +195,14 @@ class StateEstimator:
                 return '%s rejected: need 6 finite values, got %s' % (
                     name, _describe(getattr(inp, name)))
         oc = self.config.odometry
-        if oc.use_imu_roll_pitch and oc.base_source == 'legged_odometry':
+        if self.config.needs_imu:
             R = inp.R_world_imu
             if R is None or not _finite(R, (3, 3)):
                 return 'IMU orientation rejected: need a finite 3x3 rotation, got %s' % (
                     _describe(R),)
             if np.linalg.norm(np.asarray(R).T @ R - np.eye(3)) > 1e-3:
                 return 'IMU orientation rejected: not a rotation matrix'
-            if oc.use_imu_gyro and not _finite(inp.gyro_imu, (3,)):
+            if oc.use_imu_roll_pitch and oc.use_imu_gyro and not _finite(inp.gyro_imu, (3,)):
                 return 'IMU angular velocity rejected: need 3 finite values, got %s' % (_describe(inp.gyro_imu),)
         if oc.base_source == 'ground_truth':
             if inp.T_world_base_gt is None or inp.v_base_gt is None:
@@ -213,6 +234,14 @@ class StateEstimator:
             return False
         return True
 
+    def _odometry_inputs(self, inp: EstimatorInput) -> tuple:
+        """The input objects the joint-state part depends on: the IMU only when the odometry
+        uses it (the tilt DCM reads it in update(), after prepare())."""
+        o = self.config.odometry
+        imu = o.use_imu_roll_pitch and o.base_source == 'legged_odometry'
+        return (inp.s, inp.sdot, inp.R_world_imu if imu else None, inp.gyro_imu if imu else None,
+                inp.T_world_base_gt, inp.v_base_gt)
+
     def _kinematics(self, inp: EstimatorInput) -> '_Kinematics':
         c = self.config
         sdot = np.asarray(inp.sdot, float)
@@ -221,14 +250,15 @@ class StateEstimator:
             sdot_f = sdot.copy() if sdot_f is None else sdot_f + self._alpha * (sdot - sdot_f)
             sdot = sdot_f.copy()
         odo = self.odometry
-        odo.set_input(np.asarray(inp.s, float), sdot, inp.R_world_imu, inp.T_world_base_gt,
-                      inp.v_base_gt, inp.gyro_imu)
+        key = self._odometry_inputs(inp)
+        odo.set_input(np.asarray(inp.s, float), sdot, key[2], inp.T_world_base_gt,
+                      inp.v_base_gt, key[3])
         odo.advance()
         T_wb = odo.output().T_world_base
         # CoM from the relative kinematics (base at identity), then one rigid transform
         Jcom = pin.jacobianCenterOfMass(self.robot.model, odo.data, odo._q_rel, False).copy()
         return _Kinematics(
-            (inp.s, inp.sdot, inp.R_world_imu, inp.gyro_imu, inp.T_world_base_gt, inp.v_base_gt),
+            key,
             sdot_f, sdot, T_wb, T_wb * odo.T_base(self.fid_ls), T_wb * odo.T_base(self.fid_rs),
             T_wb * odo.T_base(self.fid_l), T_wb * odo.T_base(self.fid_r), Jcom,
             odo.data.com[0].copy())
@@ -239,7 +269,7 @@ class StateEstimator:
             self.rejected_count += 1
             return reason
         kin, self._prepared = self._prepared, None
-        if kin is not None and kin.holds(inp):
+        if kin is not None and kin.holds(self._odometry_inputs(inp)):
             self.prepared_used += 1
         else:
             kin = self._kinematics(inp)
@@ -263,7 +293,14 @@ class StateEstimator:
             p_com = np.array([p_xy[0], p_xy[1], p_com[2]])
             v_com = np.array([v_xy[0], v_xy[1], v_com[2]])
         xi = p_com[:2] + v_com[:2] / self.omega
-        self._out = StateEstimate(base=base, p_world_com=p_com, v_world_com=v_com, xi=xi,
+        xi_step = xi
+        if self.tilt_dcm is not None:
+            R_world_base_imu = np.asarray(inp.R_world_imu, float) @ odo.T_base(self.fid_imu).rotation.T
+            self.tilt_dcm.set_input(R_world_base_imu, base.T_world_base.rotation, p_com,
+                                    base.T_world_stance.translation, base.stance_switches, xi)
+            self.tilt_dcm.advance()
+            xi_step = self.tilt_dcm.output()
+        self._out = StateEstimate(base=base, p_world_com=p_com, v_world_com=v_com, xi=xi, xi_step=xi_step,
                                   zmp=z, T_world_lsole=kin.T_world_lsole,
                                   T_world_rsole=kin.T_world_rsole, sdot_used=kin.sdot)
         return ''

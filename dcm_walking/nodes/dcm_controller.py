@@ -50,8 +50,11 @@ class DcmControllerNode:
         self.pipe = DcmControllerPipeline(pc, self.robot)
         n.set_parameter_validator(self._on_parameters)
         self.com_height = pc.com_height
-        self.use_imu = pc.estimator.odometry.use_imu_roll_pitch
-        self.use_gt = pc.estimator.odometry.base_source == 'ground_truth'
+        self.use_imu = pc.estimator.needs_imu
+        oc = pc.estimator.odometry
+        # the joint-state part can run ahead unless the odometry itself waits for the IMU / truth
+        self.use_gt = oc.base_source == 'ground_truth'
+        self.prepare_ahead = not (oc.use_imu_roll_pitch or self.use_gt)
         required = ['js', 'wl', 'wr'] + (['imu'] if self.use_imu else []) + (['gt'] if self.use_gt else [])
         self.gate = TickGate(tuple(required), self.c['reference_ns'], self.c['lockstep'],
                              self.c['reference_wait_timeout_s'])
@@ -109,7 +112,7 @@ class DcmControllerNode:
             self.throttle.warn(r + '; last valid estimate kept')
             return
         self.gate.put('js', *r)
-        if self.started and not (self.use_imu or self.use_gt):
+        if self.started and self.prepare_ahead:
             # the joint-state part of the estimate while the bridge still sends the wrenches
             with self.timers.stage('kinematics_ahead'):
                 s, sd = r[1]

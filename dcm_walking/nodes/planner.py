@@ -91,7 +91,7 @@ class PlannerNode:
     def _on_measured(self, data):
         try:
             m = decode_reference_cdr(data)
-            xi = m.pos['dcm'][0][:2]
+            xi = m.pos['dcm_step'][0][:2]     # the dcm row, tilt-corrected (tilt_dcm.py)
             forces = m.pos['foot_forces'][0][:2] if 'foot_forces' in m.pos else None
         except (CdrError, KeyError, IndexError):
             self.throttle.warn('/walking/measured: not a measured-state message; ignored', key='measured')

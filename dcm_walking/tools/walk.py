@@ -536,10 +536,10 @@ def last_tick_nodes(configs, t_end: float) -> tuple:
 def imu_readers(configs) -> int:
     """How many nodes of this run read /imu/data (from their configs, node_configs()): the
     recorder if it records it, the planner (heading hold and fall detection: always), the
-    dcm_controller with IMU roll/pitch. The bridge's start barrier waits for all of them (a walk
+    dcm_controller with IMU roll/pitch or the step adjustment's tilt DCM. The bridge's start barrier waits for all of them (a walk
     starting at t = 0 waits for IMU sample 0)."""
     n = 1
-    n += int(configs['dcm_controller']['pipeline'].estimator.odometry.use_imu_roll_pitch)
+    n += int(configs['dcm_controller']['pipeline'].estimator.needs_imu)
     n += int('/imu/data' in configs['recorder'][1])
     return n
 
