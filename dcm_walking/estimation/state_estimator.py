@@ -61,18 +61,15 @@ class StateEstimatorConfig:
         if not (np.isfinite(fc) and 0 < fc < 0.5 / self.dt):
             raise ValueError('joint_velocity_cutoff_hz must be in (0, %g) (Nyquist), got %r'
                              % (0.5 / self.dt, fc))
-        if self.com_filter is not None:
-            if not isinstance(self.com_filter, LipmComFilterConfig):
-                raise ValueError('com_filter must be a LipmComFilterConfig or None')
-            if abs(self.com_filter.dt - self.dt) > 1e-12 or \
-                    abs(self.com_filter.omega - lipm_omega(self.com_height, self.gravity)) > 1e-9:
-                raise ValueError('com_filter.dt / omega differ from the estimator\'s')
-        if self.tilt_dcm is not None:
-            if not isinstance(self.tilt_dcm, TiltDcmConfig):
-                raise ValueError('tilt_dcm must be a TiltDcmConfig or None')
-            if abs(self.tilt_dcm.dt - self.dt) > 1e-12 or \
-                    abs(self.tilt_dcm.omega - lipm_omega(self.com_height, self.gravity)) > 1e-9:
-                raise ValueError('tilt_dcm.dt / omega differ from the estimator\'s')
+        for name, cls in (('com_filter', LipmComFilterConfig), ('tilt_dcm', TiltDcmConfig)):
+            sub = getattr(self, name)       # optional parts on the estimator's period and LIPM
+            if sub is None:
+                continue
+            if not isinstance(sub, cls):
+                raise ValueError('%s must be a %s or None' % (name, cls.__name__))
+            if abs(sub.dt - self.dt) > 1e-12 or \
+                    abs(sub.omega - lipm_omega(self.com_height, self.gravity)) > 1e-9:
+                raise ValueError('%s.dt / omega differ from the estimator\'s' % name)
 
     @property
     def needs_imu(self) -> bool:
