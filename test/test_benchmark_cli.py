@@ -16,6 +16,8 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
     ('timing', ['--repeats', '0'], '--repeats must be in [1, 50]'),
     ('timing', ['--duration', '-1'], '--duration must be > 0'),
     ('timing', ['--speed', 'nan'], '--duration must be > 0 and --speed >= 0'),
+    ('push', ['--params', '/nonexistent/overlay.yaml'], '--params: /nonexistent/overlay.yaml is not a file'),
+    ('table1', ['--params', '/nonexistent/overlay.yaml'], '--params: /nonexistent/overlay.yaml is not a file'),
 ])
 def test_bad_arguments_exit_2_before_any_run(tmp_path, cmd, args, msg):
     p = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'benchmark.py'), cmd,

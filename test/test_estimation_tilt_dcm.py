@@ -15,7 +15,7 @@ P_COM = np.array([0.33, -0.01, 0.52])
 
 
 def make(dead_zone=0.0, tau=0.03, enabled=True):
-    return TiltDcm(TiltDcmConfig(enabled=enabled, dead_zone=dead_zone, rate_time_constant=tau,
+    return TiltDcm(TiltDcmConfig(enabled=enabled, dead_zone=dead_zone, rate_time_constant=tau, min_stance_share=0.8,
                                  dt=DT, omega=OMEGA))
 
 
@@ -89,11 +89,32 @@ def test_a_contact_switch_holds_the_rate_instead_of_differentiating_the_jump():
     assert np.allclose(t.output(), ((D - np.eye(3)) @ (P_COM - P_STANCE - [0, 0.14, 0]))[:2])
 
 
+def test_no_correction_unless_the_stance_sole_carries_the_robot():
+    """A turn about a sole that is not loaded (double support, a bounce, a chattering stance) is
+    not the robot's: no correction, and the rate starts again from 0."""
+    xi = np.array([0.35, 0.0])
+    t = make(dead_zone=0.0, tau=0.0)
+    for k in range(3):
+        R_imu, _ = turned((1, 0, 0), 0.05 + 0.01 * k)
+        t.set_input(R_imu, R_FLAT, P_COM, P_STANCE, 0, xi, 0.9)
+        t.advance()
+    assert np.linalg.norm(t.output() - xi) > 0.03 and np.linalg.norm(t._rate) > 0.1
+    for share in (0.79, 0.5, float('nan')):
+        t.set_input(R_imu, R_FLAT, P_COM, P_STANCE, 0, xi, share)
+        t.advance()
+        assert np.array_equal(t.output(), xi) and np.array_equal(t._rate, np.zeros(2)), share
+    t.set_input(R_imu, R_FLAT, P_COM, P_STANCE, 0, xi, 1.0)
+    t.advance()                     # loaded again: the turn, without a rate from before
+    D = unseen_rotation(R_imu, R_FLAT, 0.0)
+    assert np.allclose(t.output() - xi, ((D - np.eye(3)) @ (P_COM - P_STANCE))[:2])
+
+
 @pytest.mark.parametrize('field,value', [('dead_zone', -0.1), ('dead_zone', 2.0), ('dead_zone', np.nan),
                                          ('rate_time_constant', -1.0), ('dt', 0.0), ('omega', np.inf),
+                                         ('min_stance_share', 0.3), ('min_stance_share', 1.5),
                                          ('enabled', 1)])
 def test_bad_configs_are_refused_naming_the_field(field, value):
-    kw = dict(enabled=True, dead_zone=0.01, rate_time_constant=0.03, dt=DT, omega=OMEGA)
+    kw = dict(enabled=True, dead_zone=0.01, rate_time_constant=0.03, min_stance_share=0.8, dt=DT, omega=OMEGA)
     kw[field] = value
     with pytest.raises(ValueError, match=field.split('_')[0]):
         TiltDcmConfig(**kw)

@@ -94,6 +94,7 @@ def pipeline_config(P, lockstep: bool) -> PipelineConfig:
         tilt_dcm=TiltDcmConfig(enabled=P.bool('estimation.step_dcm_tilt.enabled'),
                                dead_zone=P.float('estimation.step_dcm_tilt.dead_zone'),
                                rate_time_constant=P.float('estimation.step_dcm_tilt.rate_time_constant'),
+                               min_stance_share=P.float('estimation.step_dcm_tilt.min_stance_share'),
                                dt=dt, omega=lipm_omega(h, g)), **common)
     return PipelineConfig(dcm_controller=P.choice('controller', ('instantaneous', 'predictive')),
                            instantaneous=inst, mpc=mpc, zmp_com=zc, estimator=est,

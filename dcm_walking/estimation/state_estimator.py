@@ -293,8 +293,11 @@ class StateEstimator:
         xi_step = xi
         if self.tilt_dcm is not None:
             R_world_base_imu = np.asarray(inp.R_world_imu, float) @ odo.T_base(self.fid_imu).rotation.T
+            fz = {'left': max(z.fz_left, 0.0), 'right': max(z.fz_right, 0.0)}
+            total = fz['left'] + fz['right']
+            share = fz[base.stance] / total if total > 0 else 0.0
             self.tilt_dcm.set_input(R_world_base_imu, base.T_world_base.rotation, p_com,
-                                    base.T_world_stance.translation, base.stance_switches, xi)
+                                    base.T_world_stance.translation, base.stance_switches, xi, share)
             self.tilt_dcm.advance()
             xi_step = self.tilt_dcm.output()
         self._out = StateEstimate(base=base, p_world_com=p_com, v_world_com=v_com, xi=xi, xi_step=xi_step,

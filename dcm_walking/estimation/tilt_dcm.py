@@ -20,6 +20,10 @@ a first-order low-pass (rate_time_constant) of dc's finite difference. Turning a
 origin rather than the edge the sole rests on changes dc by (I - D) e, e the origin-to-edge
 offset (<= 4.5 cm): under 0.1 mm horizontally for 10 deg. At a contact switch dc jumps (new
 stance sole, re-flattened base): its rate is held over that tick instead of differentiated.
+The turn is about the odometry's stance sole, so it holds only while that sole carries the robot:
+below min_stance_share of the total normal force (double support, a bounce, a stance that
+chatters between the feet at a landing) there is no correction (measured: a landing whose stance
+switched on 4 ticks of 5 gave 10-36 cm of correction from the swing foot's tilt in the air).
 """
 from __future__ import annotations
 
@@ -32,10 +36,11 @@ import pinocchio as pin
 @dataclass(frozen=True)
 class TiltDcmConfig:
     """Suggested: enabled False (True with the step adjustment), dead_zone 0.0175 (1 deg),
-    rate_time_constant 0.03."""
+    rate_time_constant 0.1, min_stance_share 0.8."""
     enabled: bool               #: correct the step adjustment's DCM for the unseen tilt
     dead_zone: float            #: [rad] tilt disagreement left uncorrected (walking noise: p99 ~2 deg pitch)
     rate_time_constant: float   #: [s] low-pass of the correction's rate (0: the raw difference)
+    min_stance_share: float     #: share of the total normal force on the stance sole for a correction
     dt: float                   #: [s] control period
     omega: float                #: [1/s] LIPM frequency of the DCM
 
@@ -46,6 +51,9 @@ class TiltDcmConfig:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError('step_dcm_tilt.%s must be finite and >= 0, got %r' % (name, v))
+        if not (np.isfinite(self.min_stance_share) and 0.5 <= self.min_stance_share <= 1.0):
+            raise ValueError('step_dcm_tilt.min_stance_share must be in [0.5, 1], got %r'
+                             % (self.min_stance_share,))
         if self.dead_zone >= np.pi / 2:
             raise ValueError('step_dcm_tilt.dead_zone must be below pi/2 rad, got %r' % (self.dead_zone,))
         for name in ('dt', 'omega'):
@@ -74,7 +82,8 @@ def unseen_rotation(R_world_base_imu, R_world_base_flat, dead_zone: float) -> np
 
 class TiltDcm:
     """Per tick: set_input(R_world_base_imu, R_world_base_flat, p_world_com, p_world_stance,
-    stance_switches, xi); advance(); output() -> xi_step (2,). Disabled: xi_step = xi."""
+    stance_switches, xi, stance_share); advance(); output() -> xi_step (2,). Disabled, or the
+    stance sole carrying less than min_stance_share of the normal force: xi_step = xi."""
 
     def __init__(self, config: TiltDcmConfig):
         self.config = config
@@ -88,17 +97,20 @@ class TiltDcm:
         self.correction = np.zeros(2)   #: xi_step - xi of the last tick [m]
 
     def set_input(self, R_world_base_imu, R_world_base_flat, p_world_com, p_world_stance,
-                  stance_switches: int, xi) -> None:
+                  stance_switches: int, xi, stance_share: float = 1.0) -> None:
+        """stance_share: the stance sole's normal force over both soles' (1 in single support)."""
         self._inp = (R_world_base_imu, R_world_base_flat, np.asarray(p_world_com, float),
                      np.asarray(p_world_stance, float), int(stance_switches),
-                     np.asarray(xi, float))
+                     np.asarray(xi, float), float(stance_share))
 
     def advance(self) -> bool:
         if self._inp is None:
             raise RuntimeError('TiltDcm.advance() before set_input()')
-        R_imu, R_flat, p_com, p_stance, switches, xi = self._inp
+        R_imu, R_flat, p_com, p_stance, switches, xi, share = self._inp
         c = self.config
-        if not c.enabled:
+        if not c.enabled or not share >= c.min_stance_share:    # (a NaN share: no correction)
+            self._last, self._rate = None, np.zeros(2)
+            self.correction = np.zeros(2)
             self._out = xi.copy()
             return True
         D = unseen_rotation(R_imu, R_flat, c.dead_zone)

@@ -103,7 +103,7 @@ def _walk(arch, a, out, name, scenario_events, duration, extra_params) -> dict:
     with open(scen, 'w') as f:
         json.dump({'name': name, 'duration': duration, 'events': scenario_events}, f)   # JSON is YAML
     args = ['--controller', controller, '--mode', mode, '--scenario', scen, '--seed', str(a.seed)]
-    params = list(a.params) + list(extra_params)
+    params = list(extra_params) + list(a.params)    # the user's files last: they override the profile
     if params:
         args += ['--params'] + params
     if a.sensors:
@@ -143,9 +143,13 @@ def push(a) -> int:
             extra = [sa_file] if sa == 'on' else []
             tag = '%s_sa%s' % (arch.replace('/', '_'), sa)
             base = _walk(arch, a, out, tag + '_baseline', walk_ev, a.after + 2.0 + a.observe, extra)
-            report.log('%s step adjustment %s: baseline %s' % (arch, sa, 'fell' if base['fell'] else 'ok'))
-            if base['fell'] or base['exit']:
-                res['rows'].append({'architecture': arch, 'step_adjustment': sa, 'error': 'the walk without a push fell'})
+            why = ('walk.py exited %d: %s' % (base['exit'], base['error']) if base['exit']
+                   else 'fell' if base['fell'] else None)
+            report.log('%s step adjustment %s: baseline %s' % (arch, sa, why or 'ok'))
+            if why:
+                res['rows'].append({'architecture': arch, 'step_adjustment': sa,
+                                    'error': 'the walk without a push ' + ('did not run (%s)' % why
+                                                                             if base['exit'] else 'fell')})
                 report.save_json(out, 'push.json', res)
                 continue
             phases, foot = baseline_phases(base['run_dir'], a.after)

@@ -351,7 +351,8 @@ def _f(v, fmt='%.3f'):
 def add_common(ap):
     ap.add_argument('--sensors', choices=('ideal', 'realistic'), default=None,
                     help='sensor profile (default: the params file, realistic)')
-    ap.add_argument('--params', nargs='+', default=[], metavar='FILE', help='extra parameter files')
+    ap.add_argument('--params', nargs='+', default=[], metavar='FILE',
+                    help='extra parameter files, applied last (push: after params/step_adjustment.yaml)')
     ap.add_argument('--out', default=None, metavar='DIR', help='output folder')
 
 
@@ -402,6 +403,9 @@ def main(argv=None) -> int:
     tm.add_argument('--repeats', type=int, default=1,
                     help='runs per architecture and mode, interleaved; the tables give medians (default 1)')
     a = ap.parse_args(argv)
+    for f in getattr(a, 'params', None) or []:     # before any run: each trial would fail on it
+        if not os.path.isfile(f):
+            ap.error('--params: %s is not a file' % f)
     if a.out is None:
         a.out = os.path.join('runs', 'benchmark_%s_%s' % (a.cmd, datetime.datetime.now().strftime('%Y%m%d-%H%M%S')))
     if a.cmd == 'table1':
