@@ -398,11 +398,13 @@ dcm_controller:
                                     # invisible to the flat-sole odometry (true roll 6.8 deg, estimate 2.0); the balance loop
                                     # keeps the flat estimate it is tuned on (the IMU in the odometry lost 18 of 24 push cells)
         enabled: false              # needs the IMU (the dcm_controller then subscribes /imu/data); params/step_adjustment.yaml
-                                    # turns it on: 26 of 36 push cells at 60 / 80 / 80 N against 24 (docs/results.md#pushes)
+                                    # turns it on: push cells at 60 / 80 / 80 N, seeds 0 / 1: 27 / 22 of 36 against 24 / 19
+                                    # without (fb86e52; docs/results.md#pushes)
         dead_zone: 0.0175           # [rad] tilt disagreement left out (1 deg; walking at 0.3 m/s: std 0.3 deg roll, 0.45 pitch,
-                                    # p99 0.8 / 2.0). Probes: 0.5 deg 26 cells, 1 deg 26, 2 deg 25
+                                    # p99 0.8 / 2.0). Probes (seed 0, on a patch): 0.5 deg 26 cells, 1 deg 26, 2 deg 25
         rate_time_constant: 0.1     # [s] low-pass of the correction's rate (its CoM velocity / omega is added). Probes
-                                    # (1 deg): 0.03 s 26 cells, 0.1 s 28, no rate term 25
-        min_stance_share: 0.8       # no correction unless the odometry's stance sole carries this share of the normal force:
-                                    # the turn is about that sole (a stance chattering between the feet at a bouncing
-                                    # landing gave 10-36 cm of correction from the swing foot's tilt in the air)
+                                    # (seed 0, on a patch): 0.03 s 26 cells, 0.1 s 28, no rate term 25
+        min_stance_share: 0.5       # no correction unless the odometry's stance sole carries at least this share of the
+                                    # feet's normal force (the turn is about that sole; a stance chattering between the feet at
+                                    # a bouncing landing gave 10-36 cm of correction from the swing foot's tilt in the air).
+                                    # Seed 0: 0.5 27 cells, 0.8 23, no gate 25

@@ -2,8 +2,8 @@
 # The planner checks the measured DCM at every reference tick (0.1 s) in a swing and moves the
 # landing when the predicted end-of-step DCM error is above the deadband; between replans it sends
 # the moved plan, or 'unchanged'. The reference period is shared (/**): the planner and its consumers use the same.
-# For pushes while walking straight (benchmark.py push: 24 of 36 cells at 60 N lateral / 80 N on 771f01f,
-# with early touchdown, below; 23 without it on 31679ed, 11 with step adjustment off).
+# For pushes while walking straight (benchmark.py push --at-forces 60 80 80 on fb86e52: 27 of 36 cells at
+# 60 N lateral / 80 N, seed 0, 22 seed 1; 24 / 19 without the tilt DCM below; 11 with step adjustment off).
 # Not for changing goals alone: with it 6 of 8 random goal timelines fell (seeds 0 1, four architectures;
 # 0 of 8 with the 6 cm deadband of before, which never acted in them); docs/limitations.md. For goal
 # changes add params/step_adjustment_goals.yaml (24 of 24 timelines walked, 15 of 36 push cells).
@@ -23,6 +23,6 @@ dcm_controller:
   ros__parameters:
     estimation:
       # the step adjustment's DCM sees the stance sole's tilt (estimation/tilt_dcm.py): a push that rolls the
-      # robot onto a sole edge moves the landing; 26 of 36 push cells against 24 without (docs/results.md#pushes)
+      # robot onto a sole edge moves the landing; push cells, seeds 0 / 1: 27 / 22 of 36, 24 / 19 without (results.md#pushes)
       step_dcm_tilt:
         enabled: true

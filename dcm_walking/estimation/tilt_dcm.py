@@ -1,5 +1,6 @@
 """The DCM the step adjustment sees: the estimated DCM, corrected for the stance sole's tilt that
-the legged odometry cannot see (our addition; docs/design.md 'The step adjustment's DCM').
+the legged odometry cannot see (our addition; docs/design.md 'The step adjustment's DCM: the
+stance sole's tilt').
 
 The legged odometry (legged_odometry.py) holds the stance sole flat on the floor. When a push
 turns the robot onto one edge of that sole, the whole robot rotates about the edge while every
@@ -36,7 +37,7 @@ import pinocchio as pin
 @dataclass(frozen=True)
 class TiltDcmConfig:
     """Suggested: enabled False (True with the step adjustment), dead_zone 0.0175 (1 deg),
-    rate_time_constant 0.1, min_stance_share 0.8."""
+    rate_time_constant 0.1, min_stance_share 0.5."""
     enabled: bool               #: correct the step adjustment's DCM for the unseen tilt
     dead_zone: float            #: [rad] tilt disagreement left uncorrected (walking noise: p99 ~2 deg pitch)
     rate_time_constant: float   #: [s] low-pass of the correction's rate (0: the raw difference)
