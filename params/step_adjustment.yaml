@@ -6,7 +6,7 @@
 # 60 N lateral / 80 N, seed 0, 22 seed 1; 24 / 19 without the tilt DCM below; 11 with step adjustment off).
 # Not for changing goals alone: with it 6 of 8 random goal timelines fell (seeds 0 1, four architectures;
 # 0 of 8 with the 6 cm deadband of before, which never acted in them); docs/limitations.md. For goal
-# changes add params/step_adjustment_goals.yaml (24 of 24 timelines walked, 15 of 36 push cells).
+# changes add params/step_adjustment_goals.yaml (24 of 24 timelines walked, 23 / 19 of 36 push cells).
 /**:
   ros__parameters:
     reference_period: 0.1
