@@ -168,17 +168,6 @@ def test_summary_and_analyze(walk_runs, analyses):
         assert os.path.getsize(os.path.join(out, png)) > 1000, png
 
 
-def _close(x, y, rel=1e-12) -> bool:
-    """x == y, floats to rel (relative, 1e-300 absolute), in nested dicts and lists."""
-    if isinstance(x, dict) and isinstance(y, dict):
-        return x.keys() == y.keys() and all(_close(x[k], y[k], rel) for k in x)
-    if isinstance(x, list) and isinstance(y, list):
-        return len(x) == len(y) and all(_close(u, v, rel) for u, v in zip(x, y))
-    if isinstance(x, float) and isinstance(y, float):
-        return x == y or abs(x - y) <= rel * max(abs(x), abs(y), 1e-300)
-    return x == y
-
-
 def test_two_identical_lockstep_runs_give_identical_metrics(walk_runs, analyses):
     texts = []
     for w in walk_runs:
@@ -187,12 +176,9 @@ def test_two_identical_lockstep_runs_give_identical_metrics(walk_runs, analyses)
         with open(os.path.join(out, 'metrics.json')) as f:
             texts.append(f.read())
     a, b = (json.loads(t) for t in texts)
-    # Known defect (docs/limitations.md): about 1 run in 5 on 2026-12-25 the planner's heading
-    # reference differed by ~1e-16 rad (the IMU samples it had taken in when a replan ran depend on
-    # timing), and the metrics in their last digits (0.39884020003097775 against ...986 m). The
-    # numbers must agree to 1e-12 relative; any larger divergence fails.
-    assert _close(0.39884020003097775, 0.39884020003097986) and not _close(0.3988402, 0.3988402 + 1e-9)
-    diff = {k: (a.get(k), b.get(k)) for k in set(a) | set(b) if not _close(a.get(k), b.get(k))}
+    # exactly: the planner's heading hold once took in whatever IMU samples had arrived when a
+    # replan ran, and about one run in five differed in the last digits (planner_tick._take_headings)
+    diff = {k: (a.get(k), b.get(k)) for k in set(a) | set(b) if a.get(k) != b.get(k)}
     assert not diff, 'metrics.json differs between two identical lockstep runs: %s' % diff
     assert a['distance_m'] > 0.1 and a['fell'] is False     # a real walk, not an empty bag
     # the background-job run stopped its nodes as cleanly (SIGINT, not SIGKILL after 1.5 s)

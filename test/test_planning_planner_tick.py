@@ -258,3 +258,39 @@ def test_a_swing_foot_loaded_early_lands_at_the_next_reference_tick():
     assert any(h.foot == held.foot and h.lift_off_time == held.lift_off_time and h.impact_time == held.impact_time
                for h in tick.planner.footsteps())             # the swing loaded throughout: as planned
     assert ('early_touchdowns', '1') in tick.diag_pairs()
+
+
+class SwayingImu(FlatImu):
+    """The heading is the sample's q_z (a stand-in: these tests only need a heading that varies)."""
+
+    def heading(self, q):
+        return q[2]
+
+
+def _walk_with_imu_ahead(ahead):
+    """10 s at 0.3 m/s with a swaying heading; the IMU samples of the next `ahead` ticks arrive
+    before each /joint_states (as when the bridge's IMU runs ahead of the planner's reader)."""
+    tick, sink, _ = make(heading=True)
+    tick.imu_heading = SwayingImu()
+    tick.queue_velocity(0, 0.3, 0.0, 0.0)
+    q = lambda k: (0.0, 0.0, 0.04 * np.sin(0.9 * k * 0.01) + 0.01, 1.0)
+    sent = 0
+    for k in range(0, 1001):
+        while sent <= min(k + ahead, 1000):
+            tick.imu(10 * MS * sent, q(sent))
+            sent += 1
+        tick.tick(10 * MS * k)
+    return sink, tick
+
+
+def test_a_replan_takes_in_exactly_the_imu_samples_up_to_its_stamp():
+    """The same samples, in time and ahead of the ticks, give bit-identical references (the
+    lockstep determinism defect of a9cac89: the heading hold took in whatever had arrived)."""
+    a, ta = _walk_with_imu_ahead(0)
+    b, tb = _walk_with_imu_ahead(7)
+    assert [r[0] for r in a.replans] == [r[0] for r in b.replans] and len(a.replans) == 21
+    assert max(abs(ta.heading.last_correction), abs(tb.heading.last_correction)) > 1e-3  # it acts
+    for (_, sa, fa), (_, sb, fb) in zip(a.replans, b.replans):
+        for name, va in vars(sa).items():
+            assert np.array_equal(np.asarray(va), np.asarray(getattr(sb, name))), name
+    assert tb.headings == []        # the last replan took in every sample

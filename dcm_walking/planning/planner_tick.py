@@ -34,6 +34,7 @@ from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
 from dcm_walking.planning.walking_state import Goal, WalkingStateTracker, check_goal_pose
 
 NS = 1_000_000_000
+MAX_HELD_HEADINGS = 10_000   #: IMU headings held for the next reference tick, at most
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,7 @@ class PlannerTick:
         self.tracker = WalkingStateTracker(config.prepare_duration)
         self.tracker.set_goal(Goal('velocity', self.goal, 0.0))
         self.imu_ns = -1               # stamp of the last IMU sample taken in
+        self.headings: List[Tuple[int, float]] = []   # (t_ns, heading) not yet in the heading hold
         self.meas_ns, self.error = -1, None   # last /walking/measured stamp, filtered DCM error
         self.adjustments = 0
         self.last_shift = None
@@ -131,7 +133,13 @@ class PlannerTick:
         self.imu_ns = t_ns
         try:
             if self.c.heading_enabled:
-                self.heading.add_measurement(t_ns / NS, self.imu_heading.heading(q_xyzw))
+                # held back until the reference tick they precede (_take_headings)
+                psi = float(self.imu_heading.heading(q_xyzw))
+                if not np.isfinite(psi):
+                    raise ValueError('non-finite heading')
+                self.headings.append((t_ns, psi))
+                if len(self.headings) > MAX_HELD_HEADINGS:    # no reference ticks (no /joint_states)
+                    self.heading.add_measurement(*self._as_s(self.headings.pop(0)))
             if self.tracker.fallen_at is None and self.imu_heading.tilt(q_xyzw) > self.c.fall_tilt:
                 self.tracker.set_fallen(t_ns / NS)
                 self.sink.warn('fallen: the pelvis is tilted more than %.2f rad (t=%.3f s)'
@@ -243,9 +251,22 @@ class PlannerTick:
             self.goal, self.pose_goal = applied, None
             self.tracker.set_goal(Goal('velocity', applied, t))
 
+    @staticmethod
+    def _as_s(sample):
+        return sample[0] / NS, sample[1]
+
+    def _take_headings(self, t_ns: int) -> None:
+        """The heading hold takes in exactly the IMU samples stamped up to t_ns, however many
+        later ones have arrived by the time the reference tick t_ns runs (which depends on message
+        timing: e.g. a tick waiting for its measured DCM while the IMU runs ahead). Feeding them on
+        arrival made the lockstep replans differ in their last digits, about one run in five."""
+        while self.headings and self.headings[0][0] <= t_ns:
+            self.heading.add_measurement(*self._as_s(self.headings.pop(0)))
+
     def _reference_tick(self, t_ns: int) -> None:
         """A replan at replan ticks, else a new reference if step adjustment moved the plan, else
         'unchanged' (the consumers keep theirs)."""
+        self._take_headings(t_ns)
         adjusted = self._touch_down(t_ns) or self._adjust(t_ns)
         if t_ns % self.c.replan_ns == 0:
             self._replan(t_ns)
