@@ -20,11 +20,12 @@
     reference_period: 0.5           # [s] the planner sends a reference (or 'unchanged') every this; the consumers
                                     # wait for it. Divides planner.replan_period; below it only with step adjustment
                                     # (params/step_adjustment.yaml: 0.1)
-    startup_wait_diagnostics_subscribers: 1  # /diagnostics readers (the recorder) each node's writer waits for
+    startup_wait_diagnostics_subscribers: 0  # /diagnostics readers (the recorder) each node's writer waits for
                                     # before its first status (sim_bridge: in its start barrier), so that tick 0's
                                     # status is in the bag: a reader that matched a writer does not mean the writer
-                                    # matched the reader. walk.py sets it from the contract; 0: no wait (a node
-                                    # started without the recorder)
+                                    # matched the reader. walk.py sets it from the contract (1, the recorder); 0: no
+                                    # wait, for a node started by hand without a recorder (with 1 its first tick
+                                    # would block startup_timeout_s)
     prepare_duration: 0.5           # [s] min-jerk move to the walking posture before walking (wbc); /walking/state
                                     # is 'preparing' before this (planner)
     posture:                        # standing posture: the bridge's initial state, the wbc's walking posture,

@@ -8,11 +8,13 @@
   within 5 cm / 0.05 rad, and by the simulator's ground truth (the odometry drifts: the feet slip
   when turning, which legged odometry cannot see) within 15 cm / 0.05 rad (8 cm before the
   softer leg servos of b10dc88);
+- the walk, stopped by SIGTERM once standing, exits 143 with a finalized bag and its summary;
 - /walking/state is transient-local: a subscriber that joins late gets the current state.
 """
 import json
 import math
 import os
+import signal
 import subprocess
 import time
 
@@ -80,6 +82,10 @@ def test_goal_pose_reached_and_malformed_ones_refused(tmp_path):
         send = subprocess.run([PY, SEND_GOAL, '--domain', str(domain), '--pose', '1.5', '0.5', '1.5708',
                                '--wait', '--wait-timeout', '150'], env=env, capture_output=True, text=True,
                               timeout=200)
+        # reached and standing: stop the walk (SIGTERM: graph stopped, bag finalized, exit 143)
+        # rather than stand out the rest of the 80 s scenario (~20 s of wall time)
+        time.sleep(1.0)
+        walk.send_signal(signal.SIGTERM)
         rest, _ = walk.communicate(timeout=500)
     finally:
         if walk.poll() is None:
@@ -91,13 +97,13 @@ def test_goal_pose_reached_and_malformed_ones_refused(tmp_path):
     print(send.stdout)
     assert 'goal accepted' in send.stdout and 'standing at' in send.stdout, send.stdout
     assert 'final pose error (odometry, mid feet)' in send.stdout, send.stdout
-    assert walk.returncode == 0, rest[-3000:]
+    assert walk.returncode == 143, rest[-3000:]
     log = open(os.path.join(str(tmp_path), 'run', 'logs', 'planner.log')).read()
     assert '/walking/goal_pose refused: quaternion norm 2.0000, not a unit quaternion' in log, log[-3000:]
     assert "/walking/goal_pose refused: frame 'map', expected 'odom'" in log, log[-3000:]
     with open(os.path.join(str(tmp_path), 'run', 'summary.json')) as f:
         s = json.load(f)
-    assert s['status'] == 'ok' and s['fell'] is False, s
+    assert s['status'] == 'interrupted' and s['fell'] is False and s['truncated'] is False, s
     (g,) = s['goal_poses']
     print('goal pose error: odometry %.3f m %.4f rad, ground truth %.3f m %.4f rad'
           % (g['odometry_position_error_m'], g['odometry_heading_error_rad'], g['position_error_m'],

@@ -44,7 +44,9 @@ def _goal(t_ns, vx):
 def node():
     with ros_domain(ros.pick_domain_id(), 'planner_node_test') as r:
         r.shutdown()
-        r.init(['planner_node_test', '--ros-args', '--params-file', PARAMS])
+        # no recorder here: the first /diagnostics must not wait for its reader (60 s per test)
+        r.init(['planner_node_test', '--ros-args', '--params-file', PARAMS,
+                '-p', 'startup_wait_diagnostics_subscribers:=0'])
         p = planner_mod.PlannerNode()
         published, warnings = [], []
         p.p_ref.publish = lambda data: published.append(decode_reference_cdr(data).t0_ns)
