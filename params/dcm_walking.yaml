@@ -177,6 +177,10 @@ planner:
                                     # above this lands where it is, at once, and the plan goes on from there (every
                                     # later step earlier by the time saved); 0: off, the paper's fixed timing
       touchdown_margin: 0.05        # [s] ... only further than this from the swing's lift-off and its planned impact
+      touchdown_at_measured: false  # true: the landed footprint is the swing sole's measured pose relative to the stance
+                                    # sole (joint kinematics) put on the plan's stance footprint; false: the swing
+                                    # reference's pose at the reference tick (up to reference_period after the contact,
+                                    # so a foot loaded short of its reference is dragged on to it)
       max_time_cut: 0.0             # [s] step timing (SA-3): when the step limits clip the landing, its impact may come up
                                     # to this much earlier (a shorter step lets the DCM error grow less); 0: the planned timing
       time_cut_cost: 0.05           # [m/s] ... a cut of c only if it leaves at least this x c less DCM error unstepped

@@ -294,3 +294,49 @@ def test_a_replan_takes_in_exactly_the_imu_samples_up_to_its_stamp():
         for name, va in vars(sa).items():
             assert np.array_equal(np.asarray(va), np.asarray(getattr(sb, name))), name
     assert tb.headings == []        # the last replan took in every sample
+
+
+def test_touchdown_at_measured_lands_the_foot_where_the_kinematics_put_it_beside_the_stance():
+    """touchdown_at_measured: the landed footprint is the swing sole's measured pose relative to
+    the stance sole's, on the plan's stance footprint, whatever the odometry's drift (here the
+    measured soles are the plan's turned by 0.2 rad and moved by (0.3, -0.2) m); the swing foot,
+    loaded 3 cm short of its reference and 1 deg turned, lands there, not at the reference."""
+    from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
+    sa = StepAdjustmentConfig(True, deadband=1.0, min_remaining_swing=0.1, max_forward=0.3,
+                              max_backward=0.2, min_width=0.12, max_width=0.3,
+                              touchdown_force=60.0, touchdown_margin=0.05, touchdown_at_measured=True)
+    tick, sink, _ = make(heading=False, reference_ns=50 * MS, step_adjustment=sa)
+    tick.queue_velocity(0, 0.3, 0.0, 0.0)
+    a, off = 0.2, np.array([0.3, -0.2])
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    drift = lambda p, yaw: tuple(R @ np.asarray(p)[:2] + off) + (yaw + a,)
+    swing, wanted = None, None
+    for k in range(0, 401):
+        t = 10 * MS * k
+        tick.tick(t)
+        s = t / 1e9
+        st = tick.planner.state_at(s)
+        soles = {'left': (st.p_world_lsole, st.yaw_world_lsole), 'right': (st.p_world_rsole, st.yaw_world_rsole)}
+        f = tick.planner.swing_at(s + 0.01)
+        forces = [300.0, 300.0]
+        if f is not None:
+            side = 0 if f.foot == 'left' else 1
+            forces[side] = 40.0
+            if swing is None and s >= 2.0 and s + 0.01 - f.lift_off_time >= 0.12:
+                swing = f
+            if swing is not None and f.lift_off_time == swing.lift_off_time:
+                forces[side] = 80.0
+                stance = 'right' if f.foot == 'left' else 'left'
+                ys = soles[stance][1]
+                p, yaw = soles[f.foot]
+                p = np.asarray(p)[:2] - 0.03 * np.array([np.cos(ys), np.sin(ys)])   # short of its reference
+                soles[f.foot] = (p, yaw + 0.0175)
+                wanted = (p[0], p[1], yaw + 0.0175)
+        tick.measured(t, st.xi_ref[:2], forces, {k: drift(*v) for k, v in soles.items()})
+        if tick.touchdowns:
+            break
+    assert tick.touchdowns == 1
+    g = next(g for g in tick.planner.footsteps()
+             if g.foot == swing.foot and g.lift_off_time == swing.lift_off_time)
+    assert swing.impact_time - g.impact_time > 0.05                 # landed early ...
+    assert np.allclose((g.x, g.y, g.yaw), wanted, atol=1e-9), ((g.x, g.y, g.yaw), wanted)  # ... where measured

@@ -33,6 +33,7 @@ from dcm_walking.planning import WalkingPlanner
 from dcm_walking.planning.heading import HeadingFeedback
 from dcm_walking.planning.planner_tick import PlannerTick
 from dcm_walking.planning.walking_planner import InitialState, SolePose
+from dcm_walking.planning.geometry import quat_xyzw_to_yaw
 from dcm_walking.robot.icub import IcubModel
 from dcm_walking.ros import Node, spin
 from dcm_walking.timing import StageTimers
@@ -93,10 +94,12 @@ class PlannerNode:
             m = decode_reference_cdr(data)
             xi = m.pos['dcm_step'][0][:2]     # the dcm row, tilt-corrected (tilt_dcm.py)
             forces = m.pos['foot_forces'][0][:2] if 'foot_forces' in m.pos else None
+            soles = {side: (m.pos[n][0][0], m.pos[n][0][1], float(quat_xyzw_to_yaw(m.quat[n][:1])[0]))
+                     for side, n in (('left', 'l_sole'), ('right', 'r_sole'))}
         except (CdrError, KeyError, IndexError):
             self.throttle.warn('/walking/measured: not a measured-state message; ignored', key='measured')
             return
-        self.tick.measured(m.t0_ns, xi, forces)
+        self.tick.measured(m.t0_ns, xi, forces, soles)
 
     def _stamped(self, topic, raw, n):
         """(stamp, the first n doubles) of a raw message, or None with a warning (another

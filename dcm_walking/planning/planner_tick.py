@@ -83,6 +83,7 @@ class PlannerTick:
         self.adjustments = 0
         self.last_shift = None
         self.forces = None             # the feet's measured normal forces {'left', 'right'} [N]
+        self.soles = None              # the soles' estimated poses {'left', 'right'}: (x, y, yaw)
         self.touchdowns = 0            # early touchdowns (StepAdjustmentConfig.touchdown_force)
         self.airborne = None           # (foot, lift-off) of the last swing measured off the ground
         self.last_touchdown = None     # (t, how much earlier than planned) [s]
@@ -149,13 +150,19 @@ class PlannerTick:
             self.sink.warn('/imu/data: %s; sample skipped (heading held)' % e, 'imu')
         self._run_deferred()
 
-    def measured(self, t_ns: int, xi_xy, foot_forces=None) -> None:
+    def measured(self, t_ns: int, xi_xy, foot_forces=None, soles=None) -> None:
         """The measured DCM (x, y) of tick t_ns (/walking/measured), for step adjustment: its
         error to the plan, low-passed (filter_time_constant); foot_forces (left, right) [N], the
-        feet's measured normal forces, for early touchdown (None: not measured)."""
+        feet's measured normal forces, for early touchdown (None: not measured); soles
+        {'left': (x, y, yaw), 'right': ...}, the soles' estimated poses, for touchdown_at_measured."""
         if t_ns <= self.meas_ns or not all(np.isfinite(xi_xy)):
             return
         self.forces = None
+        self.soles = None
+        if (self.sa is not None and self.sa.touchdown_at_measured and soles is not None
+                and all(np.all(np.isfinite(soles.get(k, (np.nan,)))) and len(soles[k]) == 3
+                        for k in ('left', 'right'))):
+            self.soles = {k: tuple(float(v) for v in soles[k]) for k in ('left', 'right')}
         if (self.sa is not None and self.sa.touchdown_force > 0.0 and foot_forces is not None
                 and len(foot_forces) == 2 and all(np.isfinite(foot_forces))):
             self.forces = {'left': float(foot_forces[0]), 'right': float(foot_forces[1])}
@@ -291,12 +298,29 @@ class PlannerTick:
                 or min(t - f.lift_off_time, f.impact_time - t) <= sa.touchdown_margin):
             return False
         with self.timers.stage('step_adjustment'):
-            landed = self.planner.touch_down(t)
+            landed = self.planner.touch_down(t, self._measured_landing(f.foot, t))
         if landed is None:
             return False
         self.touchdowns += 1       # (the DCM error stands: the plan before t is unchanged)
         self.last_touchdown = (t, f.impact_time - t)
         return True
+
+    def _measured_landing(self, foot: str, t: float):
+        """touchdown_at_measured: the swing sole's measured pose relative to the stance sole's
+        (the joint kinematics: no odometry drift) put on the plan's stance footprint, (x, y, yaw) in
+        the plan's frame; None (the reference's pose) without it or without soles."""
+        if self.soles is None:
+            return None
+        stance = 'right' if foot == 'left' else 'left'
+        g = [h for h in self.planner.footsteps() if h.foot == stance and h.impact_time <= t]
+        if not g:
+            return None
+        (xs, ys, ws), (xw, yw, ww) = self.soles[stance], self.soles[foot]
+        d = g[-1].yaw - ws
+        c, s = np.cos(d), np.sin(d)
+        dx, dy = xw - xs, yw - ys
+        return (g[-1].x + c * dx - s * dy, g[-1].y + s * dx + c * dy,
+                g[-1].yaw + float(np.arctan2(np.sin(ww - ws), np.cos(ww - ws))))
 
     def _adjust(self, t_ns: int) -> bool:
         """Step adjustment from the last measured DCM (planning/step_adjustment.py)."""

@@ -75,16 +75,22 @@ class StepAdjustmentConfig:
     #: (WalkingPlanner.touch_down); 0: off
     touchdown_margin: float = 0.05  #: [s] ... only further than this from the swing's lift-off and
     #: from its planned impact
+    touchdown_at_measured: bool = False  #: the landed footprint is the swing sole's measured pose
+    #: relative to the stance sole (joint kinematics), put on the plan's stance footprint; False:
+    #: the swing reference's pose at the reference tick (up to reference_period after the contact:
+    #: a foot loaded short of its reference is then dragged on to it)
     max_time_cut: float = 0.0   #: [s] step timing (SA-3): the impact may come up to this much earlier
     #: when the step limits clip the landing; 0: the planned timing
     time_cut_cost: float = 0.0  #: [m/s] ... a cut of c is taken only if it absorbs more than
     #: time_cut_cost x c more of the error than the landing alone
 
     def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            raise ValueError("StepAdjustmentConfig.enabled must be true or false")
+        for name in ("enabled", "touchdown_at_measured"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"StepAdjustmentConfig.{name} must be true or false")
         for f in fields(self):
-            if f.name == "enabled" or (f.name == "forward_deadband" and self.forward_deadband is None):
+            if f.name in ("enabled", "touchdown_at_measured") or (
+                    f.name == "forward_deadband" and self.forward_deadband is None):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:

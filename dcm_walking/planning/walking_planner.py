@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -376,21 +376,24 @@ class WalkingPlanner:
         self.last_cut = cut
         return shift
 
-    def touch_down(self, t: float) -> Optional[Footstep]:
+    def touch_down(self, t: float, at: Optional[Tuple[float, float, float]] = None
+                   ) -> Optional[Footstep]:
         """Early touchdown (step timing; beyond the paper): the foot in swing at t is on the
-        ground before its planned impact. Its footprint becomes its swing reference's pose at t,
-        impact t; the plan is re-planned from t as at an impact (eq. (5)-(6) from the DCM state of
-        the old plan at t, the DS cubic first), so every later step comes earlier by the time
-        saved. Returns the new footprint, or None (no swing at t, or a closing step: a stop keeps
-        its plan)."""
+        ground before its planned impact. Its footprint becomes `at` (x, y, yaw in the plan's
+        frame: where it was measured) or, with None, its swing reference's pose at t; impact t; the
+        plan is re-planned from t as at an impact (eq. (5)-(6) from the DCM state of the old plan
+        at t, the DS cubic first), so every later step comes earlier by the time saved. Returns the
+        new footprint, or None (no swing at t, or a closing step: a stop keeps its plan)."""
         self._check()
         f = self.swing_at(t)
         if f is None or f.impact_time in self._closing_impacts:
             return None
-        traj = self._left if f.foot == "left" else self._right
-        e = traj.evaluate(np.array([float(t)]))
-        landed = replace(f, impact_time=float(t), x=float(e["pos"][0, 0]), y=float(e["pos"][0, 1]),
-                         yaw=float(e["yaw"][0]), retargets=())
+        if at is None:
+            traj = self._left if f.foot == "left" else self._right
+            e = traj.evaluate(np.array([float(t)]))
+            at = (e["pos"][0, 0], e["pos"][0, 1], e["yaw"][0])
+        landed = replace(f, impact_time=float(t), x=float(at[0]), y=float(at[1]), yaw=float(at[2]),
+                         retargets=())
         self._footprints = [landed if g is f else g for g in self._footprints]
         self._replan(float(t))     # keeps the footprints down by t (landed last), plans the rest
         return landed
