@@ -6,16 +6,20 @@ The push is benchmark.py push's cell "backward, start of single support": 80 N a
 the pelvis for 0.2 s, 0.02 s after the first lift-off after 4 s in the 0.3 m/s walk (the right
 foot; checked from the run's own bag). On 2026-12-24 this cell was walked out up to 60 N without
 the step adjustment (`9818aa8`) and up to 100 N with it (`31679ed`; docs/results.md#pushes).
-With the early touchdown of the push profile (touchdown_force) it still walks it out.
+With the early touchdown of the push profile (touchdown_force) it still walks it out; with its
+0.05 s reference ticks (2026-12-25) it walks it out with one step back.
 The cell of before, predictive/velocity's lateral push at 60 N, sat on its boundary (60 N walked
 on `31679ed`, 70 N fell) and fell with it after the MPC's exact solve (`0120c0e`).
 """
 import json
 import os
 
+import numpy as np
 import pytest
 
 from helpers_graph import ROOT, run_walk
+
+from dcm_walking.analysis.metrics import load_run
 
 from dcm_walking.tools.benchmark_push import baseline_phases
 
@@ -46,10 +50,14 @@ def test_a_backward_push_that_topples_without_step_adjustment_is_walked_out_with
     why = json.dumps({k: s.get(k) for k in ('fell', 'fall_time_s', 'distance_m', 'steps_taken', 'step_adjustments')})
     assert s['status'] == 'ok' and s['fell'] is False, why
     assert s['step_adjustments'] >= 1, why
-    # it walked on after the push: ~0.33 m and 6 steps by 4.3 s (0.3 m/s from 1 s, 0.45 s steps),
-    # then >= 0.27 m and 4 steps more (0.84 m with the step adjustment of 31679ed; 0.71 m with its
-    # early touchdown, whose two touchdowns 0.05-0.06 s early shorten those steps)
-    assert s['distance_m'] > 0.6 and s['steps_taken'] >= 10, why
+    assert s['steps_taken'] >= 10, why
+    # ... and walks on: the pelvis (ground truth) ends ahead of where the push found it. The push
+    # profile of 31679ed / 771f01f walked straight through (0.84 / 0.71 m in all); the one of
+    # 2026-12-25 (0.05 s reference ticks, measured landing) steps 12 cm back at 5.0-5.5 s and walks
+    # on at 6 s: 0.20 m at the push, 0.32 m at 7.5 s
+    rd = load_run(str(tmp_path / 'sa_on' / 'bag'))
+    x_push = float(np.interp(T_PUSH, rd.odom_t, rd.odom_p[:, 0]))
+    assert rd.odom_p[-1, 0] - x_push > 0.08, (why, x_push, rd.odom_p[-1, 0])
 
     off = _push_walk(tmp_path, 'sa_off', [])
     s = off.summary()

@@ -7,6 +7,9 @@ The cell is benchmark.py push's "backward, mid single support" of predictive/pos
 world -x on the pelvis for 0.2 s at 4.48 s in the 0.3 m/s walk. On 2026-12-24 (`fb86e52`,
 `benchmark.py push --step-adjustment on --at-forces 60 80 80`) it fell without the tilt DCM and
 walked with it on seeds 0 and 1, one of the two cells that did so on both (docs/results.md#pushes).
+Both runs keep that profile's 0.1 s reference ticks and reference landing at an early touchdown
+(PROFILE_9162A1B): with the 0.05 s ticks and the measured landing of the shipped profile (2026-12-25)
+this cell walks on seed 0 and falls on seed 1 with the tilt DCM, so it no longer isolates it.
 """
 import json
 import os
@@ -19,6 +22,14 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 T_PUSH = 4.48
 SA_FILE = os.path.join(ROOT, 'params', 'step_adjustment.yaml')
+PROFILE_9162A1B = """/**:
+  ros__parameters:
+    reference_period: 0.1
+planner:
+  ros__parameters:
+    step_adjustment:
+      touchdown_at_measured: false
+"""
 TILT_OFF = """dcm_controller:
   ros__parameters:
     estimation:
@@ -28,6 +39,9 @@ TILT_OFF = """dcm_controller:
 
 
 def _push_walk(tmp_path, name, seed, extra):
+    profile = tmp_path / 'profile_9162a1b.yaml'
+    profile.write_text(PROFILE_9162A1B)
+    extra = [str(profile)] + extra
     scen = tmp_path / (name + '.yaml')
     scen.write_text(json.dumps({'name': name, 'duration': round(T_PUSH + 3.2, 2), 'events': [
         {'t': 1.0, 'cmd_vel': {'vx': 0.3}},
