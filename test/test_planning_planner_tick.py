@@ -293,7 +293,7 @@ def test_a_replan_takes_in_exactly_the_imu_samples_up_to_its_stamp():
     for (_, sa, fa), (_, sb, fb) in zip(a.replans, b.replans):
         for name, va in vars(sa).items():
             assert np.array_equal(np.asarray(va), np.asarray(getattr(sb, name))), name
-    assert tb.headings == []        # the last replan took in every sample
+    assert list(tb.headings) == []  # the last replan took in every sample
 
 
 def test_touchdown_at_measured_lands_the_foot_where_the_kinematics_put_it_beside_the_stance():

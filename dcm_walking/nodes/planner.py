@@ -94,8 +94,10 @@ class PlannerNode:
             m = decode_reference_cdr(data)
             xi = m.pos['dcm_step'][0][:2]     # the dcm row, tilt-corrected (tilt_dcm.py)
             forces = m.pos['foot_forces'][0][:2] if 'foot_forces' in m.pos else None
-            soles = {side: (m.pos[n][0][0], m.pos[n][0][1], float(quat_xyzw_to_yaw(m.quat[n][:1])[0]))
-                     for side, n in (('left', 'l_sole'), ('right', 'r_sole'))}
+            soles = None
+            if self.tick.sa is not None and self.tick.sa.touchdown_at_measured:   # (only then read)
+                soles = {side: (m.pos[n][0][0], m.pos[n][0][1], float(quat_xyzw_to_yaw(m.quat[n][:1])[0]))
+                         for side, n in (('left', 'l_sole'), ('right', 'r_sole'))}
         except (CdrError, KeyError, IndexError):
             self.throttle.warn('/walking/measured: not a measured-state message; ignored', key='measured')
             return

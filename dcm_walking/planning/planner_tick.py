@@ -22,6 +22,7 @@ Outputs go to a sink, at the moments they happen (so the order of messages is th
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
@@ -29,6 +30,7 @@ import numpy as np
 
 from dcm_walking import validation
 from dcm_walking.planning.footsteps import VelocityGoal
+from dcm_walking.planning.geometry import rot2
 from dcm_walking.planning.heading import GoalSender, HeadingFeedback
 from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
 from dcm_walking.planning.walking_state import Goal, WalkingStateTracker, check_goal_pose
@@ -78,7 +80,7 @@ class PlannerTick:
         self.tracker = WalkingStateTracker(config.prepare_duration)
         self.tracker.set_goal(Goal('velocity', self.goal, 0.0))
         self.imu_ns = -1               # stamp of the last IMU sample taken in
-        self.headings: List[Tuple[int, float]] = []   # (t_ns, heading) not yet in the heading hold
+        self.headings: deque = deque()  # (t_ns, heading) not yet in the heading hold
         self.meas_ns, self.error = -1, None   # last /walking/measured stamp, filtered DCM error
         self.adjustments = 0
         self.last_shift = None
@@ -140,7 +142,7 @@ class PlannerTick:
                     raise ValueError('non-finite heading')
                 self.headings.append((t_ns, psi))
                 if len(self.headings) > MAX_HELD_HEADINGS:    # no reference ticks (no /joint_states)
-                    self.heading.add_measurement(*self._as_s(self.headings.pop(0)))
+                    self._take_headings(self.headings[0][0])
             if self.tracker.fallen_at is None and self.imu_heading.tilt(q_xyzw) > self.c.fall_tilt:
                 self.tracker.set_fallen(t_ns / NS)
                 self.sink.warn('fallen: the pelvis is tilted more than %.2f rad (t=%.3f s)'
@@ -159,10 +161,10 @@ class PlannerTick:
             return
         self.forces = None
         self.soles = None
-        if (self.sa is not None and self.sa.touchdown_at_measured and soles is not None
-                and all(np.all(np.isfinite(soles.get(k, (np.nan,)))) and len(soles[k]) == 3
-                        for k in ('left', 'right'))):
-            self.soles = {k: tuple(float(v) for v in soles[k]) for k in ('left', 'right')}
+        if self.sa is not None and self.sa.touchdown_at_measured and soles is not None:
+            lr = np.asarray([soles.get('left', ()), soles.get('right', ())], float)
+            if lr.shape == (2, 3) and np.all(np.isfinite(lr)):
+                self.soles = {'left': lr[0], 'right': lr[1]}
         if (self.sa is not None and self.sa.touchdown_force > 0.0 and foot_forces is not None
                 and len(foot_forces) == 2 and all(np.isfinite(foot_forces))):
             self.forces = {'left': float(foot_forces[0]), 'right': float(foot_forces[1])}
@@ -258,17 +260,14 @@ class PlannerTick:
             self.goal, self.pose_goal = applied, None
             self.tracker.set_goal(Goal('velocity', applied, t))
 
-    @staticmethod
-    def _as_s(sample):
-        return sample[0] / NS, sample[1]
-
     def _take_headings(self, t_ns: int) -> None:
         """The heading hold takes in exactly the IMU samples stamped up to t_ns, however many
         later ones have arrived by the time the reference tick t_ns runs (which depends on message
         timing: e.g. a tick waiting for its measured DCM while the IMU runs ahead). Feeding them on
         arrival made the lockstep replans differ in their last digits, about one run in five."""
         while self.headings and self.headings[0][0] <= t_ns:
-            self.heading.add_measurement(*self._as_s(self.headings.pop(0)))
+            t_s, psi = self.headings.popleft()
+            self.heading.add_measurement(t_s / NS, psi)
 
     def _reference_tick(self, t_ns: int) -> None:
         """A replan at replan ticks, else a new reference if step adjustment moved the plan, else
@@ -312,15 +311,13 @@ class PlannerTick:
         if self.soles is None:
             return None
         stance = 'right' if foot == 'left' else 'left'
-        g = [h for h in self.planner.footsteps() if h.foot == stance and h.impact_time <= t]
-        if not g:
+        g = next((h for h in self.planner.footsteps_after(t) if h.foot == stance), None)
+        if g is None:
             return None
-        (xs, ys, ws), (xw, yw, ww) = self.soles[stance], self.soles[foot]
-        d = g[-1].yaw - ws
-        c, s = np.cos(d), np.sin(d)
-        dx, dy = xw - xs, yw - ys
-        return (g[-1].x + c * dx - s * dy, g[-1].y + s * dx + c * dy,
-                g[-1].yaw + float(np.arctan2(np.sin(ww - ws), np.cos(ww - ws))))
+        ms, mw = self.soles[stance], self.soles[foot]
+        p = np.array([g.x, g.y]) + rot2(g.yaw - ms[2]) @ (mw[:2] - ms[:2])
+        dyaw = mw[2] - ms[2]    # wrapped by atan2, as measured (wrap_angle's modulo differs by ~1e-16)
+        return float(p[0]), float(p[1]), g.yaw + float(np.arctan2(np.sin(dyaw), np.cos(dyaw)))
 
     def _adjust(self, t_ns: int) -> bool:
         """Step adjustment from the last measured DCM (planning/step_adjustment.py)."""
