@@ -177,6 +177,11 @@ planner:
                                     # above this lands where it is, at once, and the plan goes on from there (every
                                     # later step earlier by the time saved); 0: off, the paper's fixed timing
       touchdown_margin: 0.05        # [s] ... only further than this from the swing's lift-off and its planned impact
+      liftoff_force: 30.0           # [N] ... and only once the swing foot has carried at most this (at most
+                                    # touchdown_force; swing forces are within +-15 N) ...
+      liftoff_time: 0.03            # [s] ... for this long since its lift-off. A foot unloading at the end of a double
+                                    # support bounced: under 100 N for 0.04 s, under 10 N for 0.01 s twice, and back
+                                    # (predictive/position, forward push, 2026-12-25): an in-place touchdown 0.3 s early
       touchdown_at_measured: false  # true: the landed footprint is the swing sole's measured pose relative to the stance
                                     # sole (joint kinematics) put on the plan's stance footprint; false: the swing
                                     # reference's pose at the reference tick (up to reference_period after the contact,

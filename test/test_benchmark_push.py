@@ -59,6 +59,14 @@ def test_at_forces_tries_each_cell_once_at_its_directions_force_and_refuses_bad_
     md = markdown({'push_duration_s': 0.2, 'speed_mps': 0.3, 'seed': 0, 'observe_s': 3.0, 'date': 'd',
                    'commit': 'c', 'rows': rows, 'at_forces_n': [60.0, 80.0, 70.0]})
     assert '| 60+ |' in md and '| <80 |' in md and '1 of 2 cells survived' in md
+    assert 'Slower than' not in md and 'steady speed' not in md       # no baselines recorded
+    base = [{'architecture': 'predictive/velocity', 'step_adjustment': sa, 'fell': False, 'steady_speed_mps': v,
+             'distance_m': 2.0} for sa, v in (('off', 0.301), ('on', 0.115))]
+    md = markdown({'push_duration_s': 0.2, 'speed_mps': 0.3, 'seed': 0, 'observe_s': 3.0, 'date': 'd',
+                   'commit': 'c', 'rows': rows, 'baselines': base, 'at_forces_n': [60.0, 80.0, 70.0]})
+    assert 'predictive/velocity step adjustment off 0.30; predictive/velocity step adjustment on 0.12' in md
+    assert 'Slower than 90 % of the goal (these pushes met a slower gait): predictive/velocity with step ' \
+           'adjustment on.' in md                 # the walk at 0.115 of 0.3 m/s is flagged, 0.301 is not
     for bad in (['nan', '80', '80'], ['60', '-1', '80'], ['60', 'inf', '80']):
         with pytest.raises(SystemExit):
             check_args(ps, ps.parse_args(['--at-forces'] + bad))

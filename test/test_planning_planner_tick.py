@@ -340,3 +340,55 @@ def test_touchdown_at_measured_lands_the_foot_where_the_kinematics_put_it_beside
              if g.foot == swing.foot and g.lift_off_time == swing.lift_off_time)
     assert swing.impact_time - g.impact_time > 0.05                 # landed early ...
     assert np.allclose((g.x, g.y, g.yaw), wanted, atol=1e-9), ((g.x, g.y, g.yaw), wanted)  # ... where measured
+
+
+def _touchdowns_with_bouncing_lift_offs(liftoff_force, liftoff_time):
+    """Forces on 4 s at 0.3 m/s, and the lift-offs of the swings that touched down early. Every
+    swing foot carries 80 N (above touchdown_force) from 0.06 s after its lift-off; before that:
+    swings starting in [1.2, 1.9) s bounce (5 N for one 10 ms measurement, else 80 N), swings in
+    [1.9, 2.6) carry 40 N (under touchdown_force, above liftoff_force), later ones 5 N (in the air)."""
+    from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
+    sa = StepAdjustmentConfig(True, deadband=1.0, min_remaining_swing=0.1, max_forward=0.3,
+                              max_backward=0.2, min_width=0.12, max_width=0.3, touchdown_force=60.0,
+                              touchdown_margin=0.05, liftoff_force=liftoff_force, liftoff_time=liftoff_time)
+    tick, sink, _ = make(heading=False, reference_ns=50 * MS, step_adjustment=sa)
+    tick.queue_velocity(0, 0.3, 0.0, 0.0)
+    planned, landed = {}, []
+    for k in range(0, 401):
+        t = 10 * MS * k
+        tick.tick(t)
+        s = t / 1e9
+        f = tick.planner.swing_at(s + 0.01)
+        forces = [300.0, 300.0]
+        if f is not None and f.lift_off_time >= 1.2:
+            planned.setdefault(f.lift_off_time, f.impact_time)
+            side, into = (0 if f.foot == 'left' else 1), s + 0.01 - f.lift_off_time
+            if into >= 0.06:
+                forces[side] = 80.0
+            elif f.lift_off_time < 1.9:
+                forces[side] = 5.0 if abs(into - 0.02) < 0.005 else 80.0
+            else:
+                forces[side] = 40.0 if f.lift_off_time < 2.6 else 5.0
+        tick.measured(t, tick.planner.state_at(s).xi_ref[:2], forces)
+    for g in tick.planner.footsteps():
+        if g.lift_off_time in planned and planned[g.lift_off_time] - g.impact_time > 0.05:
+            landed.append(g.lift_off_time)
+    return landed
+
+
+def test_a_contact_bouncing_as_the_foot_unloads_is_not_a_lift_off():
+    """liftoff_force / liftoff_time: a swing foot is off the ground (and may touch down early) only
+    once it has carried at most liftoff_force for liftoff_time; a one-tick bounce to 5 N, or 40 N
+    throughout, is not a lift-off (the in-place touchdown 0.3 s early of the predictive/position
+    forward push of 2026-12-25). Without them (liftoff_force = touchdown_force, one measurement)
+    both count."""
+    strict = _touchdowns_with_bouncing_lift_offs(20.0, 0.03)
+    loose = _touchdowns_with_bouncing_lift_offs(None, 0.0)
+    assert strict and all(lo >= 2.6 for lo in strict)
+    assert any(lo < 1.9 for lo in loose) and any(1.9 <= lo < 2.6 for lo in loose)
+    import pytest
+    from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
+    with pytest.raises(ValueError, match='liftoff_force must be at most touchdown_force'):
+        StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, touchdown_force=60.0, liftoff_force=80.0)
+    with pytest.raises(ValueError, match='liftoff_time'):
+        StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, touchdown_force=60.0, liftoff_time=-0.01)

@@ -71,6 +71,8 @@ def read_config(P: Params) -> dict:
             ankle_share=P.float('step_adjustment.ankle_share'),
             touchdown_force=P.float('step_adjustment.touchdown_force'),
             touchdown_margin=P.float('step_adjustment.touchdown_margin'),
+            liftoff_force=P.float('step_adjustment.liftoff_force'),
+            liftoff_time=P.float('step_adjustment.liftoff_time'),
             touchdown_at_measured=P.bool('step_adjustment.touchdown_at_measured'),
             max_time_cut=P.float('step_adjustment.max_time_cut'),
             time_cut_cost=P.float('step_adjustment.time_cut_cost')),

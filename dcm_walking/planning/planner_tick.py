@@ -88,6 +88,7 @@ class PlannerTick:
         self.soles = None              # the soles' estimated poses {'left', 'right'}: (x, y, yaw)
         self.touchdowns = 0            # early touchdowns (StepAdjustmentConfig.touchdown_force)
         self.airborne = None           # (foot, lift-off) of the last swing measured off the ground
+        self.unloaded = None           # (foot, lift-off, since [s]): that swing's foot at most liftoff_force since
         self.last_touchdown = None     # (t, how much earlier than planned) [s]
         self.time_cuts = 0             # adjustments that also cut the step's time (SA-3)
         self.last_time_cut = None      # (t, cut) [s] of the last step time cut
@@ -168,9 +169,7 @@ class PlannerTick:
         if (self.sa is not None and self.sa.touchdown_force > 0.0 and foot_forces is not None
                 and len(foot_forces) == 2 and all(np.isfinite(foot_forces))):
             self.forces = {'left': float(foot_forces[0]), 'right': float(foot_forces[1])}
-            f = self.planner.swing_at(t_ns / NS)
-            if f is not None and self.forces[f.foot] <= self.sa.touchdown_force:
-                self.airborne = (f.foot, f.lift_off_time)   # this swing's foot has left the ground
+            self._track_liftoff(t_ns / NS, self.planner.swing_at(t_ns / NS))
         e = np.asarray(xi_xy[:2], float) - self.planner.dcm_trajectory.state(t_ns / NS)[0]
         tc = self.sa.filter_time_constant if self.sa is not None else 0.0
         if self.error is None or tc <= 0.0:
@@ -281,10 +280,25 @@ class PlannerTick:
         else:
             self.sink.unchanged(t_ns)
 
+    def _track_liftoff(self, t: float, f) -> None:
+        """The swing f's foot has left the ground (self.airborne) once its measured normal force has
+        stayed at most liftoff_force (touchdown_force if None) for liftoff_time: a contact bouncing
+        for a tick or two as the foot unloads is not a lift-off."""
+        sa = self.sa
+        lift = sa.touchdown_force if sa.liftoff_force is None else sa.liftoff_force
+        if f is None or self.forces[f.foot] > lift:
+            self.unloaded = None
+            return
+        key = (f.foot, f.lift_off_time)
+        if self.unloaded is None or self.unloaded[:2] != key:
+            self.unloaded = key + (t,)
+        if t - self.unloaded[2] >= sa.liftoff_time - 1e-9:
+            self.airborne = key      # this swing's foot has left the ground
+
     def _touch_down(self, t_ns: int) -> bool:
         """Early touchdown (StepAdjustmentConfig.touchdown_force): the foot in swing at t_ns,
-        measured off the ground earlier in this swing, is loaded in the last measurement, well
-        after its lift-off and well before its planned impact; it lands now
+        measured off the ground earlier in this swing (at most liftoff_force), is loaded in the last
+        measurement, well after its lift-off and well before its planned impact; it lands now
         (WalkingPlanner.touch_down). A foot loaded since its lift-off has not left the ground:
         that is a late lift-off, not a touchdown."""
         sa = self.sa

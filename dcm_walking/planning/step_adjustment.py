@@ -75,6 +75,11 @@ class StepAdjustmentConfig:
     #: (WalkingPlanner.touch_down); 0: off
     touchdown_margin: float = 0.05  #: [s] ... only further than this from the swing's lift-off and
     #: from its planned impact
+    liftoff_force: Optional[float] = None  #: [N] ... and only once the swing foot has carried at most
+    #: this since its lift-off (it has left the ground; a foot unloading slowly in the double support
+    #: is not airborne at touchdown_force); None: touchdown_force
+    liftoff_time: float = 0.0   #: [s] ... for at least this long (a contact bouncing for a tick as the
+    #: foot unloads is not a lift-off); 0: one measurement
     touchdown_at_measured: bool = False  #: the landed footprint is the swing sole's measured pose
     #: relative to the stance sole (joint kinematics), put on the plan's stance footprint; False:
     #: the swing reference's pose at the reference tick (up to reference_period after the contact:
@@ -90,11 +95,15 @@ class StepAdjustmentConfig:
                 raise ValueError(f"StepAdjustmentConfig.{name} must be true or false")
         for f in fields(self):
             if f.name in ("enabled", "touchdown_at_measured") or (
-                    f.name == "forward_deadband" and self.forward_deadband is None):
+                    f.name in ("forward_deadband", "liftoff_force") and getattr(self, f.name) is None):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"StepAdjustmentConfig.{f.name} must be a finite number >= 0, got {v!r}")
+        if (self.touchdown_force > 0.0 and self.liftoff_force is not None
+                and self.liftoff_force > self.touchdown_force):
+            raise ValueError("StepAdjustmentConfig.liftoff_force must be at most touchdown_force "
+                             f"({self.touchdown_force!r}), got {self.liftoff_force!r}")
         if self.ankle_share > 1.0:
             raise ValueError("StepAdjustmentConfig.ankle_share must be in [0, 1] (a share of the sole), "
                              f"got {self.ankle_share!r}")

@@ -111,7 +111,7 @@ def _walk(arch, a, out, name, scenario_events, duration, extra_params) -> dict:
     code, s, err = report.run_walk(args, out, name)
     return {'exit': code, 'fell': bool(s.get('fell', True)) if code == 0 else True,
             'fall_time_s': s.get('fall_time_s'), 'distance_m': s.get('distance_m'),
-            'run_dir': os.path.join(out, name), 'error': err}
+            'steady_speed_mps': s.get('steady_speed_mps'), 'run_dir': os.path.join(out, name), 'error': err}
 
 
 def baseline_phases(run_dir: str, after: float):
@@ -135,7 +135,7 @@ def push(a) -> int:
     res = {'date': datetime.date.today().isoformat(), 'commit': report.commit(), 'speed_mps': a.speed,
            'push_duration_s': a.push_duration, 'observe_s': a.observe, 'seed': a.seed,
            'resolution_n': a.resolution, 'max_force_n': a.max_force, 'at_forces_n': a.at_forces,
-           'rows': [], 'trials': []}
+           'rows': [], 'baselines': [], 'trials': []}
     sa_file = os.path.join(REPO, 'params', 'step_adjustment.yaml')
     walk_ev = [{'t': 1.0, 'cmd_vel': {'vx': a.speed}}]
     for arch in a.only or ARCHS:
@@ -145,7 +145,11 @@ def push(a) -> int:
             base = _walk(arch, a, out, tag + '_baseline', walk_ev, a.after + 2.0 + a.observe, extra)
             why = ('walk.py exited %d: %s' % (base['exit'], base['error']) if base['exit']
                    else 'fell' if base['fell'] else None)
-            report.log('%s step adjustment %s: baseline %s' % (arch, sa, why or 'ok'))
+            report.log('%s step adjustment %s: baseline %s' % (arch, sa, why or 'ok, steady %.3f m/s'
+                                                                % (base['steady_speed_mps'] or 0.0)))
+            res['baselines'].append({'architecture': arch, 'step_adjustment': sa, 'fell': base['fell'],
+                                     'steady_speed_mps': base['steady_speed_mps'],
+                                     'distance_m': base['distance_m']})
             if why:
                 res['rows'].append({'architecture': arch, 'step_adjustment': sa,
                                     'error': 'the walk without a push ' + ('did not run (%s)' % why
@@ -193,6 +197,9 @@ def measure_cell(survives: Callable[[float], bool], a, direction: str
     return bisect_force(survives, a.start_force, a.max_force, a.resolution)
 
 
+SLOW_SHARE = 0.9    # a walk without a push slower than this share of the goal is flagged in push.md
+
+
 def markdown(res) -> str:
     lines = ['Push benchmark: largest push on the pelvis survived (N, %.1f s long, %.2f m/s straight walk, '
              'seed %d; no fall %.0f s after; date %s, commit %s). "a / b": step adjustment off / on.'
@@ -219,6 +226,16 @@ def markdown(res) -> str:
     for r in res['rows']:
         if 'error' in r:
             lines.append('\n%s, step adjustment %s: %s' % (r['architecture'], r['step_adjustment'], r['error']))
+    base = [b for b in res.get('baselines', []) if b.get('steady_speed_mps') is not None]
+    if base:
+        lines.append('\nThe walk without a push, steady speed (m/s, goal %.2f): %s.' % (res['speed_mps'], '; '.join(
+            '%s step adjustment %s %.2f' % (b['architecture'], b['step_adjustment'], b['steady_speed_mps'])
+            for b in base)))
+        slow = [b for b in base if b['steady_speed_mps'] < SLOW_SHARE * res['speed_mps']]
+        if slow:
+            lines.append('Slower than %.0f %% of the goal (these pushes met a slower gait): %s.' % (
+                100 * SLOW_SHARE, ', '.join('%s with step adjustment %s' % (b['architecture'], b['step_adjustment'])
+                                             for b in slow)))
     if res.get('at_forces_n'):
         done = [r for r in res['rows'] if 'error' not in r]
         lines.append('\nOne trial per cell at %s N (lateral, forward, backward): %d of %d cells survived '
