@@ -2,9 +2,11 @@
 # The planner checks the measured DCM at every reference tick (0.05 s) in a swing and moves the
 # landing when the predicted end-of-step DCM error is above the deadband; between replans it sends
 # the moved plan, or 'unchanged'. The reference period is shared (/**): the planner and its consumers use the same.
-# For pushes while walking straight (benchmark.py push --at-forces 60 80 80 on f596a1d: 31 of 36 cells at
+# For pushes while walking straight (benchmark.py push --at-forces 60 80 80 on 3f2d14a: 30 of 36 cells at
 # 60 N lateral / 80 N, seed 0, 29 seed 1; 27 / 22 with the 0.1 s ticks and the reference landing of before;
-# 11 with step adjustment off; docs/results.md#pushes).
+# 11 with step adjustment off; docs/results.md#pushes). It walks slower than asked: at a 0.3 m/s goal
+# 0.12-0.23 m/s without a push (0.28-0.30 with it off), as it steps out the walk's own DCM lag after
+# each impact (backward deadband 0, forward 6 cm); docs/limitations.md.
 # Not for changing goals alone: with it 6 of 8 random goal timelines fell (seeds 0 1, four architectures;
 # 0 of 8 with the 6 cm deadband of before, which never acted in them); docs/limitations.md. For goal
 # changes add params/step_adjustment_goals.yaml (24 of 24 timelines walked).
