@@ -15,7 +15,9 @@ found by doubling from --start-force (40 N) up to --max-force (400 N), or halvin
 topples, then bisecting down to --resolution (10 N); with --at-forces LATERAL FORWARD BACKWARD,
 one trial per cell at that force instead (survived or fell). With --step-adjustment off on, each cell is measured without and with the
 planner's DCM step adjustment (params/step_adjustment.yaml). Every trial is a walk.py run whose
-bag stays in the output folder; push.json lists them all, push.md is the table.
+bag stays in the output folder; push.json lists them all, push.md is the table. Both give each
+walk without a push's steady speed, and push.md flags one under 90 % of --speed (its pushes met a
+slower gait than the one asked: the push profile's adjustments slow the walk).
 """
 from __future__ import annotations
 
