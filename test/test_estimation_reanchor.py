@@ -27,7 +27,7 @@ def _estimate(T_stance, T_other, p_com, v_com, xi, zmp):
                     cop_right=np.array([np.nan, np.nan]), distance_outside=-0.01)
     return StateEstimate(base=base, p_world_com=np.asarray(p_com, float), v_world_com=np.asarray(v_com, float),
                          xi=np.asarray(xi, float), zmp=z, T_world_lsole=T_stance, T_world_rsole=T_other,
-                         sdot_used=np.zeros(3))
+                         sdot_used=np.zeros(3), xi_step=np.asarray(xi, float) + [0.01, -0.02])
 
 
 def test_stance_sole_lands_on_its_planned_pose_and_relative_geometry_is_kept():
@@ -47,7 +47,7 @@ def test_stance_sole_lands_on_its_planned_pose_and_relative_geometry_is_kept():
     # every quantity relative to the stance sole is unchanged (the point of re-anchoring)
     for a, b in ((est.p_world_com, out.p_world_com),):
         assert np.allclose(T_stance.actInv(a), Ts.actInv(b), atol=1e-12)
-    for a2, b2 in ((est.xi, out.xi), (est.zmp.p_world_zmp, out.zmp.p_world_zmp)):
+    for a2, b2 in ((est.xi, out.xi), (est.xi_step, out.xi_step), (est.zmp.p_world_zmp, out.zmp.p_world_zmp)):
         a3, b3 = np.r_[a2, 0.0], np.r_[b2, 0.0]
         assert np.allclose(T_stance.actInv(a3)[:2], Ts.actInv(b3)[:2], atol=1e-12)
     assert np.allclose((T_stance.inverse() * est.T_world_rsole).homogeneous,

@@ -103,7 +103,7 @@ class StateEstimate:
     T_world_lsole: pin.SE3
     T_world_rsole: pin.SE3
     sdot_used: np.ndarray         #: joint velocities after the optional filter
-    xi_step: Optional[np.ndarray] = None   #: DCM for the step adjustment (tilt_dcm.py; None: xi)
+    xi_step: np.ndarray           #: DCM for the step adjustment (2) [m] (tilt_dcm.py; = xi without it)
 
 
 @dataclass

@@ -85,7 +85,7 @@ def measured_rows(out, ref, t_ns: int, com_height: float) -> np.ndarray:
         return ref.quat[name][k] if ref is not None and name in ref.quat else (0.0, 0.0, 0.0, 1.0)
     z = est.zmp
     ident = (0.0, 0.0, 0.0, 1.0)
-    xi_step = est.xi if est.xi_step is None else est.xi_step    # (None: no tilt DCM)
+    xi_step = est.xi_step                 # (= est.xi without the tilt DCM)
     vals = {
         'dcm': ((est.xi[0], est.xi[1], h), ident),
         'dcm_step': ((xi_step[0], xi_step[1], h), ident),
