@@ -53,7 +53,8 @@ def reanchor(est: StateEstimate, A: pin.SE3) -> StateEstimate:
     z = est.zmp
     zmp = dataclasses.replace(z, p_world_zmp=R2 @ z.p_world_zmp + t2,
                               cop_left=R2 @ z.cop_left + t2, cop_right=R2 @ z.cop_right + t2)
-    return dataclasses.replace(est, base=base, p_world_com=R @ est.p_world_com + t, xi_step=R2 @ est.xi_step + t2,
-                               v_world_com=R @ est.v_world_com, xi=R2 @ est.xi + t2, zmp=zmp,
+    return dataclasses.replace(est, base=base, p_world_com=R @ est.p_world_com + t,
+                               v_world_com=R @ est.v_world_com, xi=R2 @ est.xi + t2,
+                               xi_step=R2 @ est.xi_step + t2, zmp=zmp,
                                T_world_lsole=A * est.T_world_lsole,
                                T_world_rsole=A * est.T_world_rsole)

@@ -85,10 +85,9 @@ def measured_rows(out, ref, t_ns: int, com_height: float) -> np.ndarray:
         return ref.quat[name][k] if ref is not None and name in ref.quat else (0.0, 0.0, 0.0, 1.0)
     z = est.zmp
     ident = (0.0, 0.0, 0.0, 1.0)
-    xi_step = est.xi_step                 # (= est.xi without the tilt DCM)
     vals = {
         'dcm': ((est.xi[0], est.xi[1], h), ident),
-        'dcm_step': ((xi_step[0], xi_step[1], h), ident),
+        'dcm_step': ((est.xi_step[0], est.xi_step[1], h), ident),    # (= dcm without the tilt DCM)
         'com': (est.p_world_com, ident),
         'zmp': ((z.p_world_zmp[0], z.p_world_zmp[1], 1.0 if z.validity == ZmpValidity.OK else 0.0), ident),
         'dcm_ref': ((out.xi_ref[0], out.xi_ref[1], h), ident),

@@ -88,7 +88,7 @@ class PlannerTick:
         self.soles = None              # the soles' estimated poses {'left', 'right'}: (x, y, yaw)
         self.touchdowns = 0            # early touchdowns (StepAdjustmentConfig.touchdown_force)
         self.airborne = None           # (foot, lift-off) of the last swing measured off the ground
-        self.unloaded = None           # (foot, lift-off, since [s]): that swing's foot at most liftoff_force since
+        self.unloaded = None           # (foot, lift-off, since [s]): that swing's foot unloaded since
         self.last_touchdown = None     # (t, how much earlier than planned) [s]
         self.time_cuts = 0             # adjustments that also cut the step's time (SA-3)
         self.last_time_cut = None      # (t, cut) [s] of the last step time cut

@@ -147,8 +147,9 @@ def push(a) -> int:
             base = _walk(arch, a, out, tag + '_baseline', walk_ev, a.after + 2.0 + a.observe, extra)
             why = ('walk.py exited %d: %s' % (base['exit'], base['error']) if base['exit']
                    else 'fell' if base['fell'] else None)
-            report.log('%s step adjustment %s: baseline %s' % (arch, sa, why or 'ok, steady %.3f m/s'
-                                                                % (base['steady_speed_mps'] or 0.0)))
+            speed = base['steady_speed_mps']
+            report.log('%s step adjustment %s: baseline %s' % (arch, sa, why or 'ok, steady %s m/s' % (
+                'unknown' if speed is None else '%.3f' % speed)))
             res['baselines'].append({'architecture': arch, 'step_adjustment': sa, 'fell': base['fell'],
                                      'steady_speed_mps': base['steady_speed_mps'],
                                      'distance_m': base['distance_m']})
