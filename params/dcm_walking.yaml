@@ -158,16 +158,18 @@ planner:
       # swing, the landing (and every later footstep) moves by the DCM error predicted at the end of the
       # step, from /walking/measured. Off: the paper's planner (what Table I measured)
       enabled: false
-      deadband: 0.0                 # [m] smaller DCM errors are left to the DCM law, larger ones are stepped out beyond
-                                    # it. 0: every error is stepped out from the first reference tick of a push. With
+      deadband: 0.0                 # [m] sideways: smaller DCM errors are left to the DCM law, larger ones are stepped out
+                                    # beyond it. 0: every error is stepped out from the first reference tick of a push. With
                                     # 0.06 (until 2026-12-24) a 60 N push left the filtered error under it until the
                                     # swing was too late to move; at the issue's forces 20 of 36 push cells were walked
                                     # out with 0, 12 with 0.015 and 12 with 0.03 (docs/results.md#pushes)
-      forward_deadband: 0.06        # [m] the deadband along the stance sole's +x (deadband: lateral and backward). A
+      forward_deadband: 0.06        # [m] the deadband along the stance sole's +x (deadband: lateral). A
                                     # forward push stepped out at once lengthens the next stride beyond what the trailing
                                     # leg lifts through (it scuffs and touches down 0.2-0.3 s early); the DCM law walks out
                                     # more of it on the long sole. Probes at the issue's forces: 22 of 36 cells walked out,
                                     # 20 with 0 (docs/results.md#pushes)
+      backward_deadband: 0.0        # [m] ... and along its -x. 0: every backward error is stepped out, also the walk's
+                                    # own lag behind the plan after each impact (2-4 cm; see params/step_adjustment.yaml)
       filter_time_constant: 0.05    # [s] low-pass of the DCM error (the measured DCM jumps +-5 cm tick to tick)
       ankle_share: 0.0              # share of the stance sole's room around the planned ZMP left to the DCM law: each
                                     # axis's deadband grows by ankle_share x room x (1 - exp(-omega T)), the error

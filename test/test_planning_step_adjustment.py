@@ -2,6 +2,7 @@
 plan through the measured DCM, C1 DCM / continuous CoM, ZMP and swing foot at the adjustment,
 the step limits, the deadband, and a closed LIPM loop that a push topples without it."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -160,7 +161,8 @@ def test_closed_loop_lipm_survives_a_push_only_with_step_adjustment(push_dv):
 
 
 def test_deadbands_act_per_axis_of_the_stance_sole():
-    """forward_deadband along the stance sole's +x, deadband backward and sideways: only the part
+    """forward_deadband along the stance sole's +x, deadband backward (without backward_deadband)
+    and sideways: only the part
     beyond them is stepped out (a yawed stance: the axes turn with it)."""
     cfg = StepAdjustmentConfig(True, 0.01, 0.0, 0.5, 0.5, 0.0, 1.0, forward_deadband=0.06)
     yaw = math.pi / 2                                   # stance facing world +y
@@ -177,8 +179,16 @@ def test_deadbands_act_per_axis_of_the_stance_sole():
     np.testing.assert_allclose(shift([-0.05, 0.0]), R @ [-0.04 * grow, 0.0], atol=1e-12)   # backward: 1 cm
     np.testing.assert_allclose(shift([0.05, 0.03]), R @ [0.0, 0.02 * grow], atol=1e-12)    # sideways only
     assert shift([0.0, 0.005]) is None
-    with pytest.raises(ValueError, match='forward_deadband'):
-        StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, forward_deadband=-0.1)
+    # backward_deadband along -x: the walk's own lag behind the plan can be left to the DCM law
+    # while sideways errors are still stepped out from 1 cm
+    cfg = replace(cfg, backward_deadband=0.03)
+    assert shift([-0.025, 0.0]) is None
+    np.testing.assert_allclose(shift([-0.05, 0.0]), R @ [-0.02 * grow, 0.0], atol=1e-12)
+    np.testing.assert_allclose(shift([-0.02, 0.03]), R @ [0.0, 0.02 * grow], atol=1e-12)
+    np.testing.assert_allclose(shift([0.08, 0.0]), R @ [0.02 * grow, 0.0], atol=1e-12)    # forward: unchanged
+    for bad in ({'forward_deadband': -0.1}, {'backward_deadband': -0.1}, {'backward_deadband': math.nan}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, **bad)
 
 
 def test_ankle_share_leaves_what_the_stance_zmp_can_absorb_to_the_dcm_law():

@@ -64,6 +64,7 @@ def read_config(P: Params) -> dict:
         step_adjustment=StepAdjustmentConfig(
             enabled=P.bool('step_adjustment.enabled'), deadband=P.float('step_adjustment.deadband'),
             forward_deadband=P.float('step_adjustment.forward_deadband'),
+            backward_deadband=P.float('step_adjustment.backward_deadband'),
             min_remaining_swing=P.float('step_adjustment.min_remaining_swing'),
             max_forward=P.float('step_adjustment.max_forward'), max_backward=P.float('step_adjustment.max_backward'),
             min_width=P.float('step_adjustment.min_width'), max_width=P.float('step_adjustment.max_width'),

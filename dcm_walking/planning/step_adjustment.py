@@ -59,7 +59,7 @@ __all__ = ["StepAdjustmentConfig", "ankle_room", "landing_and_cut", "landing_shi
 class StepAdjustmentConfig:
     enabled: bool
     deadband: float             #: [m] the part of the DCM error stepped out is beyond this, per axis of
-    #: the stance sole frame: lateral, and backward (see forward_deadband)
+    #: the stance sole frame: lateral (and along the sole, see forward_deadband / backward_deadband)
     min_remaining_swing: float  #: [s] the swing foot is not retargeted later than this before impact
     max_forward: float          #: [m] landing ahead of the stance sole (stance frame x), at most
     max_backward: float         #: [m] landing behind the stance sole, at most
@@ -67,6 +67,7 @@ class StepAdjustmentConfig:
     max_width: float            #: [m] ... and at most
     filter_time_constant: float = 0.0  #: [s] low-pass of the DCM error (planner_tick.py), 0: none
     forward_deadband: Optional[float] = None  #: [m] the same along the stance sole's +x (None: = deadband)
+    backward_deadband: Optional[float] = None  #: [m] ... and along its -x (None: = deadband)
     ankle_share: float = 0.0    #: share of the stance sole's room around the planned ZMP left to the
     #: DCM law: each axis's deadband grows by ankle_share x room x (1 - exp(-omega (tau - t))), the
     #: error a ZMP moved that far could still absorb by the end of the step (SA-2); 0: none
@@ -95,7 +96,7 @@ class StepAdjustmentConfig:
                 raise ValueError(f"StepAdjustmentConfig.{name} must be true or false")
         for f in fields(self):
             if f.name in ("enabled", "touchdown_at_measured") or (
-                    f.name in ("forward_deadband", "liftoff_force") and getattr(self, f.name) is None):
+                    f.name in ("forward_deadband", "backward_deadband", "liftoff_force") and getattr(self, f.name) is None):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
@@ -150,7 +151,8 @@ def landing_and_cut(cfg: StepAdjustmentConfig, omega: float, t: float, tau: floa
     # at the deadband: no step on noise)
     e_s = R.T @ e
     fwd = cfg.deadband if cfg.forward_deadband is None else cfg.forward_deadband
-    db = np.array([fwd if e_s[0] > 0.0 else cfg.deadband, cfg.deadband])
+    bwd = cfg.deadband if cfg.backward_deadband is None else cfg.backward_deadband
+    db = np.array([fwd if e_s[0] > 0.0 else bwd, cfg.deadband])
     grow = math.exp(omega * max(tau - t, 0.0))
     stance = np.asarray(p_world_stance, float)[:2]
     if cfg.ankle_share > 0.0 and foot is not None and p_world_zmp is not None:     # (SA-2)
