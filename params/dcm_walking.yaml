@@ -188,6 +188,14 @@ planner:
                                     # sole (joint kinematics) put on the plan's stance footprint; false: the swing
                                     # reference's pose at the reference tick (up to reference_period after the contact,
                                     # so a foot loaded short of its reference is dragged on to it)
+      hold_force: 0.0               # [N] late touchdown (step timing): at the last reference tick before a lift-off, a
+                                    # foot landed without carrying more than this since its impact holds the double
+                                    # support (the other foot stays down; a robot rolled onto its stance sole's edge
+                                    # keeps the landing foot above the floor); 0: off
+      max_hold: 0.3                 # [s] ... up to this long after the planned impact
+      hold_edge: 0.01               # [m] ... and only while the measured ZMP is within this of the stance sole's outer
+                                    # edge (at every hold of the lateral push cells: 0.00-0.003; after a backward push
+                                    # in a double support the landing foot loads late with the ZMP on the inner edge)
       max_time_cut: 0.0             # [s] step timing (SA-3): when the step limits clip the landing, its impact may come up
                                     # to this much earlier (a shorter step lets the DCM error grow less); 0: the planned timing
       time_cut_cost: 0.05           # [m/s] ... a cut of c only if it leaves at least this x c less DCM error unstepped

@@ -392,3 +392,73 @@ def test_a_contact_bouncing_as_the_foot_unloads_is_not_a_lift_off():
         StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, touchdown_force=60.0, liftoff_force=80.0)
     with pytest.raises(ValueError, match='liftoff_time'):
         StepAdjustmentConfig(True, 0.0, 0.0, 0.5, 0.5, 0.0, 1.0, touchdown_force=60.0, liftoff_time=-0.01)
+
+
+def _walk_with_an_unloaded_landing(unloaded_for, max_hold=0.3, zmp_out=0.044):
+    """4 s at 0.3 m/s; swing feet carry 5 N, stance feet 300 N, except the first foot to land
+    after 2 s: it carries 5 N for `unloaded_for` s after its planned impact (a landing foot held
+    above the floor: the robot rolled onto its stance sole's outer edge), while the measured ZMP
+    sits zmp_out outward of the stance sole's centre line (the soles measured at their footprints).
+    Returns (tick, (that foot, its lift-off time, its planned impact))."""
+    from dcm_walking.planning.step_adjustment import StepAdjustmentConfig
+    sa = StepAdjustmentConfig(True, deadband=1.0, min_remaining_swing=0.1, max_forward=0.3,
+                              max_backward=0.2, min_width=0.12, max_width=0.3,
+                              hold_force=30.0, max_hold=max_hold, hold_edge=0.01)
+    tick, sink, _ = make(heading=False, reference_ns=50 * MS, step_adjustment=sa)
+    tick.queue_velocity(0, 0.3, 0.0, 0.0)
+    target = None                                # (foot, lift-off, planned impact)
+    for k in range(0, 401):
+        t = 10 * MS * k
+        tick.tick(t)
+        s = t / 1e9
+        forces = {'left': 300.0, 'right': 300.0}
+        f = tick.planner.swing_at(s + 0.01)
+        if f is not None:
+            forces[f.foot] = 5.0
+            if target is None and f.impact_time >= 2.0:
+                target = (f.foot, f.lift_off_time, f.impact_time)
+        zmp = None
+        if target is not None and target[2] <= s + 0.01 < target[2] + unloaded_for:
+            forces[target[0]] = 5.0
+        soles = {h.foot: (h.x, h.y, h.yaw) for h in tick.planner.footsteps_after(s)[:2]}
+        if target is not None and target[2] <= s + 0.01:
+            stance = 'left' if target[0] == 'right' else 'right'
+            x, y, _ = soles[stance]
+            zmp = (x, y + (zmp_out if stance == 'left' else -zmp_out))
+        tick.measured(t, tick.planner.state_at(s).xi_ref[:2], [forces['left'], forces['right']], soles, zmp)
+    return tick, target
+
+
+def test_a_landing_foot_that_carries_nothing_holds_the_double_support():
+    """hold_force / max_hold / hold_edge (late touchdown): while the foot that landed last has
+    carried at most hold_force since its planned impact and the measured ZMP is on the stance
+    sole's outer edge, the other foot does not lift off (the double support
+    restarts at the last reference tick before its lift-off); the held foot waits at its landing
+    pose; a foot loaded at its impact is not held; a foot never loaded is held max_hold at most."""
+    tick, (foot, lift, impact) = _walk_with_an_unloaded_landing(0.2)
+    fs = tick.planner.footsteps()
+    g = next(h for h in fs if h.foot == foot and h.lift_off_time == lift)
+    assert g.held_from == impact and g.impact_time > impact and tick.holds >= 2
+    assert [h for h in fs if h.held_from is not None] == [g]       # every other landing was loaded
+    nxt = min(h.lift_off_time for h in fs if h.lift_off_time is not None and h.lift_off_time > impact)
+    assert nxt >= impact + 0.2 - 1e-9                      # the other foot waited for the load
+    traj = tick.planner._left if foot == 'left' else tick.planner._right
+    e = traj.evaluate(np.linspace(impact, g.impact_time, 7))
+    np.testing.assert_allclose(e['pos'], np.tile([g.x, g.y, g.z], (7, 1)), atol=1e-12)
+    np.testing.assert_allclose(e['lin_vel'], 0.0, atol=1e-12)
+    assert ('landing_holds', '%d' % tick.holds) in tick.diag_pairs()
+    # the DCM reference stays C1 across each hold (the replan starts from the old plan's state)
+    for t_h in np.arange(impact, g.impact_time + 1e-9, 0.05):
+        a, b = tick.planner.state_at(t_h - 1e-6), tick.planner.state_at(t_h + 1e-6)
+        np.testing.assert_allclose(a.xi_ref, b.xi_ref, atol=1e-4)
+    # never loaded: held up to max_hold (+ one reference tick), then the walk goes on
+    tick, (foot, lift, impact) = _walk_with_an_unloaded_landing(10.0, max_hold=0.15)
+    g = next(h for h in tick.planner.footsteps() if h.foot == foot and h.lift_off_time == lift)
+    assert impact < g.impact_time <= impact + 0.15 + 0.05 + 1e-9
+    assert any(h.impact_time > g.impact_time + 0.5 for h in tick.planner.footsteps())
+    # loaded at its impact, or unloaded with the ZMP off the outer edge (2 cm in, or on the
+    # inner edge: a landing foot slow to load after a backward push): no hold
+    for kw in ({'unloaded_for': 0.0}, {'unloaded_for': 0.2, 'zmp_out': 0.02},
+               {'unloaded_for': 0.2, 'zmp_out': -0.045}):
+        tick, _ = _walk_with_an_unloaded_landing(**kw)
+        assert tick.holds == 0 and all(h.held_from is None for h in tick.planner.footsteps())

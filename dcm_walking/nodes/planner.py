@@ -94,14 +94,17 @@ class PlannerNode:
             m = decode_reference_cdr(data)
             xi = m.pos['dcm_step'][0][:2]     # the dcm row, tilt-corrected (tilt_dcm.py)
             forces = m.pos['foot_forces'][0][:2] if 'foot_forces' in m.pos else None
-            soles = None
-            if self.tick.sa is not None and self.tick.sa.touchdown_at_measured:   # (only then read)
+            soles = zmp = None
+            sa = self.tick.sa
+            if sa is not None and (sa.touchdown_at_measured or sa.hold_force > 0.0):   # (only then read)
                 soles = {side: (m.pos[n][0][0], m.pos[n][0][1], float(quat_xyzw_to_yaw(m.quat[n][:1])[0]))
                          for side, n in (('left', 'l_sole'), ('right', 'r_sole'))}
+            if sa is not None and sa.hold_force > 0.0 and m.pos['zmp'][0][2] > 0.5:   # (z: valid)
+                zmp = m.pos['zmp'][0][:2]
         except (CdrError, KeyError, IndexError):
             self.throttle.warn('/walking/measured: not a measured-state message; ignored', key='measured')
             return
-        self.tick.measured(m.t0_ns, xi, forces, soles)
+        self.tick.measured(m.t0_ns, xi, forces, soles, zmp)
 
     def _stamped(self, topic, raw, n):
         """(stamp, the first n doubles) of a raw message, or None with a warning (another

@@ -75,6 +75,8 @@ def read_config(P: Params) -> dict:
             liftoff_force=P.float('step_adjustment.liftoff_force'),
             liftoff_time=P.float('step_adjustment.liftoff_time'),
             touchdown_at_measured=P.bool('step_adjustment.touchdown_at_measured'),
+            hold_force=P.float('step_adjustment.hold_force'), max_hold=P.float('step_adjustment.max_hold'),
+            hold_edge=P.float('step_adjustment.hold_edge'),
             max_time_cut=P.float('step_adjustment.max_time_cut'),
             time_cut_cost=P.float('step_adjustment.time_cut_cost')),
         heading=HeadingConfig(enabled=P.bool('heading.enabled'), gain=P.float('heading.gain'),

@@ -102,6 +102,9 @@ class Footstep:
     #: a mid-swing retime by step adjustment (step timing): (t, impact time before it), or ();
     #: impact_time above is the new one (the swing runs faster from t on, planning/swing.py)
     retime: tuple = ()
+    #: a late touchdown (WalkingPlanner.hold_landing): the impact time first planned, or None;
+    #: impact_time above is later, and the foot waits at its landing pose from the first one on
+    held_from: Optional[float] = None
 
     @property
     def position(self) -> np.ndarray:

@@ -90,6 +90,9 @@ class PlannerTick:
         self.airborne = None           # (foot, lift-off) of the last swing measured off the ground
         self.unloaded = None           # (foot, lift-off, since [s]): that swing's foot unloaded since
         self.last_touchdown = None     # (t, how much earlier than planned) [s]
+        self.loaded_at = {'left': -np.inf, 'right': -np.inf}   # last time above hold_force [s]
+        self.zmp = None                # the measured ZMP (x, y) of the last /walking/measured, if valid
+        self.holds = 0                 # reference ticks that held a landing (late touchdown)
         self.time_cuts = 0             # adjustments that also cut the step's time (SA-3)
         self.last_time_cut = None      # (t, cut) [s] of the last step time cut
         sa = config.step_adjustment
@@ -153,23 +156,31 @@ class PlannerTick:
             self.sink.warn('/imu/data: %s; sample skipped (heading held)' % e, 'imu')
         self._run_deferred()
 
-    def measured(self, t_ns: int, xi_xy, foot_forces=None, soles=None) -> None:
+    def measured(self, t_ns: int, xi_xy, foot_forces=None, soles=None, zmp_xy=None) -> None:
         """The measured DCM (x, y) of tick t_ns (/walking/measured), for step adjustment: its
         error to the plan, low-passed (filter_time_constant); foot_forces (left, right) [N], the
-        feet's measured normal forces, for early touchdown (None: not measured); soles
-        {'left': (x, y, yaw), 'right': ...}, the soles' estimated poses, for touchdown_at_measured."""
+        feet's measured normal forces, for early and late touchdown (None: not measured); soles
+        {'left': (x, y, yaw), 'right': ...}, the soles' estimated poses, for touchdown_at_measured
+        and hold_edge; zmp_xy, the measured ZMP (None: not valid), for hold_edge."""
         if t_ns <= self.meas_ns or not all(np.isfinite(xi_xy)):
             return
         self.forces = None
         self.soles = None
-        if self.sa is not None and self.sa.touchdown_at_measured and soles is not None:
+        self.zmp = None
+        if zmp_xy is not None and len(zmp_xy) == 2 and all(np.isfinite(zmp_xy)):
+            self.zmp = np.asarray(zmp_xy, float)
+        if self.sa is not None and soles is not None:
             lr = np.asarray([soles.get('left', ()), soles.get('right', ())], float)
             if lr.shape == (2, 3) and np.all(np.isfinite(lr)):
                 self.soles = {'left': lr[0], 'right': lr[1]}
-        if (self.sa is not None and self.sa.touchdown_force > 0.0 and foot_forces is not None
-                and len(foot_forces) == 2 and all(np.isfinite(foot_forces))):
+        if (self.sa is not None and (self.sa.touchdown_force > 0.0 or self.sa.hold_force > 0.0)
+                and foot_forces is not None and len(foot_forces) == 2 and all(np.isfinite(foot_forces))):
             self.forces = {'left': float(foot_forces[0]), 'right': float(foot_forces[1])}
-            self._track_liftoff(t_ns / NS, self.planner.swing_at(t_ns / NS))
+            for foot, fz in self.forces.items():
+                if fz > self.sa.hold_force:
+                    self.loaded_at[foot] = t_ns / NS
+            if self.sa.touchdown_force > 0.0:
+                self._track_liftoff(t_ns / NS, self.planner.swing_at(t_ns / NS))
         e = np.asarray(xi_xy[:2], float) - self.planner.dcm_trajectory.state(t_ns / NS)[0]
         tc = self.sa.filter_time_constant if self.sa is not None else 0.0
         if self.error is None or tc <= 0.0:
@@ -272,7 +283,7 @@ class PlannerTick:
         """A replan at replan ticks, else a new reference if step adjustment moved the plan, else
         'unchanged' (the consumers keep theirs)."""
         self._take_headings(t_ns)
-        adjusted = self._touch_down(t_ns) or self._adjust(t_ns)
+        adjusted = self._hold(t_ns) or self._touch_down(t_ns) or self._adjust(t_ns)
         if t_ns % self.c.replan_ns == 0:
             self._replan(t_ns)
         elif adjusted:
@@ -318,11 +329,50 @@ class PlannerTick:
         self.last_touchdown = (t, f.impact_time - t)
         return True
 
+    def _hold(self, t_ns: int) -> bool:
+        """Late touchdown (StepAdjustmentConfig.hold_force): at the last reference tick before a
+        lift-off, the foot that landed last has not carried more than hold_force since its
+        (first planned) impact, up to max_hold after it: the double support restarts now
+        (WalkingPlanner.hold_landing), so the loaded foot is not lifted."""
+        sa = self.sa
+        if (sa is None or sa.hold_force <= 0.0 or self.forces is None
+                or t_ns - self.meas_ns > self.c.measured_max_age_ns):
+            return False
+        t = t_ns / NS
+        nl = self.planner.next_lift_off(t)
+        if nl is None or nl > t + self.ref_ns / NS + 1e-9 or self.planner.swing_at(t) is not None:
+            return False
+        landed = [g for g in self.planner.footsteps() if g.lift_off_time is not None and g.impact_time <= t]
+        if not landed:
+            return False
+        g = landed[-1]
+        first = g.impact_time if g.held_from is None else g.held_from
+        if (t - first > sa.max_hold or self.loaded_at[g.foot] >= first - sa.touchdown_margin
+                or not self._on_outer_edge(g.foot)):
+            return False
+        with self.timers.stage('step_adjustment'):
+            held = self.planner.hold_landing(t)
+        if held is None:
+            return False
+        self.holds += 1
+        return True
+
+    def _on_outer_edge(self, landed: str) -> bool:
+        """The measured ZMP is within hold_edge of the stance sole's outer edge (the side away
+        from the foot that landed), in that sole's measured frame."""
+        stance = 'right' if landed == 'left' else 'left'
+        if self.zmp is None or self.soles is None:
+            return False
+        x, y, yaw = self.soles[stance]
+        lateral = float((rot2(-yaw) @ (self.zmp - np.array([x, y])))[1])
+        outward = lateral if stance == 'left' else -lateral
+        return outward >= 0.5 * self.planner.config.foot.foot_width - self.sa.hold_edge
+
     def _measured_landing(self, foot: str, t: float):
         """touchdown_at_measured: the swing sole's measured pose relative to the stance sole's
         (the joint kinematics: no odometry drift) put on the plan's stance footprint, (x, y, yaw) in
         the plan's frame; None (the reference's pose) without it or without soles."""
-        if self.soles is None:
+        if self.soles is None or not self.sa.touchdown_at_measured:
             return None
         stance = 'right' if foot == 'left' else 'left'
         g = next((h for h in self.planner.footsteps_after(t) if h.foot == stance), None)
@@ -435,6 +485,8 @@ class PlannerTick:
                 pairs.append(('step_time_cuts', '%d' % self.time_cuts))
                 if self.last_time_cut is not None:  # the last one: when, by how much
                     pairs.append(('last_step_time_cut', 't %.2f s cut %.3f s' % self.last_time_cut))
+            if self.sa.hold_force > 0.0:
+                pairs.append(('landing_holds', '%d' % self.holds))
             if self.sa.touchdown_force > 0.0:
                 pairs.append(('early_touchdowns', '%d' % self.touchdowns))
                 if self.last_touchdown is not None:   # the last one: when, how much before its plan

@@ -24,7 +24,7 @@ ZMP held d further from the plan over the time T left to tau moves the end-of-st
 with room the distance from the planned ZMP to the sole's edge in the error's direction: early
 in a swing the ankle can take a few cm, at its end nothing.
 
-The step timing adapts in two ways. When the step limits clip the landing, the impact may come
+The step timing adapts in three ways. When the step limits clip the landing, the impact may come
 earlier (max_time_cut > 0): with the impact and tau c earlier, moving the landing by
 
     delta(c) = e exp(omega (tau - c - t)) - E (1 - exp(-omega c)),   E = xi_eos - r     (SA-3)
@@ -35,7 +35,11 @@ least error (Khadiv et al. 2016 optimise the landing and exp(omega T) together; 
 grid). And on early contact (touchdown_force > 0): a swing foot the ground
 already carries is landed where it is, at once, and the plan goes on from there (the DS cubic
 from the DCM state at that time, then eq. (5)-(6) with every later step earlier by the time
-saved): the DCM law and the step adjustment then work with the support the robot has.
+saved): the DCM law and the step adjustment then work with the support the robot has. And on
+late contact (hold_force > 0): while the foot that landed last has carried nothing since its
+planned impact, the other foot does not lift off; the double support restarts at each reference
+tick, up to max_hold (a push towards the stance side rolls the robot onto that sole's outer edge,
+which holds the landing foot above the floor; lifting the stance foot then drops the robot).
 
 Limits, in the stance sole frame: the landing stays within [-max_backward, max_forward] ahead
 of the stance foot and within [min_width, max_width] beside it (the feet never cross). Errors below the deadband leave the
@@ -85,6 +89,14 @@ class StepAdjustmentConfig:
     #: relative to the stance sole (joint kinematics), put on the plan's stance footprint; False:
     #: the swing reference's pose at the reference tick (up to reference_period after the contact:
     #: a foot loaded short of its reference is then dragged on to it)
+    hold_force: float = 0.0     #: [N] late touchdown (step timing): in a double support, while the
+    #: foot that landed last has not carried more than this since its impact, the other one does
+    #: not lift off (WalkingPlanner.hold_landing; a robot rolled onto its stance sole's edge holds
+    #: the landing foot above the floor); 0: off
+    max_hold: float = 0.0       #: [s] ... for at most this long after the planned impact
+    hold_edge: float = 0.0      #: [m] ... and only while the measured ZMP is within this of the stance
+    #: sole's outer edge (the robot rolled onto it; a landing foot slow to load while the ZMP is
+    #: elsewhere, e.g. after a backward push, is not held)
     max_time_cut: float = 0.0   #: [s] step timing (SA-3): the impact may come up to this much earlier
     #: when the step limits clip the landing; 0: the planned timing
     time_cut_cost: float = 0.0  #: [m/s] ... a cut of c is taken only if it absorbs more than

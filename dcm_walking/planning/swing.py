@@ -45,11 +45,14 @@ class FootTrajectory:
                 prev = footprints[j - 1]
                 t0.append(f.lift_off_time)
                 t1.append(f.impact_time)
-                t1_plan.append(f.impact_time)
+                # a held landing (late touchdown): the swing ends at its first impact, the foot
+                # then waits at its landing pose (u = 1) until impact_time
+                t_end = f.impact_time if f.held_from is None else f.held_from
+                t1_plan.append(t_end)
                 if f.retime:
                     t_r, t_imp = (float(v) for v in f.retime)
                     t1_plan[-1] = t_imp
-                    self.warps.append((len(t0) - 1, t_r, (t_imp - t_r) / (f.impact_time - t_r)))
+                    self.warps.append((len(t0) - 1, t_r, (t_imp - t_r) / (t_end - t_r)))
                 a = np.array([prev.x, prev.y, prev.z, prev.yaw])
                 # the swing as first planned; each retarget adds its shift from its time on
                 dx = sum(r[1] for r in f.retargets)

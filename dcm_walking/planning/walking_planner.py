@@ -398,6 +398,35 @@ class WalkingPlanner:
         self._replan(float(t))     # keeps the footprints down by t (landed last), plans the rest
         return landed
 
+    def next_lift_off(self, t: float) -> Optional[float]:
+        """The first lift-off after t (None: none planned)."""
+        self._check()
+        ts = [f.lift_off_time for f in self._footprints
+              if f.lift_off_time is not None and f.lift_off_time > t]
+        return min(ts) if ts else None
+
+    def hold_landing(self, t: float) -> Optional[Footstep]:
+        """Late touchdown (step timing; beyond the paper): in the double support at t, the foot
+        that landed last is not carrying the robot yet, so the other one must not lift off. Its
+        impact becomes t and the plan is re-planned from t as at that impact (touch_down's replan:
+        the DS cubic from the DCM state of the old plan at t first), so the double support restarts
+        and every later step comes later by the time held. Returns the held footprint, or None (a
+        swing under way at t, no step landed yet, or a closing step)."""
+        self._check()
+        if self.swing_at(t) is not None:
+            return None
+        landed = [g for g in self._footprints if g.lift_off_time is not None and g.impact_time <= t]
+        if not landed:
+            return None
+        g = max(landed, key=lambda h: h.impact_time)
+        if g.impact_time in self._closing_impacts:
+            return None
+        held = replace(g, impact_time=float(t),
+                       held_from=g.impact_time if g.held_from is None else g.held_from)
+        self._footprints = [held if h is g else h for h in self._footprints]
+        self._replan(float(t))
+        return held
+
     def _shift_from(self, t: float, f: Footstep, d: np.ndarray, cut: float = 0.0) -> None:
         """Move footprint f (in swing at t) and all later ones by d, and with cut > 0 its impact
         and everything after it that much earlier (SA-3); rebuild the DCM from t. The segments
