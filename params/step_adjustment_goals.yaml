@@ -15,5 +15,11 @@ planner:
       # predictive/velocity's seed 0 landed a swing 0.31 s early at 13.4 s and fell at 15.5 s), with 100 N 8 of 8
       # but 12 of the 36 push cells (15 without)
       touchdown_force: 0.0
+      # ... and the push profile's step timing as it was when this overlay was measured (3f2d14a): every
+      # backward error stepped out, no time cut, no late touchdown (the push profile's of 2026-12-25 are
+      # not measured with goal timelines under this overlay)
+      backward_deadband: 0.0
+      max_time_cut: 0.0
+      hold_force: 0.0
 # The push profile's tilt DCM (dcm_controller.estimation.step_dcm_tilt) stays on: with it 23 of 36 push
 # cells instead of 15 (8 gained, none lost) and 24 of 24 goal timelines walked (seeds 0-5).

@@ -7,7 +7,8 @@ the pelvis for 0.2 s, 0.02 s after the first lift-off after 4 s in the 0.3 m/s w
 foot; checked from the run's own bag). On 2026-12-24 this cell was walked out up to 60 N without
 the step adjustment (`9818aa8`) and up to 100 N with it (`31679ed`; docs/results.md#pushes).
 With the early touchdown of the push profile (touchdown_force) it still walks it out; with its
-0.05 s reference ticks (2026-12-25) it walks it out with one step back.
+0.05 s reference ticks (2026-12-25) it walks it out with one step back, and with the step timing
+added later that day too (its gait puts the first lift-off after 4 s at 4.19 s instead of 4.35 s).
 The cell of before, predictive/velocity's lateral push at 60 N, sat on its boundary (60 N walked
 on `31679ed`, 70 N fell) and fell with it after the MPC's exact solve (`0120c0e`).
 """
@@ -25,7 +26,7 @@ from dcm_walking.tools.benchmark_push import baseline_phases
 
 pytestmark = [pytest.mark.graph]
 
-T_PUSH = 4.37      #: [s] 0.02 s after the right lift-off at 4.35 s in this gait
+T_PUSH = 4.21      #: [s] 0.02 s after the right lift-off at 4.19 s in this gait (4.35 s before the step timing of 2026-12-25)
 SA_FILE = os.path.join(ROOT, 'params', 'step_adjustment.yaml')
 
 
@@ -53,8 +54,9 @@ def test_a_backward_push_that_topples_without_step_adjustment_is_walked_out_with
     assert s['steps_taken'] >= 10, why
     # ... and walks on: the pelvis (ground truth) ends ahead of where the push found it. The push
     # profile of 31679ed / 771f01f walked straight through (0.84 / 0.71 m in all); the one of
-    # 2026-12-25 (0.05 s reference ticks, measured landing) steps 12 cm back at 5.0-5.5 s and walks
-    # on at 6 s: 0.20 m at the push, 0.32 m at 7.5 s
+    # 2026-12-25 (0.05 s reference ticks, measured landing) stepped 12 cm back at 5.0-5.5 s and walked
+    # on at 6 s: 0.20 m at the push, 0.32 m at 7.5 s; with its step timing (backward deadband, time
+    # cut, late touchdown; the push 0.16 s earlier in its gait) 0.56 m at the push, 1.21 m at 7.4 s
     rd = load_run(str(tmp_path / 'sa_on' / 'bag'))
     x_push = float(np.interp(T_PUSH, rd.odom_t, rd.odom_p[:, 0]))
     assert rd.odom_p[-1, 0] - x_push > 0.08, (why, x_push, rd.odom_p[-1, 0])

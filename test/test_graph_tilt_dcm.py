@@ -9,7 +9,9 @@ world -x on the pelvis for 0.2 s at 4.48 s in the 0.3 m/s walk. On 2026-12-24 (`
 walked with it on seeds 0 and 1, one of the two cells that did so on both (docs/results.md#pushes).
 Both runs keep that profile's 0.1 s reference ticks and reference landing at an early touchdown
 (PROFILE_9162A1B): with the 0.05 s ticks and the measured landing of the shipped profile (2026-12-25)
-this cell walks on seed 0 and falls on seed 1 with the tilt DCM, so it no longer isolates it.
+this cell walks on seed 0 and falls on seed 1 with the tilt DCM, so it no longer isolates it. The
+step timing added to the shipped profile later on 2026-12-25 (backward_deadband, max_time_cut,
+hold_force) is set back to that profile's too.
 """
 import json
 import os
@@ -29,6 +31,9 @@ planner:
   ros__parameters:
     step_adjustment:
       touchdown_at_measured: false
+      backward_deadband: 0.0
+      max_time_cut: 0.0
+      hold_force: 0.0
 """
 TILT_OFF = """dcm_controller:
   ros__parameters:

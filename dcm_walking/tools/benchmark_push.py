@@ -17,7 +17,8 @@ one trial per cell at that force instead (survived or fell). With --step-adjustm
 planner's DCM step adjustment (params/step_adjustment.yaml). Every trial is a walk.py run whose
 bag stays in the output folder; push.json lists them all, push.md is the table. Both give each
 walk without a push's steady speed, and push.md flags one under 90 % of --speed (its pushes met a
-slower gait than the one asked: the push profile's adjustments slow the walk).
+slower gait than the one asked: the push profile of 2026-12-25 before 887a930 walked 0.07-0.23 m/s
+at a 0.3 m/s goal).
 """
 from __future__ import annotations
 
