@@ -332,7 +332,8 @@ class PlannerTick:
     def _hold(self, t_ns: int) -> bool:
         """Late touchdown (StepAdjustmentConfig.hold_force): at the last reference tick before a
         lift-off, the foot that landed last has not carried more than hold_force since its
-        (first planned) impact, up to max_hold after it: the double support restarts now
+        (first planned) impact, up to max_hold after it, and the measured ZMP is on the stance
+        sole's outer edge (hold_edge): the double support restarts now
         (WalkingPlanner.hold_landing), so the loaded foot is not lifted."""
         sa = self.sa
         if (sa is None or sa.hold_force <= 0.0 or self.forces is None

@@ -107,8 +107,9 @@ class StepAdjustmentConfig:
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"StepAdjustmentConfig.{name} must be true or false")
         for f in fields(self):
+            optional = ("forward_deadband", "backward_deadband", "liftoff_force")
             if f.name in ("enabled", "touchdown_at_measured") or (
-                    f.name in ("forward_deadband", "backward_deadband", "liftoff_force") and getattr(self, f.name) is None):
+                    f.name in optional and getattr(self, f.name) is None):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
