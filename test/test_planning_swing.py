@@ -131,3 +131,28 @@ def test_yaw_to_quat():
     from dcm_walking.planning.geometry import yaw_to_quat_xyzw
     y = np.linspace(-3, 3, 7)
     assert np.allclose(np.abs(np.sum(yaw_to_quat_xyzw(y) * Rotation.from_euler("z", y[:, None]).as_quat(), axis=1)), 1.0)
+
+
+@pytest.mark.parametrize("retimed", [False, True])
+def test_a_held_landing_waits_at_rest_at_its_pose(retimed):
+    """Footstep.held_from (late touchdown, WalkingPlanner.hold_landing): the swing ends at its
+    first impact (also when it was retimed earlier, SA-3) and the foot then rests at its landing
+    pose until the later impact_time: position continuous, zero velocity, out of contact."""
+    from dcm_walking.planning.footsteps import Footstep
+    start = Footstep("left", 0.0, None, math.nan, 0.0, 0.08, 0.0, 0.0)
+    # a 0.4 s swing to (0.2, 0.1) landed at 0.5 s (cut at 0.3 s from 0.6 s when retimed), held to 0.7 s
+    first, retime = (0.5, (0.3, 0.6)) if retimed else (0.5, ())
+    held = Footstep("left", 0.7, 0.1, 0.6, 0.2, 0.1, 0.0, 0.1, retime=retime, held_from=first)
+    plain = Footstep("left", first, 0.1, 0.6, 0.2, 0.1, 0.0, 0.1, retime=retime)
+    cfg = SwingConfig(0.03, 0.5, "cubic", 0.0)
+    a, b = FootTrajectory(cfg, [start, held]), FootTrajectory(cfg, [start, plain])
+    t_sw = np.linspace(0.1, first, 9)
+    ea, eb = a.evaluate(t_sw), b.evaluate(t_sw)
+    np.testing.assert_allclose(ea["pos"], eb["pos"], atol=1e-12)     # the swing itself unchanged
+    np.testing.assert_allclose(ea["lin_vel"], eb["lin_vel"], atol=1e-12)
+    t_h = np.linspace(first, 0.7 - 1e-6, 7)
+    e = a.evaluate(t_h)
+    np.testing.assert_allclose(e["pos"], np.tile([0.2, 0.1, 0.0], (7, 1)), atol=1e-12)
+    np.testing.assert_allclose(e["lin_vel"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(e["yaw"], 0.1, atol=1e-12)
+    assert not e["contact"][1:].any() and a.evaluate(np.array([0.7]))["contact"][0]
