@@ -343,10 +343,9 @@ class PlannerTick:
         nl = self.planner.next_lift_off(t)
         if nl is None or nl > t + self.ref_ns / NS + 1e-9 or self.planner.swing_at(t) is not None:
             return False
-        landed = [g for g in self.planner.footsteps() if g.lift_off_time is not None and g.impact_time <= t]
-        if not landed:
+        g = self.planner.last_landing(t)
+        if g is None:
             return False
-        g = landed[-1]
         first = g.impact_time if g.held_from is None else g.held_from
         if (t - first > sa.max_hold or self.loaded_at[g.foot] >= first - sa.touchdown_margin
                 or not self._on_outer_edge(g.foot)):

@@ -392,11 +392,21 @@ class WalkingPlanner:
             traj = self._left if f.foot == "left" else self._right
             e = traj.evaluate(np.array([float(t)]))
             at = (e["pos"][0, 0], e["pos"][0, 1], e["yaw"][0])
-        landed = replace(f, impact_time=float(t), x=float(at[0]), y=float(at[1]), yaw=float(at[2]),
-                         retargets=())
-        self._footprints = [landed if g is f else g for g in self._footprints]
+        return self._land_at(t, f, replace(f, impact_time=float(t), x=float(at[0]), y=float(at[1]),
+                                           yaw=float(at[2]), retargets=()))
+
+    def _land_at(self, t: float, old: Footstep, new: Footstep) -> Footstep:
+        """Footprint old becomes new, landed at t, and the plan is re-planned from t as at that
+        impact (touch_down, hold_landing)."""
+        self._footprints = [new if g is old else g for g in self._footprints]
         self._replan(float(t))     # keeps the footprints down by t (landed last), plans the rest
-        return landed
+        return new
+
+    def last_landing(self, t: float) -> Optional[Footstep]:
+        """The footprint that landed last by t (a step's, not an initial stance), or None."""
+        self._check()
+        landed = [g for g in self._footprints if g.lift_off_time is not None and g.impact_time <= t]
+        return max(landed, key=lambda h: h.impact_time) if landed else None
 
     def next_lift_off(self, t: float) -> Optional[float]:
         """The first lift-off after t (None: none planned)."""
@@ -412,20 +422,11 @@ class WalkingPlanner:
         the DS cubic from the DCM state of the old plan at t first), so the double support restarts
         and every later step comes later by the time held. Returns the held footprint, or None (a
         swing under way at t, no step landed yet, or a closing step)."""
-        self._check()
-        if self.swing_at(t) is not None:
+        g = self.last_landing(t)
+        if g is None or self.swing_at(t) is not None or g.impact_time in self._closing_impacts:
             return None
-        landed = [g for g in self._footprints if g.lift_off_time is not None and g.impact_time <= t]
-        if not landed:
-            return None
-        g = max(landed, key=lambda h: h.impact_time)
-        if g.impact_time in self._closing_impacts:
-            return None
-        held = replace(g, impact_time=float(t),
-                       held_from=g.impact_time if g.held_from is None else g.held_from)
-        self._footprints = [held if h is g else h for h in self._footprints]
-        self._replan(float(t))
-        return held
+        return self._land_at(t, g, replace(g, impact_time=float(t),
+                                           held_from=g.impact_time if g.held_from is None else g.held_from))
 
     def _shift_from(self, t: float, f: Footstep, d: np.ndarray, cut: float = 0.0) -> None:
         """Move footprint f (in swing at t) and all later ones by d, and with cut > 0 its impact
