@@ -9,7 +9,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(include=['dcm_walking', 'dcm_walking.*', 'sim_bridge', 'sim_bridge.*']),
-    package_data={'dcm_walking.ros': ['fastdds_tools.xml']},
+    package_data={'dcm_walking.ros': ['fastdds_graph.xml', 'fastdds_tools.xml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

@@ -181,6 +181,30 @@ def test_measured_points_read_from_cdr_match_rclpy():
     assert measured_points_cdr(PointEncoder(other).encode(0, T[:len(other)])) is None
 
 
+def test_footsteps_from_path_read_each_pose_as_a_sole_with_its_yaw():
+    """The recorder's footprints: each pose of /walking/footsteps with frame l_sole / r_sole,
+    its stamp as the time, its yaw (also from a quaternion that is not unit length, and past
+    +-pi/2); a pose with another frame or a non-finite value is skipped."""
+    from nav_msgs.msg import Path
+    from geometry_msgs.msg import PoseStamped
+    from dcm_walking.messages.markers import footsteps_from_path
+    msg = Path()
+    for frame, t, xyz, yaw, scale in [('l_sole', 1.5, (0.1, 0.05, 0.0), 0.3, 1.0),
+                                       ('r_sole', 2.25, (0.2, -0.05, 0.01), -2.5, 2.0),
+                                       ('base', 3.0, (0.0, 0.0, 0.0), 0.0, 1.0),
+                                       ('l_sole', 3.5, (float('nan'), 0.0, 0.0), 0.0, 1.0)]:
+        ps = PoseStamped()
+        ps.header.frame_id = frame
+        ps.header.stamp.sec, ps.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = xyz
+        ps.pose.orientation.z, ps.pose.orientation.w = scale * np.sin(yaw / 2), scale * np.cos(yaw / 2)
+        msg.poses.append(ps)
+    got = footsteps_from_path(msg)
+    assert [(s.foot, s.impact_time) for s in got] == [('left', 1.5), ('right', 2.25)]
+    assert [s.yaw for s in got] == pytest.approx([0.3, -2.5], abs=1e-12)
+    assert (got[1].x, got[1].y, got[1].z) == (0.2, -0.05, 0.01)
+
+
 @pytest.mark.parametrize('frame_id', ['', 'a', 'ab', 'abc', 'abcd', 'root_link_imu_acc'])
 def test_imu_stamp_orientation_and_gyro_read_from_rclpys_cdr(frame_id):
     """The planner's raw /imu/data read (stamp, quaternion) against rclpy's serializer, for every

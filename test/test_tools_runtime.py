@@ -1,5 +1,5 @@
-"""What walk.py and send_goal.py do around the graph: the stop order, and the Fast DDS profile of
-their own writers.
+"""What walk.py and send_goal.py do around the graph: the stop order, and the Fast DDS profiles
+(every process's participant, the tools' writers).
 
 - Supervisor.stop: an entry of `order` that is a tuple is stopped together, the entries one after
   the other (the recorder last, after the others have exited);
@@ -7,18 +7,24 @@ their own writers.
 - the profile loads without a Fast DDS XML error, and a reliable writer then learns that its
   reader holds a message well before Fast DDS's default 3 s heartbeat (every walk's start
   waited for that heartbeat: 3 s);
+- fast_discovery_default (ros.init): every process loads the graph's profile unless a profile
+  file is set; both profiles announce the participant every 0.5 s, and a node started after its
+  peer's first announcements matches it well before Fast DDS's default 3 s period;
 - a node started from inside another checkout imports walk.py's (python -P).
 """
 import os
 import subprocess
 import sys
 import textwrap
+import time
 import xml.etree.ElementTree as ET
+
+import pytest
 
 from helpers_ros import subprocess_env
 
 from dcm_walking import ros
-from dcm_walking.ros._common import PROFILE_FILE_VARS, TOOLS_PROFILE
+from dcm_walking.ros._common import GRAPH_PROFILE, PROFILE_FILE_VARS, TOOLS_PROFILE
 from dcm_walking.tools.supervisor import Supervisor
 
 CHILD = textwrap.dedent('''
@@ -56,24 +62,91 @@ def test_supervisor_stops_a_group_together_and_the_entries_in_order(tmp_path):
     assert ev[('recorder', 'term')] >= max(ev[(n, 'exit')] for n in 'abc')   # the recorder last
 
 
-def test_fast_acks_default_keeps_a_profile_file_the_user_chose():
+NS = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+
+
+def _period_s(elem):
+    return int(elem.find('f:sec', NS).text) + int(elem.find('f:nanosec', NS).text) * 1e-9
+
+
+@pytest.mark.parametrize('default, profile', [(ros.fast_acks_default, TOOLS_PROFILE),
+                                              (ros.fast_discovery_default, GRAPH_PROFILE)])
+def test_profile_defaults_keep_a_profile_file_already_set(default, profile):
     env = {}
-    ros.fast_acks_default(env)
-    assert env == {PROFILE_FILE_VARS[0]: TOOLS_PROFILE}
+    default(env)
+    assert env == {PROFILE_FILE_VARS[0]: profile}
     for var in PROFILE_FILE_VARS:
         env = {var: '/home/me/my_profile.xml'}
-        ros.fast_acks_default(env)
+        default(env)
         assert env == {var: '/home/me/my_profile.xml'}
 
 
+def test_a_tool_keeps_its_profile_through_ros_init():
+    env = {}
+    ros.fast_acks_default(env)          # before init: the tools' profile holds the same participant
+    ros.fast_discovery_default(env)     # what ros.init() does
+    assert env == {PROFILE_FILE_VARS[0]: TOOLS_PROFILE}
+
+
 def test_tools_profile_is_a_default_writer_profile_with_a_short_heartbeat():
-    root = ET.parse(TOOLS_PROFILE).getroot()
-    ns = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
-    writers = root.findall('f:profiles/f:data_writer', ns)
+    writers = ET.parse(TOOLS_PROFILE).getroot().findall('f:profiles/f:data_writer', NS)
     assert len(writers) == 1 and writers[0].get('is_default_profile') == 'true'
-    hb = writers[0].find('f:times/f:heartbeatPeriod', ns)
-    period = int(hb.find('f:sec', ns).text) + int(hb.find('f:nanosec', ns).text) * 1e-9
+    period = _period_s(writers[0].find('f:times/f:heartbeatPeriod', NS))
     assert 0 < period <= 0.05, period
+
+
+def test_graph_and_tools_profiles_announce_the_participant_every_half_second():
+    periods = []
+    for path in (GRAPH_PROFILE, TOOLS_PROFILE):
+        parts = ET.parse(path).getroot().findall('f:profiles/f:participant', NS)
+        assert len(parts) == 1 and parts[0].get('is_default_profile') == 'true', path
+        cfg = parts[0].find('f:rtps/f:builtin/f:discovery_config', NS)
+        assert [c.tag.split('}')[1] for c in cfg] == ['leaseAnnouncement'], path   # nothing else
+        periods.append(_period_s(cfg.find('f:leaseAnnouncement', NS)))
+    assert periods == [0.5, 0.5]
+    assert not ET.parse(GRAPH_PROFILE).getroot().findall('f:profiles/f:data_writer', NS)
+
+
+LATE_WRITER = textwrap.dedent('''
+    import time
+    from dcm_walking import ros
+    from dcm_walking.messages.common import pub
+    from geometry_msgs.msg import TwistStamped
+    ros.init(args=[])
+    n = ros.Node('late_writer')
+    p = pub(n, TwistStamped, '/walking/cmd_vel')
+    t = time.monotonic()
+    while p.get_subscription_count() < 1 and time.monotonic() - t < 20:
+        ros.spin_once(n, timeout_sec=0.01)
+    print('MATCHED %.3f' % (time.monotonic() - t))
+''')
+
+
+def test_a_node_started_after_its_peers_first_announcements_matches_it_within_a_period():
+    """The reader is up for 1 s (its initial announcements are over) before the writer starts.
+    With Fast DDS's 3 s period the writer then matched it after 0.05-2.3 s here, depending on
+    the phase of the reader's next announcement; with the graph's profile (ros.init) within
+    0.5 s. Three trials, each must match within 1.5 s."""
+    domain = ros.pick_domain_id()
+    env = subprocess_env(domain)
+    for var in PROFILE_FILE_VARS:
+        env.pop(var, None)
+    out = []
+    for _ in range(3):
+        reader = subprocess.Popen([sys.executable, '-u', '-c', SUB], env=env, stdout=subprocess.PIPE,
+                                  stderr=subprocess.DEVNULL, text=True)
+        try:
+            assert reader.stdout.readline().strip() == 'UP'
+            time.sleep(1.0)
+            r = subprocess.run([sys.executable, '-c', LATE_WRITER], env=env, capture_output=True, text=True,
+                               timeout=60)
+        finally:
+            reader.terminate()
+            reader.wait(10)
+        assert r.returncode == 0 and 'MATCHED' in r.stdout, r.stderr
+        assert 'XMLPARSER' not in r.stderr and 'Error' not in r.stderr, r.stderr
+        out.append(float(r.stdout.split('MATCHED')[1]))
+    assert max(out) < 1.5, out
 
 
 SUB = textwrap.dedent('''
@@ -84,6 +157,7 @@ SUB = textwrap.dedent('''
     ros.init(args=[])
     n = ros.Node('ack_reader')
     sub(n, TwistStamped, '/walking/cmd_vel', lambda m: None)
+    print('UP', flush=True)
     t = time.monotonic()
     while time.monotonic() - t < 30 and ros.ok():
         ros.spin_once(n, timeout_sec=0.05)

@@ -7,10 +7,10 @@ from typing import Optional, Tuple
 
 import numpy as np
 from nav_msgs.msg import Path
-from scipy.spatial.transform import Rotation
 
 from dcm_walking.messages.common import cdr_header_stamp_ns
 from dcm_walking.messages.reference import CdrError, decode_reference_cdr
+from dcm_walking.planning.geometry import quat_xyzw_to_yaw
 from dcm_walking.ros import deserialize_message
 from dcm_walking.viz.markers import (MEASURED_NAMES, MarkersConfig, PlannedStep, WalkingMarkers,
                                      marker_array_cdr)
@@ -62,7 +62,8 @@ def footsteps_from_path(msg) -> list:
         p, q = ps.pose.position, ps.pose.orientation
         if foot is None or not np.isfinite([p.x, p.y, p.z, q.x, q.y, q.z, q.w]).all():
             continue
-        yaw = float(Rotation.from_quat([q.x, q.y, q.z, q.w]).as_euler('zyx')[0])
+        q_xyzw = np.array([q.x, q.y, q.z, q.w])
+        yaw = float(quat_xyzw_to_yaw(q_xyzw / np.linalg.norm(q_xyzw)))
         t = ps.header.stamp.sec + ps.header.stamp.nanosec * 1e-9
         steps.append(PlannedStep(foot, t, p.x, p.y, p.z, yaw))
     return steps

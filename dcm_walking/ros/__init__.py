@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import os as _os
 import sys as _sys
 import time as _time
 
@@ -26,8 +27,8 @@ import rclpy.qos
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter as _RclpyParameter
 
-from ._common import (MAX_DOMAIN_ID, PROFILES, QoSProfile, as_qos, fast_acks_default, local_discovery_default,
-                      pick_domain_id, qos_from_contract, qos_profile)
+from ._common import (MAX_DOMAIN_ID, PROFILES, QoSProfile, as_qos, fast_acks_default, fast_discovery_default,
+                      local_discovery_default, pick_domain_id, qos_from_contract, qos_profile)
 from ._params import (ParameterError, ParameterNotDeclaredError, ParameterStore, ParameterType,
                       RosArgs, check_value, parse_ros_args)
 
@@ -36,7 +37,7 @@ __all__ = ['init', 'shutdown', 'destroy_node', 'request_shutdown', 'ok', 'spin',
            'to_rclpy_qos', 'from_rclpy_qos', 'ParameterError', 'ParameterNotDeclaredError', 'ParameterType',
            'pick_domain_id', 'MAX_DOMAIN_ID', 'get_message', 'serialize', 'deserialize',
            'install_stop_signals', 'full_name', 'wait_acked', 'deserialize_message',
-           'local_discovery_default', 'fast_acks_default', 'take_all', 'polled']
+           'local_discovery_default', 'fast_acks_default', 'fast_discovery_default', 'take_all', 'polled']
 
 _state = {'args': RosArgs(), 'stop': False}
 
@@ -64,8 +65,12 @@ def init(args=None, domain_id=None) -> None:
     params file raises ParameterError naming it, before rcl's own less specific error).
 
     rclpy's signal handlers are off: install_stop_signals() puts ours in place, which only
-    request the stop (request_shutdown). A stop requested before init holds."""
+    request the stop (request_shutdown). A stop requested before init holds.
+
+    Fast DDS loads GRAPH_PROFILE (0.5 s participant announcements) unless a profile file is
+    set: fast_discovery_default, before rcl creates the participant."""
     from rclpy.signals import SignalHandlerOptions
+    fast_discovery_default(_os.environ)
     argv = list(_sys.argv if args is None else args)
     _state['args'] = parse_ros_args(argv)
     try:

@@ -11,11 +11,14 @@ from dataclasses import dataclass
 from dcm_walking import contract
 
 __all__ = ['QoSProfile', 'qos_from_contract', 'qos_profile', 'PROFILES', 'pick_domain_id',
-           'MAX_DOMAIN_ID', 'local_discovery_default', 'fast_acks_default', 'TOOLS_PROFILE',
-           'PROFILE_FILE_VARS']
+           'MAX_DOMAIN_ID', 'local_discovery_default', 'fast_acks_default', 'fast_discovery_default',
+           'TOOLS_PROFILE', 'GRAPH_PROFILE', 'PROFILE_FILE_VARS']
 
-#: Fast DDS profile of the tools' writers (heartbeat period 20 ms; see the file)
-TOOLS_PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fastdds_tools.xml')
+_HERE = os.path.dirname(os.path.abspath(__file__))
+#: Fast DDS profile of every process: participant announcements every 0.5 s (see the file)
+GRAPH_PROFILE = os.path.join(_HERE, 'fastdds_graph.xml')
+#: Fast DDS profile of the tools: GRAPH_PROFILE's participant, writers' heartbeat 20 ms
+TOOLS_PROFILE = os.path.join(_HERE, 'fastdds_tools.xml')
 #: the variables through which Fast DDS 2.x (Jazzy) and 3.x load an XML profile file
 PROFILE_FILE_VARS = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 
@@ -27,12 +30,24 @@ def local_discovery_default(environ) -> None:
     environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
+def _user_profile(environ) -> bool:
+    return any(environ.get(k) for k in PROFILE_FILE_VARS)
+
+
+def fast_discovery_default(environ) -> None:
+    """Load GRAPH_PROFILE unless a profile file is set (the user's, or the tools' from
+    fast_acks_default): processes started together find each other within ~0.5 s instead of at
+    Fast DDS's next 3 s announcement. ros.init() calls it for every process of the graph."""
+    if not _user_profile(environ):
+        environ[PROFILE_FILE_VARS[0]] = GRAPH_PROFILE
+
+
 def fast_acks_default(environ) -> None:
     """Load TOOLS_PROFILE in this process unless the user set a profile file: `wait_acked` then
     returns ~20 ms after the readers have the message instead of at Fast DDS's next 3 s
     heartbeat. For tools that publish and wait (walk.py's goals, send_goal.py); call it after the
     graph's nodes got their environment (they do not need it) and before `init()`."""
-    if not any(environ.get(k) for k in PROFILE_FILE_VARS):
+    if not _user_profile(environ):
         environ[PROFILE_FILE_VARS[0]] = TOOLS_PROFILE
 
 
