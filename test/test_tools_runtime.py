@@ -81,11 +81,15 @@ def test_profile_defaults_keep_a_profile_file_already_set(default, profile):
         assert env == {var: '/home/me/my_profile.xml'}
 
 
-def test_a_tool_keeps_its_profile_through_ros_init():
+def test_a_tool_keeps_its_profile_through_ros_init_and_replaces_an_inherited_graph_profile():
     env = {}
     ros.fast_acks_default(env)          # before init: the tools' profile holds the same participant
     ros.fast_discovery_default(env)     # what ros.init() does
     assert env == {PROFILE_FILE_VARS[0]: TOOLS_PROFILE}
+    for var in PROFILE_FILE_VARS:       # started by a process that ran ros.init()
+        env = {var: GRAPH_PROFILE}
+        ros.fast_acks_default(env)
+        assert env == {PROFILE_FILE_VARS[0]: TOOLS_PROFILE}
 
 
 def test_tools_profile_is_a_default_writer_profile_with_a_short_heartbeat():

@@ -31,23 +31,29 @@ def local_discovery_default(environ) -> None:
 
 
 def _user_profile(environ) -> bool:
-    return any(environ.get(k) for k in PROFILE_FILE_VARS)
+    """A profile file is set that is not one of ours (a process that ran ros.init() has
+    GRAPH_PROFILE in its environment, and so have its children)."""
+    return any(environ.get(k) and environ[k] not in (GRAPH_PROFILE, TOOLS_PROFILE)
+               for k in PROFILE_FILE_VARS)
 
 
 def fast_discovery_default(environ) -> None:
     """Load GRAPH_PROFILE unless a profile file is set (the user's, or the tools' from
     fast_acks_default): processes started together find each other within ~0.5 s instead of at
     Fast DDS's next 3 s announcement. ros.init() calls it for every process of the graph."""
-    if not _user_profile(environ):
+    if not any(environ.get(k) for k in PROFILE_FILE_VARS):
         environ[PROFILE_FILE_VARS[0]] = GRAPH_PROFILE
 
 
 def fast_acks_default(environ) -> None:
-    """Load TOOLS_PROFILE in this process unless the user set a profile file: `wait_acked` then
+    """Load TOOLS_PROFILE in this process unless the user set a profile file (GRAPH_PROFILE,
+    inherited from a process that ran ros.init(), is replaced): `wait_acked` then
     returns ~20 ms after the readers have the message instead of at Fast DDS's next 3 s
     heartbeat. For tools that publish and wait (walk.py's goals, send_goal.py); call it after the
     graph's nodes got their environment (they do not need it) and before `init()`."""
     if not _user_profile(environ):
+        for k in PROFILE_FILE_VARS[1:]:
+            environ.pop(k, None)          # ours (GRAPH_PROFILE), replaced by the tools' one
         environ[PROFILE_FILE_VARS[0]] = TOOLS_PROFILE
 
 
