@@ -5,8 +5,8 @@
      default) -> 0.5 s. A participant announces itself a few times in its first 0.5 s and then
      once per period; one that starts after a peer's first announcements found that peer only at
      the peer's next periodic announcement, so the graph's five processes, started together,
-     waited up to 3 s for each other. Measured on this 2-core machine: launch to first tick
-     5.1-5.6 s -> 2.3-2.8 s (docs/design.md, "Discovery: a 0.5 s announcement period"). The
+     waited up to 3 s for each other. Measured on this 2-core machine: launch to the bridge's
+     first step 5.1-5.6 s -> 2.3-3.5 s (docs/design.md, "Discovery: a 0.5 s announcement period"). The
      lease duration (20 s) and the QoS of every endpoint are unchanged. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
