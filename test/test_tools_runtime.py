@@ -111,19 +111,52 @@ def test_graph_and_tools_profiles_announce_the_participant_every_half_second():
     assert not ET.parse(GRAPH_PROFILE).getroot().findall('f:profiles/f:data_writer', NS)
 
 
-LATE_WRITER = textwrap.dedent('''
+SUB = textwrap.dedent('''
     import time
+    from dcm_walking import ros
+    from dcm_walking.messages.common import sub
+    from geometry_msgs.msg import TwistStamped
+    ros.init(args=[])
+    n = ros.Node('ack_reader')
+    sub(n, TwistStamped, '/walking/cmd_vel', lambda m: None)
+    print('UP', flush=True)
+    t = time.monotonic()
+    while time.monotonic() - t < 30 and ros.ok():
+        ros.spin_once(n, timeout_sec=0.05)
+''')
+#: a writer process up to its match with SUB's reader (t: its wait, from the node's creation);
+#: PRE runs before ros.init()
+WRITER = textwrap.dedent('''
+    import os, time
     from dcm_walking import ros
     from dcm_walking.messages.common import pub
     from geometry_msgs.msg import TwistStamped
+    PRE
     ros.init(args=[])
-    n = ros.Node('late_writer')
+    n = ros.Node('test_writer')
     p = pub(n, TwistStamped, '/walking/cmd_vel')
     t = time.monotonic()
     while p.get_subscription_count() < 1 and time.monotonic() - t < 20:
         ros.spin_once(n, timeout_sec=0.01)
-    print('MATCHED %.3f' % (time.monotonic() - t))
 ''')
+LATE_WRITER = WRITER.replace('PRE', 'pass') + "print('MATCHED %.3f' % (time.monotonic() - t))\n"
+PUB = WRITER.replace('PRE', 'ros.fast_acks_default(os.environ)') + textwrap.dedent('''
+    time.sleep(0.3)
+    out = []
+    for _ in range(3):
+        t = time.monotonic()
+        p.publish(TwistStamped())
+        out.append((ros.wait_acked(p, 5.0), time.monotonic() - t))
+    print('ACKS', ' '.join('%s:%.3f' % o for o in out))
+''')
+
+
+def _env_without_profile() -> dict:
+    """A peer's environment on a fresh domain, with no profile file set (as a user's shell)."""
+    env = subprocess_env(ros.pick_domain_id())
+    for var in PROFILE_FILE_VARS:
+        env.pop(var, None)
+    return env
 
 
 def test_a_node_started_after_its_peers_first_announcements_matches_it_within_a_period():
@@ -131,10 +164,7 @@ def test_a_node_started_after_its_peers_first_announcements_matches_it_within_a_
     With Fast DDS's 3 s period the writer then matched it after 0.05-2.3 s here, depending on
     the phase of the reader's next announcement; with the graph's profile (ros.init) within
     0.5 s. Three trials, each must match within 1.5 s."""
-    domain = ros.pick_domain_id()
-    env = subprocess_env(domain)
-    for var in PROFILE_FILE_VARS:
-        env.pop(var, None)
+    env = _env_without_profile()
     out = []
     for _ in range(3):
         reader = subprocess.Popen([sys.executable, '-u', '-c', SUB], env=env, stdout=subprocess.PIPE,
@@ -153,46 +183,8 @@ def test_a_node_started_after_its_peers_first_announcements_matches_it_within_a_
     assert max(out) < 1.5, out
 
 
-SUB = textwrap.dedent('''
-    import time
-    from dcm_walking import ros
-    from dcm_walking.messages.common import sub
-    from geometry_msgs.msg import TwistStamped
-    ros.init(args=[])
-    n = ros.Node('ack_reader')
-    sub(n, TwistStamped, '/walking/cmd_vel', lambda m: None)
-    print('UP', flush=True)
-    t = time.monotonic()
-    while time.monotonic() - t < 30 and ros.ok():
-        ros.spin_once(n, timeout_sec=0.05)
-''')
-PUB = textwrap.dedent('''
-    import os, time
-    from dcm_walking import ros
-    from dcm_walking.messages.common import pub
-    from geometry_msgs.msg import TwistStamped
-    ros.fast_acks_default(os.environ)
-    ros.init(args=[])
-    n = ros.Node('ack_writer')
-    p = pub(n, TwistStamped, '/walking/cmd_vel')
-    t = time.monotonic()
-    while p.get_subscription_count() < 1 and time.monotonic() - t < 20:
-        ros.spin_once(n, timeout_sec=0.05)
-    time.sleep(0.3)
-    out = []
-    for _ in range(3):
-        t = time.monotonic()
-        p.publish(TwistStamped())
-        out.append((ros.wait_acked(p, 5.0), time.monotonic() - t))
-    print('ACKS', ' '.join('%s:%.3f' % o for o in out))
-''')
-
-
 def test_tools_profile_loads_and_acknowledgements_come_before_the_default_heartbeat():
-    domain = ros.pick_domain_id()
-    env = subprocess_env(domain)
-    for var in PROFILE_FILE_VARS:
-        env.pop(var, None)
+    env = _env_without_profile()
     reader = subprocess.Popen([sys.executable, '-c', SUB], env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL)
     try:

@@ -96,10 +96,10 @@ class PlannerNode:
             forces = m.pos['foot_forces'][0][:2] if 'foot_forces' in m.pos else None
             soles = zmp = None
             sa = self.tick.sa
-            if sa is not None and (sa.touchdown_at_measured or sa.hold_force > 0.0):   # (only then read)
+            if sa is not None and sa.needs_soles:   # (only then read)
                 soles = {side: (m.pos[n][0][0], m.pos[n][0][1], float(quat_xyzw_to_yaw(m.quat[n][:1])[0]))
                          for side, n in (('left', 'l_sole'), ('right', 'r_sole'))}
-            if sa is not None and sa.hold_force > 0.0 and m.pos['zmp'][0][2] > 0.5:   # (z: valid)
+            if sa is not None and sa.needs_zmp and m.pos['zmp'][0][2] > 0.5:   # (z: valid)
                 zmp = m.pos['zmp'][0][:2]
         except (CdrError, KeyError, IndexError):
             self.throttle.warn('/walking/measured: not a measured-state message; ignored', key='measured')

@@ -124,6 +124,16 @@ class StepAdjustmentConfig:
         if not self.min_width < self.max_width:
             raise ValueError("StepAdjustmentConfig: min_width must be < max_width")
 
+    @property
+    def needs_soles(self) -> bool:
+        """The measured sole poses are used: touchdown_at_measured, and the late touchdown's edge test."""
+        return self.touchdown_at_measured or self.hold_force > 0.0
+
+    @property
+    def needs_zmp(self) -> bool:
+        """The measured ZMP is used: the late touchdown's edge test (hold_edge)."""
+        return self.hold_force > 0.0
+
 
 def ankle_room(foot, r_stance, e_stance) -> np.ndarray:
     """Per axis of the stance sole frame, how far the ZMP can move from the planned one r_stance
