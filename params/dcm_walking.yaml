@@ -49,6 +49,12 @@ sim_bridge:
                                     # walk.py sets it from the contract, + 1 for its monitor)
     startup_wait_imu_subscribers: 2 # /imu/data readers to wait for (planner with the heading hold, recorder; walk.py
                                     # sets it from the nodes' parameters)
+    startup_wait_wrench_subscribers: 2  # readers of each /ft/*/wrench to wait for (dcm_controller, recorder; walk.py
+                                    # sets it from the nodes' parameters). The dcm_controller's tick needs both
+                                    # wrenches of its stamp: one lost at tick 0 held the lockstep run for
+                                    # startup_timeout_s (1 run in 20, two runs at once on 2 cores)
+    startup_wait_odom_subscribers: 1  # /ground_truth/odom readers to wait for (recorder, dcm_controller with
+                                    # base_source ground_truth; walk.py sets it from the nodes' parameters)
     startup_timeout_s: 60.0         # [s wall] for the graph to match and for the first /joint_command (tick 0;
                                     # 5 processes importing pinocchio on 2 loaded cores can take 20 s)
     realtime_factor: 1.0            # real-time mode: sim seconds per wall second

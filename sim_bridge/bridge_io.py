@@ -27,6 +27,8 @@ class BridgeConfig:
     startup_subscribers: int
     startup_imu_subscribers: int
     startup_diag_subscribers: int
+    startup_wrench_subscribers: int
+    startup_odom_subscribers: int
     startup_timeout: float
     realtime_factor: float
     tf_every: int
@@ -50,6 +52,8 @@ def read_config(P: Params) -> BridgeConfig:
                 startup_subscribers=P.int('startup_wait_subscribers'),
                 startup_imu_subscribers=P.int('startup_wait_imu_subscribers'),
                 startup_diag_subscribers=P.int('startup_wait_diagnostics_subscribers'),
+                startup_wrench_subscribers=P.int('startup_wait_wrench_subscribers'),
+                startup_odom_subscribers=P.int('startup_wait_odom_subscribers'),
                 startup_timeout=P.float('startup_timeout_s'),
                 realtime_factor=P.float('realtime_factor'), tf_every=P.int('tf_every_ticks'),
                 diag_every=P.int('diagnostics_every_ticks'),

@@ -31,7 +31,8 @@ from std_msgs.msg import String
 
 from dcm_walking import validation
 from dcm_walking.messages import tf
-from dcm_walking.messages.common import NS, Throttled, diag_cdr, load_config, pub, run_main, stamp_to_ns, sub
+from dcm_walking.messages.common import (NS, Throttled, diag_cdr, exit_process, load_config, pub, run_main,
+                                         stamp_to_ns, sub)
 from dcm_walking.messages.joint_states import JointStateCdr
 from dcm_walking.robot import icub
 from dcm_walking.ros import Node, ok, spin_once
@@ -50,9 +51,7 @@ class SimBridge:
         self.node = n = Node('sim_bridge')
         c = load_config(read_config, n)
         self.dt_ns, self.lockstep, mode = c.dt_ns, c.lockstep, c.mode
-        self.lockstep_timeout, self.startup_subscribers = c.lockstep_timeout, c.startup_subscribers
-        self.startup_imu_subscribers = c.startup_imu_subscribers
-        self.startup_diag_subscribers = c.startup_diag_subscribers
+        self.lockstep_timeout, self._cfg = c.lockstep_timeout, c
         self.startup_timeout, self.realtime_factor = c.startup_timeout, c.realtime_factor
         self.tf_every, self.max_sim_time = c.tf_every, c.max_sim_time
         self.velocity_ff = c.velocity_ff
@@ -231,24 +230,28 @@ class SimBridge:
 
     # -- main loop ----------------------------------------------------------------------------
     def _wait_for_graph(self):
-        """Start barrier: the expected readers of /joint_states, of /imu/data (a lockstep planner
-        with the heading hold waits for IMU sample 0 when a walk starts at t = 0) and of
-        /diagnostics (the recorder: the bridge's status of tick 0 is in the bag)."""
+        """Start barrier: the expected readers of every sensor topic whose sample of tick 0 a
+        node needs (/joint_states; each foot's wrench and /ground_truth/odom, which the
+        dcm_controller's tick waits for; /imu/data, for which a lockstep planner with the heading
+        hold waits when a walk starts at t = 0) and of /diagnostics (the recorder: the bridge's
+        status of tick 0 is in the bag)."""
+        c = self._cfg
+        wait = [(self.p_js, c.startup_subscribers, '/joint_states'),
+                (self.p_ft['l'], c.startup_wrench_subscribers, '/ft/l_foot/wrench'),
+                (self.p_ft['r'], c.startup_wrench_subscribers, '/ft/r_foot/wrench'),
+                (self.p_imu, c.startup_imu_subscribers, '/imu/data'),
+                (self.p_odom, c.startup_odom_subscribers, '/ground_truth/odom'),
+                (self.p_diag, c.startup_diag_subscribers, '/diagnostics')]
         t_end = time.monotonic() + self.startup_timeout
         while time.monotonic() < t_end and ok():
             spin_once(self.node, timeout_sec=0.05)
-            if (self.p_js.get_subscription_count() >= self.startup_subscribers
-                    and self.p_imu.get_subscription_count() >= self.startup_imu_subscribers
-                    and self.p_diag.get_subscription_count() >= self.startup_diag_subscribers):
+            if all(p.get_subscription_count() >= want for p, want, _ in wait):
                 return True
         if not ok():
             return False
-        self.node.get_logger().warn('startup: only %d of %d subscribers of /joint_states, %d of %d of '
-                                    '/imu/data and %d of %d of /diagnostics after %.1f s'
-                                    % (self.p_js.get_subscription_count(), self.startup_subscribers,
-                                       self.p_imu.get_subscription_count(), self.startup_imu_subscribers,
-                                       self.p_diag.get_subscription_count(), self.startup_diag_subscribers,
-                                       self.startup_timeout))
+        self.node.get_logger().warn('startup: after %.1f s, subscribers of %s' % (self.startup_timeout, ', '.join(
+            '%s %d of %d' % (topic, p.get_subscription_count(), want) for p, want, topic in wait
+            if p.get_subscription_count() < want)))
         return False
 
     def run(self):
@@ -331,7 +334,7 @@ class SimBridge:
 
 
 def main(args=None):
-    sys.exit(run_main(SimBridge, lambda b: b.run(), args))
+    exit_process(run_main(SimBridge, lambda b: b.run(), args))
 
 
 if __name__ == '__main__':

@@ -377,10 +377,12 @@ def test_generated_docs_are_up_to_date():
     assert p.returncode == 0, p.stdout + p.stderr
 
 
-def test_start_barrier_counts_the_imu_readers_of_the_run():
-    """walk.py sets sim_bridge.startup_wait_imu_subscribers from the nodes' own parameters: the
-    recorder (records every topic), the planner (heading hold and fall detection, always), the
-    dcm_controller with IMU roll/pitch; the bridge waits for all of them before tick 0."""
+def test_start_barrier_counts_the_sensor_readers_of_the_run():
+    """walk.py sets the bridge's start-barrier counts of /imu/data, each foot's wrench and
+    /ground_truth/odom from the nodes' own parameters: the recorder (when it records the topic),
+    the planner (IMU: heading hold and fall detection, always), the dcm_controller (wrenches
+    always, the IMU with roll/pitch, the odometry with base_source ground_truth); the bridge waits
+    for all of them before tick 0 (a wrench lost at tick 0 held a lockstep run 60 s)."""
     from dcm_walking.tools import walk
     files = [PARAMS, os.path.join(VARIANTS_DIR, 'instantaneous_position.yaml')]
     ov = {n: {} for n in walk.NODES}
@@ -388,14 +390,18 @@ def test_start_barrier_counts_the_imu_readers_of_the_run():
     def readers():
         configs, errors = walk.node_configs(files, ov)
         assert errors == []
-        return walk.imu_readers(configs)
-    assert readers() == 2
+        r = walk.sensor_readers(configs)
+        return (r['startup_wait_imu_subscribers'], r['startup_wait_wrench_subscribers'],
+                r['startup_wait_odom_subscribers'])
+    assert readers() == (2, 2, 1)
     ov['planner']['heading.enabled'] = False
-    assert readers() == 2
+    assert readers() == (2, 2, 1)
     ov['dcm_controller']['estimation.use_imu_roll_pitch'] = True
-    assert readers() == 3
+    assert readers() == (3, 2, 1)
+    ov['dcm_controller']['estimation.base_source'] = 'ground_truth'    # roll/pitch from it, no IMU
+    assert readers() == (2, 2, 2)
     ov['recorder']['topics'] = ['/joint_states']
-    assert readers() == 2
+    assert readers() == (1, 1, 1)
 
 
 def test_foxglove_layout_names_only_contract_topics_and_measured_fields():

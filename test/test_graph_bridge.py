@@ -184,6 +184,8 @@ def run_bridge(tmp_dir, robot, record=True) -> BridgeRun:
                                  'startup_wait_subscribers': 2 if record else 1,
                                  'startup_wait_imu_subscribers': 1 if record else 0,
                                  'startup_wait_diagnostics_subscribers': 1 if record else 0,
+                                 'startup_wait_wrench_subscribers': 1 if record else 0,
+                                 'startup_wait_odom_subscribers': 1 if record else 0,
                                  'max_sim_time': T_END, 'lockstep_timeout_s': 5.0,
                                  'status_every_ticks': 1})    # the counters are checked tick by tick
     t0 = time.monotonic()

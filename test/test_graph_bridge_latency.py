@@ -35,6 +35,7 @@ def run_bridge(tmp_dir, latency_s, k_move):
     bridge = NodeProc('sim_bridge', GRAPH_NODES['sim_bridge'], env, os.path.join(tmp_dir, 'sim_bridge.log'),
                       overrides={'lockstep': True, 'sensors': 'ideal', 'startup_wait_subscribers': 1,
                                  'startup_wait_imu_subscribers': 0, 'startup_wait_diagnostics_subscribers': 0,
+                                 'startup_wait_wrench_subscribers': 0, 'startup_wait_odom_subscribers': 0,
                                  'max_sim_time': K_END * DT_NS / 1e9,
                                  'lockstep_timeout_s': 5.0, 'command_latency_s': latency_s})
     js = {}

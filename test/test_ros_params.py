@@ -221,3 +221,24 @@ def test_config_errors_are_separate_from_value_errors(monkeypatch, capfd):
 
     with pytest.raises(ValueError, match='invalid literal'):
         run_main(make_bug, lambda o: None, args=[])
+
+
+def test_exit_process_flushes_stdio_and_logging_then_exits_with_the_code():
+    """A node's process ends with os._exit after run_main (the interpreter's finalization took
+    130-190 ms per process): what it printed, to pipes (block-buffered) and through logging,
+    is still written, and the exit code is run_main's."""
+    code = textwrap.dedent('''
+        import logging, sys
+        from dcm_walking.messages.common import exit_process
+        logging.basicConfig(stream=sys.stdout, format='%(message)s')
+        logging.getLogger('x').warning('a log record')
+        print('then a line', end='')        # in the pipe's buffer until a flush
+        sys.stderr.write('err line')
+        exit_process(3)
+        print('never')
+    ''')
+    env = subprocess_env(ros.pick_domain_id())
+    env.pop('PYTHONUNBUFFERED', None)      # stdout to a pipe is then block-buffered, as for a node
+    p = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 3, p.stderr
+    assert p.stdout == 'a log record\nthen a line' and p.stderr == 'err line', (p.stdout, p.stderr)

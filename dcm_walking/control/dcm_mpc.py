@@ -42,8 +42,6 @@ from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
 
 from dcm_walking.control.dcm_instantaneous import (DcmInstantaneousConfig,
                                                     DcmInstantaneousController)
@@ -214,6 +212,11 @@ class DcmMpcController:
         return self._P_full.toarray()
 
     def _build(self) -> None:
+        # imported here, not with the module: the dcm_controller process imports this module for
+        # its config even with the instantaneous law, and osqp with scipy.sparse is 0.19 s of its
+        # 0.52 s of imports, at the start-up, when six processes share two cores
+        import osqp
+        import scipy.sparse as sp
         N, E = self.N, self.E
         Q, R, QN = self._Q, self._R, self._QN
         ir = self._ir

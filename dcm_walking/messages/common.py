@@ -288,6 +288,24 @@ def freeze_startup_objects() -> None:
     gc.freeze()
 
 
+def exit_process(code: int) -> None:
+    """End a node's process with `code` once run_main returned: stdio flushed, then os._exit,
+    without the interpreter's finalization. By then the node is closed (the recorder's bag
+    finalized), its DDS entities destroyed and rclpy shut down (its logging flushed). The
+    finalization that is skipped (module teardown and the middleware's static destructors) took
+    130-190 ms per process, after the last atexit handler: a third of the graph's stop, which
+    walk.py does in three groups one after the other (docs/performance.md)."""
+    import logging
+    import os
+    logging.shutdown()
+    for f in (sys.stdout, sys.stderr):
+        try:
+            f.flush()
+        except (OSError, ValueError):   # closed or broken pipe: nothing more can be said there
+            pass
+    os._exit(code)
+
+
 def run_main(make, run, args=None) -> int:
     """Standard node main: init the graph layer, `make()` the node (a ConfigError -- bad params
     file, unknown key, wrong type, gains outside the paper's bounds -- prints one line and

@@ -100,4 +100,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    from dcm_walking.messages.common import exit_process
+    exit_process(main())

@@ -25,7 +25,7 @@ from dcm_walking.control.config import pair_value
 from dcm_walking.control.pipeline import DcmControllerPipeline
 from dcm_walking.estimation.state_estimator import EstimatorInput
 from dcm_walking.messages.common import (NS, Throttled, cdr_stamped_doubles, diag_cdr, load_config, pub, quat_xyzw, run_main,
-                                         stamp_to_ns, sub, FirstWaitPublisher)
+                                         exit_process, stamp_to_ns, sub, FirstWaitPublisher)
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.nodes.dcm_controller_io import (CMD_NAMES, MEAS_NAMES, command_rows,
                                                  dcm_reference, diag_pairs, measured_rows,
@@ -236,7 +236,7 @@ class DcmControllerNode:
 
 
 def main(args=None):
-    sys.exit(run_main(DcmControllerNode, lambda d: spin(d.node), args))
+    exit_process(run_main(DcmControllerNode, lambda d: spin(d.node), args))
 
 
 if __name__ == '__main__':

@@ -26,7 +26,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from dcm_walking.estimation.imu_heading import ImuHeading
 from dcm_walking.messages.common import (NS, Throttled, cdr_stamped_doubles, diag_cdr,
-                                         FirstWaitPublisher, load_config, pub, run_main, stamp_to_ns, sub)
+                                         FirstWaitPublisher, exit_process, load_config, pub, run_main,
+                                         stamp_to_ns, sub)
 from dcm_walking.messages.reference import CdrError, decode_reference_cdr, encode_reference_cdr, keep_reference_cdr
 from dcm_walking.nodes.planner_io import footsteps_message, read_config, reference_arrays
 from dcm_walking.planning import WalkingPlanner
@@ -166,7 +167,7 @@ class PlannerNode:
 
 
 def main(args=None):
-    sys.exit(run_main(PlannerNode, lambda p: spin(p.node), args))
+    exit_process(run_main(PlannerNode, lambda p: spin(p.node), args))
 
 
 if __name__ == '__main__':

@@ -39,7 +39,7 @@ from dcm_walking.bag.cdr import make_cdr_normalizer
 from visualization_msgs.msg import MarkerArray
 
 from dcm_walking.messages import markers
-from dcm_walking.messages.common import load_config, NS, deep_qos, pub, run_main
+from dcm_walking.messages.common import load_config, NS, deep_qos, exit_process, pub, run_main
 from dcm_walking.nodes.recorder_io import (GATE_TOPIC, MADE_HERE, NODE_NAME, TF_SOURCES,  # noqa: F401
                                           expected_writers, read_config)
 from dcm_walking.messages.tf import TfFromStates, tf_message_cdr
@@ -160,14 +160,14 @@ class Recorder:
             self._writers[t](data, t_rx)
         return len(batch)
 
-    def drain(self, max_s: float = 5.0, idle_polls: int = 3) -> None:
+    def drain(self, max_s: float = 5.0, idle_polls: int = 3, gap_s: float = 0.02) -> None:
         """After a stop request: take what the middleware still holds (a recorder that fell
         behind on a loaded machine had hundreds of messages queued), until `idle_polls` empty
-        polls 50 ms apart in a row, or max_s."""
+        polls `gap_s` apart in a row, or max_s."""
         t_end, idle = time.monotonic() + max_s, 0
         while idle < idle_polls and time.monotonic() < t_end:
             idle = 0 if self.poll() else idle + 1
-            time.sleep(0.05)
+            time.sleep(gap_s)
 
     def run(self):
         """Poll every poll_period_s until the stop request, then drain."""
@@ -187,7 +187,7 @@ class Recorder:
 
 def main(args=None):
     import sys
-    sys.exit(run_main(Recorder, lambda r: r.run(), args))
+    exit_process(run_main(Recorder, lambda r: r.run(), args))
 
 
 if __name__ == '__main__':

@@ -18,7 +18,7 @@ import numpy as np
 
 from dcm_walking import contract, validation
 from dcm_walking.messages.common import (load_config, read_posture, NS, Params, StatusRate, Throttled, diag_cdr, pub,
-                                         FirstWaitPublisher, run_main, sub)
+                                         FirstWaitPublisher, exit_process, run_main, sub)
 from dcm_walking.messages.cdr_write import JointStateEncoder
 from dcm_walking.messages.joint_states import JointStateReader
 from dcm_walking.messages.reference import CdrError, PointDecoder, TickGate, decode_reference_cdr, take_reference
@@ -195,7 +195,7 @@ class WbcNode:
 
 
 def main(args=None):
-    sys.exit(run_main(WbcNode, lambda w: spin(w.node), args))
+    exit_process(run_main(WbcNode, lambda w: spin(w.node), args))
 
 
 if __name__ == '__main__':

@@ -57,7 +57,8 @@ from rclpy.experimental.events_executor import EventsExecutor  # noqa: E402
 
 
 # ------------------------------------------------------------------------------ life cycle
-_SLICE_S = 0.1   # longest wait inside spin(): how soon a stop request is seen when idle
+_SLICE_S = 0.02   # longest wait inside spin(): how soon a stop request is seen when idle (0.1 s made
+#                  each of walk.py's three stop groups wait 50 ms on average for its nodes to see it)
 
 
 def init(args=None, domain_id=None) -> None:

@@ -154,10 +154,16 @@ class RunMonitor:
             self.x0 = (x, y)
         self.distance = math.hypot(x - self.x0[0], y - self.x0[1])
 
-    def finish_tick(self, t: float, nodes, timeout_s: float, grace_s: float = 0.3) -> bool:
+    def finish_tick(self, t: float, nodes, timeout_s: float, grace_s: float = 0.05) -> bool:
         """Wait until every node of `nodes` published its /diagnostics of tick t (the end of
         its work on that tick), then `grace_s` more, so that the last tick is complete in the bag
-        before the graph is stopped. False on timeout."""
+        before the graph is stopped. False on timeout.
+
+        The grace is short: rmw_fastrtps publishes synchronously, so a sample this monitor has
+        is in the recorder's reader too, and the recorder drains its readers after its stop
+        request. 0.3 s before; with 0.05 s, 40 paired 2 s walks (two at once on 2 cores) gave
+        bags with the same message count per topic, the last tick complete
+        (docs/performance.md)."""
         t_end = time.monotonic() + timeout_s
         done = False
         while time.monotonic() < t_end and ok():

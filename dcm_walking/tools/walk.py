@@ -320,7 +320,7 @@ def _run(a, scen, prefixes, prio, cpu_latency_line, cpu_latency_us) -> int:
             print('error: %s' % e, file=sys.stderr)
         print('error: nothing started (fix the parameter files above)', file=sys.stderr)
         return 2
-    ov['sim_bridge']['startup_wait_imu_subscribers'] = imu_readers(configs)
+    ov['sim_bridge'].update(sensor_readers(configs))
     os.makedirs(run_dir)
     with open(os.path.join(run_dir, 'command.json'), 'w') as f:
         json.dump({'argv': sys.argv, 'params_files': files, 'overrides': ov, 'node_prefixes': prefixes},
@@ -329,6 +329,9 @@ def _run(a, scen, prefixes, prio, cpu_latency_line, cpu_latency_us) -> int:
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain)
     env['PYTHONPATH'] = REPO + os.pathsep + env.get('PYTHONPATH', '')
+    # no node renders (--video renders the bag here, after the run, with walk.py's own env): the
+    # bridge's mujoco then skips its GL context's glfw import, 0.09 s of its start-up
+    env.setdefault('MUJOCO_GL', 'disable')
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     # Jazzy: discovery stays on this host unless the user chose otherwise (e.g. SUBNET for a
     # robot on another machine; see README "Two hosts")
@@ -533,15 +536,19 @@ def last_tick_nodes(configs, t_end: float) -> tuple:
     return nodes
 
 
-def imu_readers(configs) -> int:
-    """How many nodes of this run read /imu/data (from their configs, node_configs()): the
-    recorder if it records it, the planner (heading hold and fall detection: always), the
-    dcm_controller with IMU roll/pitch or the step adjustment's tilt DCM. The bridge's start barrier waits for all of them (a walk
-    starting at t = 0 waits for IMU sample 0)."""
-    n = 1
-    n += int(configs['dcm_controller']['pipeline'].estimator.needs_imu)
-    n += int('/imu/data' in configs['recorder'][1])
-    return n
+def sensor_readers(configs) -> dict:
+    """The bridge's start-barrier counts that depend on the nodes' parameters (configs from
+    node_configs()): the readers of /imu/data (the planner: heading hold and fall detection,
+    always; the dcm_controller with IMU roll/pitch or the step adjustment's tilt DCM), of each
+    foot's wrench (the dcm_controller, always) and of /ground_truth/odom (the dcm_controller with
+    base_source ground_truth), each plus the recorder if it records the topic. A walk starting
+    at t = 0 waits for all their samples of tick 0."""
+    est = configs['dcm_controller']['pipeline'].estimator
+    recorded = configs['recorder'][1]
+    return {'startup_wait_imu_subscribers': 1 + int(est.needs_imu) + int('/imu/data' in recorded),
+            'startup_wait_wrench_subscribers': 1 + int('/ft/l_foot/wrench' in recorded),
+            'startup_wait_odom_subscribers': int(est.odometry.base_source == 'ground_truth')
+            + int('/ground_truth/odom' in recorded)}
 
 
 def main(argv=None) -> int:
