@@ -368,3 +368,22 @@ def test_two_lockstep_runs_give_bit_identical_joint_states(run_a, run_b):
     assert first_diff is None, 'runs differ from tick %d' % first_diff
     # and the runs really are not trivial: the robot moved (push, elbows)
     assert run_a.js_raw[0] != run_a.js_raw[-1]
+
+
+def test_start_barrier_waits_for_the_wrench_readers_and_names_the_missing_ones(tmp_path):
+    """The bridge's start barrier counts each foot's wrench readers (the dcm_controller's tick
+    waits for both wrenches of a stamp: one lost at tick 0 held a lockstep run 60 s). With one
+    expected and none there, it waits startup_timeout_s and names the two topics, and only them."""
+    domain = ros.pick_domain_id()
+    bridge = NodeProc('sim_bridge', GRAPH_NODES['sim_bridge'], graph_env(domain),
+                      str(tmp_path / 'sim_bridge.log'),
+                      overrides={'lockstep': True, 'sensors': 'ideal', 'startup_wait_subscribers': 0,
+                                 'startup_wait_imu_subscribers': 0, 'startup_wait_diagnostics_subscribers': 0,
+                                 'startup_wait_wrench_subscribers': 1, 'startup_wait_odom_subscribers': 0,
+                                 'startup_timeout_s': 2.0, 'max_sim_time': 0.1})
+    try:
+        assert bridge.wait_log('startup: after 2.0 s, subscribers of', 90.0), bridge.log()
+        line = [ln for ln in bridge.log().splitlines() if 'startup: after' in ln][0]
+        assert line.endswith('subscribers of /ft/l_foot/wrench 0 of 1, /ft/r_foot/wrench 0 of 1'), line
+    finally:
+        bridge.close()
