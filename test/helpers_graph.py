@@ -260,10 +260,18 @@ def children_of(pid: int) -> dict:
 
 
 def node_pid(walk_pid: int, module: str, timeout_s: float = 30.0) -> int:
+    """The pid of walk.py's child that runs `module`: exec'd, `-m MODULE` in its command line;
+    forked (walk.py --launch fork, the default), its process name is the node's (PR_SET_NAME)."""
+    name = {m: n for n, m in GRAPH_NODES.items()}[module]
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         for pid, cmd in children_of(walk_pid).items():
-            if (' -m %s ' % module) in cmd:
+            try:
+                with open('/proc/%d/comm' % pid) as f:
+                    comm = f.read().strip()
+            except OSError:
+                comm = ''
+            if (' -m %s ' % module) in cmd or comm == name[:15]:
                 return pid
         time.sleep(0.1)
     raise AssertionError('no child process running %s under walk.py (pid %d)' % (module, walk_pid))

@@ -214,3 +214,45 @@ def test_nodes_import_walk_pys_checkout_not_one_in_the_current_directory(tmp_pat
     env = dict(os.environ, PYTHONPATH=repo)
     assert subprocess.run(argv, cwd=tmp_path, env=env).returncode == 0
     assert subprocess.run([a for a in argv if a != '-P'], cwd=tmp_path, env=env).returncode == 3
+
+
+FORKED_MODULE = textwrap.dedent('''
+    import os, signal, sys, time
+    def main():
+        print('argv %s FK_VAR %s' % (sys.argv, os.environ.get('FK_VAR')))
+        what = sys.argv[1]
+        if what == 'raise':
+            raise RuntimeError('a bug in the node')
+        if what == 'wait':
+            signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+            while True:
+                time.sleep(0.01)
+        return int(what)
+''')
+
+
+def test_forked_children_run_the_module_main_with_their_env_argv_log_and_name(tmp_path, monkeypatch):
+    """Supervisor(launch='fork'): a `python -P -m MODULE ARGS` child is forked (no new
+    interpreter), gets the supervisor's env and `[MODULE] + ARGS` as argv, writes to its log,
+    carries the node's name (PR_SET_NAME), exits with main()'s code (1 and the traceback on an
+    exception) and stops on SIGTERM like an exec'd one. Other commands are still exec'd."""
+    (tmp_path / 'fkmod.py').write_text(FORKED_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    sup = Supervisor(env=dict(os.environ, FK_VAR='x'), log_dir=str(tmp_path / 'logs'), launch='fork')
+    mod = [sys.executable, '-P', '-m', 'fkmod']
+    ok, bad, waiter = (sup.start('ok', mod + ['3']), sup.start('bad', mod + ['raise']),
+                       sup.start('waiter', mod + ['wait']))
+    execd = sup.start('execd', [sys.executable, '-c', 'import sys; sys.exit(4)'])
+    assert ok.proc.wait(30) == 3 and bad.proc.wait(30) == 1 and execd.proc.wait(30) == 4
+    assert type(execd.proc) is subprocess.Popen and type(ok.proc) is not subprocess.Popen
+    with open(ok.log_path) as f:
+        assert f.read() == "argv ['fkmod', '3'] FK_VAR x\n"
+    with open(bad.log_path) as f:
+        log = f.read()
+    assert 'RuntimeError: a bug in the node' in log and 'Traceback' in log, log
+    with open('/proc/%d/comm' % waiter.proc.pid) as f:
+        assert f.read().strip() == 'waiter'
+    assert os.getsid(waiter.proc.pid) == waiter.proc.pid          # its own session
+    time.sleep(0.3)                                               # its SIGTERM handler is in place
+    codes = sup.stop(timeout_s=5.0)
+    assert codes == {'ok': 3, 'bad': 1, 'waiter': 0, 'execd': 4}, codes

@@ -67,21 +67,139 @@ def _child_setup(rt_priority: int):
     return setup
 
 
+def _set_process_name(name: str) -> None:
+    """prctl(PR_SET_NAME): what `ps -e`, `top` and `pgrep NAME` show for a forked node (15
+    characters at most; its command line stays the orchestrator's)."""
+    if not sys.platform.startswith('linux'):
+        return
+    try:
+        import ctypes
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(15, name.encode()[:15], 0, 0, 0)  # PR_SET_NAME = 15
+    except OSError:
+        pass
+
+
+def fork_target(argv: list):
+    """(module, args) when `argv` runs a module with this interpreter (`python -P -m MODULE
+    ARGS`), which the orchestrator can fork instead of exec; None otherwise (a prefixed command)."""
+    if len(argv) >= 3 and argv[0] == sys.executable and '-m' in argv[1:3]:
+        i = argv.index('-m')
+        if i + 1 < len(argv):
+            return argv[i + 1], argv[i + 2:]
+    return None
+
+
+class ForkedChild:
+    """A node process forked from the orchestrator, with subprocess.Popen's interface as the
+    supervisor uses it (pid, poll, wait, send_signal, kill, returncode, args).
+
+    The orchestrator has imported every module the nodes import (numpy, pinocchio, rclpy, osqp,
+    mujoco, the node modules) for its preflight, and has not created a DDS participant yet. A
+    forked node starts from there: `python -m` spent 0.5-0.85 s of CPU per node importing the
+    same modules again, six processes at once on 2 cores (docs/performance.md). The child then
+    does what the exec'd process would: its own session, SIGTERM when the orchestrator dies,
+    SCHED_FIFO if asked, stdin from /dev/null, stdout and stderr to the log, the node's
+    environment and argv, then the module's main(). It never returns into the orchestrator's
+    code: it ends with os._exit (the node's main exits itself; an exception is printed and
+    exits 1)."""
+
+    def __init__(self, name: str, argv: list, env: dict, log_file, rt_priority: int, close_fds=()):
+        module, args = fork_target(argv)
+        self.args = argv
+        self.returncode = None
+        for f in (sys.stdout, sys.stderr):
+            f.flush()                  # else the child would write the orchestrator's buffer again
+        import warnings
+        with warnings.catch_warnings():
+            # Python 3.12 warns on a fork with threads. The orchestrator's are LTTng-UST's two
+            # listeners (loaded with rclpy; the child simply has none: no tracing session) and
+            # OpenBLAS's pool (restarted in the child by its own atfork handler); none holds a
+            # lock the child needs
+            warnings.simplefilter('ignore', DeprecationWarning)
+            pid = os.fork()
+        if pid == 0:                   # the child
+            code = 1
+            try:
+                for sig in (signal.SIGINT, signal.SIGTERM):
+                    signal.signal(sig, signal.SIG_DFL)    # the orchestrator's handlers are not ours
+                os.setsid()
+                _set_process_name(name)
+                _child_setup(rt_priority)()
+                fd = os.open(os.devnull, os.O_RDONLY)
+                os.dup2(fd, 0)
+                os.close(fd)
+                os.dup2(log_file.fileno(), 1)
+                os.dup2(log_file.fileno(), 2)
+                # fresh stdio on the log (the parent's objects may be a test's capture, or hold
+                # the orchestrator's buffered text); line-buffered, so the log follows the node
+                import io
+                sys.stdout, sys.stderr = (
+                    io.TextIOWrapper(io.FileIO(fd, 'w', closefd=False), encoding='utf-8',
+                                     errors=errors, line_buffering=True)
+                    for fd, errors in ((1, 'strict'), (2, 'backslashreplace')))
+                for f in close_fds:                      # the other children's logs
+                    f.close()
+                os.environ.clear()
+                os.environ.update(env)
+                sys.argv = [module] + list(args)
+                import importlib
+                rc = importlib.import_module(module).main()
+                code = rc if isinstance(rc, int) else 0
+            except SystemExit as e:
+                code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+            except BaseException:     # noqa: BLE001 - a child must never unwind into the orchestrator
+                import traceback
+                traceback.print_exc()
+            finally:
+                try:
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                finally:
+                    os._exit(code)
+        self.pid = pid
+
+    def poll(self):
+        if self.returncode is None:
+            done, status = os.waitpid(self.pid, os.WNOHANG)
+            if done:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout=None):
+        end = None if timeout is None else time.monotonic() + timeout
+        while self.poll() is None:
+            if end is not None and time.monotonic() > end:
+                raise subprocess.TimeoutExpired(self.args, timeout)
+            time.sleep(0.005)
+        return self.returncode
+
+    def send_signal(self, sig):
+        if self.poll() is None:
+            os.kill(self.pid, sig)
+
+    def kill(self):
+        self.send_signal(signal.SIGKILL)
+
+
 @dataclass
 class Child:
     name: str
     argv: list
     log_path: str
-    proc: subprocess.Popen = None
+    proc: subprocess.Popen = None          # or a ForkedChild
     log_file: object = None
     expected_exit: bool = False
 
 
 @dataclass
 class Supervisor:
+    """`launch`: 'fork' (a node run as `python -m MODULE` is forked from this process: see
+    ForkedChild; a prefixed command is exec'd all the same) or 'exec' (every node its own
+    interpreter, its module in its command line)."""
     env: dict
     log_dir: str
     children: dict = field(default_factory=dict)
+    launch: str = 'exec'
 
     def start(self, name: str, argv: list, rt_priority: int = 0) -> Child:
         os.makedirs(self.log_dir, exist_ok=True)
@@ -91,9 +209,13 @@ class Supervisor:
         # the nodes in order (recorder last).
         # On Linux the child also gets SIGTERM when the orchestrator dies (even by SIGKILL), so
         # no node outlives it.
-        proc = subprocess.Popen(argv, env=self.env, stdout=log_file, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True,
-                                preexec_fn=_child_setup(rt_priority))
+        if self.launch == 'fork' and fork_target(argv) is not None:
+            proc = ForkedChild(name, argv, self.env, log_file, rt_priority,
+                               close_fds=[c.log_file for c in self.children.values() if c.log_file])
+        else:
+            proc = subprocess.Popen(argv, env=self.env, stdout=log_file, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, start_new_session=True,
+                                    preexec_fn=_child_setup(rt_priority))
         ch = Child(name=name, argv=argv, log_path=log_path, proc=proc, log_file=log_file)
         self.children[name] = ch
         return ch

@@ -116,6 +116,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help='end the run this many sim seconds after a fall (default: %(default)s)')
     ap.add_argument('--wall-timeout', type=_number(0.0, None, lo_open=True), default=None, metavar='S',
                     help='abort if the run takes longer than this (default: 60 + 30 x duration)')
+    ap.add_argument('--launch', choices=('fork', 'exec'), default='fork',
+                    help='fork: every node process is forked from walk.py, which has imported their '
+                         'modules for its preflight (the graph is up about 1.5 s sooner on 2 cores; '
+                         '`ps -e` and `pgrep NODE` show the node names, their command lines read as '
+                         'walk.py\'s); exec: each node its own interpreter, `python -P -m MODULE ...` '
+                         'in its command line. A node behind --node-prefix is always exec\'d '
+                         '(default: %(default)s)')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
     ap.add_argument('--composed', nargs='?', const='all', default=None, choices=sorted(COMPOSED),
                     metavar='|'.join(sorted(COMPOSED)),
@@ -349,7 +356,7 @@ def _run(a, scen, prefixes, prio, cpu_latency_line, cpu_latency_us) -> int:
                 'controllers': 'sim_bridge, the controllers process'}[a.composed]
         print('real time: %s on SCHED_FIFO priority %d' % (path, prio)
               + ('' if a.composed == 'all' else ', the planner %d' % rt_priority_of('planner', prio)), flush=True)
-    sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'))
+    sup = Supervisor(env=env, log_dir=os.path.join(run_dir, 'logs'), launch=a.launch)
     wall0 = time.monotonic()
     rc = 0
     died = None
