@@ -89,12 +89,15 @@ def test_stop_signal_to_walk_exits_128_plus_signal_with_a_finalized_bag(tmp_path
 
 @pytest.fixture(scope='module')
 def walk_runs(tmp_path_factory):
-    """The same 4 s walking run twice; the second started as a shell script's background job
-    is (SIGINT ignored, inherited by the nodes unless they re-arm it)."""
+    """The same 4 s walking run twice: the first with the nodes forked from walk.py (the
+    default), the second with `--launch exec` (each node its own interpreter), started as a
+    shell script's background job is (SIGINT ignored, inherited by the exec'd nodes unless they
+    re-arm it). The determinism test below compares the two: forked and exec'd nodes compute
+    the same numbers."""
     out = tmp_path_factory.mktemp('walks')
     runs = []
-    for name, bg in (('first', False), ('second', True)):
-        rc, w = run_walk(out, name, WALK_4S, timeout_s=300, ignore_sigint=bg)
+    for name, bg, launch in (('first', False, []), ('second', True, ['--launch', 'exec'])):
+        rc, w = run_walk(out, name, WALK_4S + launch, timeout_s=300, ignore_sigint=bg)
         assert rc == 0, (rc, w.stdout[-2000:], w.stderr[-3000:])
         runs.append(w)
     return runs

@@ -166,8 +166,9 @@ def test_step_adjustment_ticks_wait_for_the_measured_dcm_and_move_the_landing():
         ref_tick = k % 10 == 0
         f = tick.planner.swing_at(t / 1e9)
         waits = ref_tick and f is not None and f.impact_time - t / 1e9 >= sa.min_remaining_swing
-        # a reference tick in a swing waits for the DCM of the tick before; else it runs at once
-        assert tick.deferred == ([t] if waits and k > 0 else []), k
+        # every reference tick after t = 0 waits for the measured state of the tick before (in a
+        # swing or not: the touchdowns read its forces); other ticks run nothing
+        assert tick.deferred == ([t] if ref_tick and k > 0 else []), k
         xi = tick.planner.state_at(t / 1e9).xi_ref[:2]
         if pushed_at is None and waits and t >= 2000 * MS and t % (500 * MS):
             xi = xi + np.array([0.0, 0.03 if f.foot == 'left' else -0.03])   # pushed outward

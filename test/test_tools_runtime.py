@@ -223,6 +223,8 @@ FORKED_MODULE = textwrap.dedent('''
         what = sys.argv[1]
         if what == 'raise':
             raise RuntimeError('a bug in the node')
+        if what == 'exit_text':
+            sys.exit('a message for the log')
         if what == 'wait':
             signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
             while True:
@@ -242,17 +244,21 @@ def test_forked_children_run_the_module_main_with_their_env_argv_log_and_name(tm
     mod = [sys.executable, '-P', '-m', 'fkmod']
     ok, bad, waiter = (sup.start('ok', mod + ['3']), sup.start('bad', mod + ['raise']),
                        sup.start('waiter', mod + ['wait']))
+    text = sup.start('text', mod + ['exit_text'])
     execd = sup.start('execd', [sys.executable, '-c', 'import sys; sys.exit(4)'])
     assert ok.proc.wait(30) == 3 and bad.proc.wait(30) == 1 and execd.proc.wait(30) == 4
+    assert text.proc.wait(30) == 1
     assert type(execd.proc) is subprocess.Popen and type(ok.proc) is not subprocess.Popen
     with open(ok.log_path) as f:
         assert f.read() == "argv ['fkmod', '3'] FK_VAR x\n"
     with open(bad.log_path) as f:
         log = f.read()
     assert 'RuntimeError: a bug in the node' in log and 'Traceback' in log, log
+    with open(text.log_path) as f:
+        assert f.read().endswith('a message for the log\n')
     with open('/proc/%d/comm' % waiter.proc.pid) as f:
         assert f.read().strip() == 'waiter'
     assert os.getsid(waiter.proc.pid) == waiter.proc.pid          # its own session
     time.sleep(0.3)                                               # its SIGTERM handler is in place
     codes = sup.stop(timeout_s=5.0)
-    assert codes == {'ok': 3, 'bad': 1, 'waiter': 0, 'execd': 4}, codes
+    assert codes == {'ok': 3, 'bad': 1, 'waiter': 0, 'text': 1, 'execd': 4}, codes

@@ -9,8 +9,8 @@ or stopping replans do not wait (the heading is not used).
 
 Step adjustment (planning/step_adjustment.py, when enabled): reference ticks come every
 reference_ns (a divisor of the replan period). At each, the plan's swing landing may move with
-the measured DCM of the tick before (/walking/measured; in lockstep a tick in a swing waits for
-it); a reference tick that is not a replan tick hands on the new reference if the plan moved,
+the measured DCM of the tick before (/walking/measured; in lockstep every reference tick after
+t = 0 waits for it, and so reads the forces, soles and ZMP of that tick too); a reference tick that is not a replan tick hands on the new reference if the plan moved,
 else 'unchanged' (the consumers keep theirs: they wait for one or the other).
 
 Per input: queue_velocity / queue_pose (goals, stamped), imu(t, q), measured(t, xi), tick(t).
@@ -225,13 +225,15 @@ class PlannerTick:
                 or not HeadingFeedback.is_walking_goal(*self._goal_at(tr)))
 
     def _measured_in(self, tr: int) -> bool:
-        """In lockstep with step adjustment, a reference tick in a swing (where it may adjust)
-        waits for the measured DCM of the tick before (the dcm_controller computes tick tr only
-        after this reference)."""
-        if self.sa is None or not self.c.lockstep or self.meas_ns >= tr - self.c.dt_ns:
-            return True
-        f = self.planner.swing_at(tr / NS)
-        return f is None or f.impact_time - tr / NS < self.sa.min_remaining_swing
+        """In lockstep with step adjustment, every reference tick after t = 0 waits for the
+        measured state of the tick before. The dcm_controller computes tick tr only after this
+        reference, so the tick then reads exactly the measurements up to tr - dt (the DCM error,
+        the feet's forces, the soles, the ZMP), whatever the arrival timing. Only the ticks in a
+        swing waited before: the late touchdown's tick in double support, and the touchdown
+        near an impact, read whatever had arrived, and one .ci/run walk on 2026-12-25 lifted a
+        foot 0.16 s later than the same command otherwise does."""
+        return (self.sa is None or not self.c.lockstep or tr < self.c.dt_ns
+                or self.meas_ns >= tr - self.c.dt_ns)
 
     def _run_deferred(self):
         """Run the deferred reference ticks in order while their inputs are in (or lost: a

@@ -145,8 +145,10 @@ class ForkedChild:
                 import importlib
                 rc = importlib.import_module(module).main()
                 code = rc if isinstance(rc, int) else 0
-            except SystemExit as e:
+            except SystemExit as e:   # as the interpreter does: an int is the code, text is printed
                 code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+                if not isinstance(e.code, (int, type(None))):
+                    print(e.code, file=sys.stderr)
             except BaseException:     # noqa: BLE001 - a child must never unwind into the orchestrator
                 import traceback
                 traceback.print_exc()
