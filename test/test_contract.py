@@ -402,6 +402,8 @@ def test_start_barrier_counts_the_sensor_readers_of_the_run():
     assert readers() == (2, 2, 2)
     ov['recorder']['topics'] = ['/joint_states']
     assert readers() == (1, 1, 1)
+    ov['recorder']['topics'] = ['/joint_states', '/ft/l_foot/wrench']    # one count for both feet:
+    assert readers() == (1, 1, 1)                 # never a reader of /ft/r_foot/wrench that is not there
 
 
 def test_foxglove_layout_names_only_contract_topics_and_measured_fields():

@@ -78,6 +78,11 @@ class StateEstimatorConfig:
         return ((o.use_imu_roll_pitch and o.base_source == 'legged_odometry')
                 or (self.tilt_dcm is not None and self.tilt_dcm.enabled))
 
+    @property
+    def needs_ground_truth(self) -> bool:
+        """Whether update() needs T_world_base_gt / v_base_gt (base_source ground_truth)."""
+        return self.odometry.base_source == 'ground_truth'
+
 
 @dataclass
 class EstimatorInput:

@@ -53,7 +53,7 @@ class DcmControllerNode:
         self.use_imu = pc.estimator.needs_imu
         oc = pc.estimator.odometry
         # the joint-state part can run ahead unless the odometry itself waits for the IMU / truth
-        self.use_gt = oc.base_source == 'ground_truth'
+        self.use_gt = pc.estimator.needs_ground_truth
         self.prepare_ahead = not (oc.use_imu_roll_pitch or self.use_gt)
         required = ['js', 'wl', 'wr'] + (['imu'] if self.use_imu else []) + (['gt'] if self.use_gt else [])
         self.gate = TickGate(tuple(required), self.c['reference_ns'], self.c['lockstep'],

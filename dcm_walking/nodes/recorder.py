@@ -186,7 +186,6 @@ class Recorder:
 
 
 def main(args=None):
-    import sys
     exit_process(run_main(Recorder, lambda r: r.run(), args))
 
 

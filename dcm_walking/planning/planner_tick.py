@@ -10,8 +10,9 @@ or stopping replans do not wait (the heading is not used).
 Step adjustment (planning/step_adjustment.py, when enabled): reference ticks come every
 reference_ns (a divisor of the replan period). At each, the plan's swing landing may move with
 the measured DCM of the tick before (/walking/measured; in lockstep every reference tick after
-t = 0 waits for it, and so reads the forces, soles and ZMP of that tick too); a reference tick that is not a replan tick hands on the new reference if the plan moved,
-else 'unchanged' (the consumers keep theirs: they wait for one or the other).
+t = 0 waits for it, and so reads the forces, soles and ZMP of that tick too); a reference tick
+that is not a replan tick hands on the new reference if the plan moved, else 'unchanged' (the
+consumers keep theirs: they wait for one or the other).
 
 Per input: queue_velocity / queue_pose (goals, stamped), imu(t, q), measured(t, xi), tick(t).
 Outputs go to a sink, at the moments they happen (so the order of messages is the node's):

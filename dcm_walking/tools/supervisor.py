@@ -103,7 +103,7 @@ class ForkedChild:
     code: it ends with os._exit (the node's main exits itself; an exception is printed and
     exits 1)."""
 
-    def __init__(self, name: str, argv: list, env: dict, log_file, rt_priority: int, close_fds=()):
+    def __init__(self, name: str, argv: list, env: dict, log_file, rt_priority: int, close_files=()):
         module, args = fork_target(argv)
         self.args = argv
         self.returncode = None
@@ -137,7 +137,7 @@ class ForkedChild:
                     io.TextIOWrapper(io.FileIO(fd, 'w', closefd=False), encoding='utf-8',
                                      errors=errors, line_buffering=True)
                     for fd, errors in ((1, 'strict'), (2, 'backslashreplace')))
-                for f in close_fds:                      # the other children's logs
+                for f in close_files:                    # the other children's logs
                     f.close()
                 os.environ.clear()
                 os.environ.update(env)
@@ -213,7 +213,7 @@ class Supervisor:
         # no node outlives it.
         if self.launch == 'fork' and fork_target(argv) is not None:
             proc = ForkedChild(name, argv, self.env, log_file, rt_priority,
-                               close_fds=[c.log_file for c in self.children.values() if c.log_file])
+                               close_files=[c.log_file for c in self.children.values() if c.log_file])
         else:
             proc = subprocess.Popen(argv, env=self.env, stdout=log_file, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL, start_new_session=True,

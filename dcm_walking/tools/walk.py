@@ -549,13 +549,14 @@ def sensor_readers(configs) -> dict:
     always; the dcm_controller with IMU roll/pitch or the step adjustment's tilt DCM), of each
     foot's wrench (the dcm_controller, always) and of /ground_truth/odom (the dcm_controller with
     base_source ground_truth), each plus the recorder if it records the topic. A walk starting
-    at t = 0 waits for all their samples of tick 0."""
+    at t = 0 waits for all their samples of tick 0. One count serves both wrenches: the recorder
+    is counted only if it records both (never a reader that does not exist)."""
     est = configs['dcm_controller']['pipeline'].estimator
     recorded = configs['recorder'][1]
+    both_wrenches = {'/ft/l_foot/wrench', '/ft/r_foot/wrench'} <= set(recorded)
     return {'startup_wait_imu_subscribers': 1 + int(est.needs_imu) + int('/imu/data' in recorded),
-            'startup_wait_wrench_subscribers': 1 + int('/ft/l_foot/wrench' in recorded),
-            'startup_wait_odom_subscribers': int(est.odometry.base_source == 'ground_truth')
-            + int('/ground_truth/odom' in recorded)}
+            'startup_wait_wrench_subscribers': 1 + int(both_wrenches),
+            'startup_wait_odom_subscribers': int(est.needs_ground_truth) + int('/ground_truth/odom' in recorded)}
 
 
 def main(argv=None) -> int:
